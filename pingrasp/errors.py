@@ -1,0 +1,38 @@
+"""Exception types of pingrasp.
+
+Every error raised on bad input derives from :class:`PingraspError`, so that a
+caller (and the command line) can catch one type and print one readable line.
+"""
+
+__all__ = [
+    "PingraspError",
+    "URDFError",
+    "InvalidGraspError",
+    "SingularConfigurationError",
+    "InfeasibleError",
+    "GraspFileError",
+]
+
+
+class PingraspError(Exception):
+    """Base class of all errors raised by pingrasp."""
+
+
+class URDFError(PingraspError):
+    """A URDF file could not be read, or describes a hand pingrasp cannot model."""
+
+
+class InvalidGraspError(PingraspError, ValueError):
+    """A grasp, contact, stiffness or other input is malformed (shape, symmetry, sign, NaN, unknown name)."""
+
+
+class SingularConfigurationError(PingraspError):
+    """The configuration is singular: a loop does not close, or rigid contacts lock the fingers."""
+
+
+class InfeasibleError(PingraspError):
+    """A synthesis or identification problem has no admissible solution."""
+
+
+class GraspFileError(InvalidGraspError):
+    """A YAML/JSON grasp file is malformed; the message names the offending field."""
