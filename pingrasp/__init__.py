@@ -1,0 +1,27 @@
+"""pingrasp: grasp stiffness with compliance and friction (Kao 1990) on any URDF hand, built on Pinocchio.
+
+Conventions (frames, ordering, signs, contact types) are those of SPEC.md: twists and wrenches
+are ``[linear; angular]``, contact normals point into the object, compression is positive, and
+joint order is always by name.
+"""
+
+from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled
+from .compliance import StructuralCompliance, beam_compliance, transform_compliance
+from .contacts import CONTACT_KINDS, Contact, selection_matrix
+from .errors import (GraspFileError, InfeasibleError, InvalidGraspError, PingraspError, SingularConfigurationError,
+                     URDFError)
+from .grasp import Grasp, GraspWarning, MatrixGrasp
+from .hand import Hand, bundled_hands, example_robot_data_hands
+from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Hand", "Contact", "Grasp", "MatrixGrasp", "CONTACT_KINDS", "selection_matrix",
+    "StructuralCompliance", "beam_compliance", "transform_compliance",
+    "grasp_stiffness", "batch_grasp_stiffness", "stiffness_terms", "GraspStiffness",
+    "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
+    "bundled_hands", "example_robot_data_hands",
+    "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
+    "GraspFileError", "GraspWarning",
+]

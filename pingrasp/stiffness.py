@@ -1,0 +1,385 @@
+"""Forward grasp stiffness: K_p, K_b, K_J and the exact K_e (thesis §3.4, SPEC §2).
+
+Forward procedure (eqs. 3.17–3.22), with B = H J_θ, D = H ^P_B J and C̃ = H C_s Hᵀ:
+
+    H C_f Hᵀ = B C_θ Bᵀ + C̃                 (eqs. 3.18, 3.20)
+    K_p      = Hᵀ (H C_f Hᵀ)⁻¹ H              (eq. 3.21)
+    K_b      = ^P_B Jᵀ K_p ^P_B J = Dᵀ (B C_θ Bᵀ + C̃)⁻¹ D   (eq. 3.22)
+
+The exact effective stiffness K_e is the Hessian of the grasp potential minimised over the
+joints (SPEC §2; derivation in notes/exact-stiffness.md §0): with the joint-space geometric
+stiffness G, the mixed term W_θx and the object-side term W_xx,
+
+    𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]],   N = [[W_θx], [−D]],   K_e = W_xx − Nᵀ 𝒦⁻¹ N,
+
+and K_J = K_e − K_b (eqs. 3.14, 3.34, 3.35). One formula covers rigid (C̃ = 0), compliant and
+partly rigid contacts. G needs ∂J_θ/∂θ, from Pinocchio's kinematic Hessians (through the loop
+closures for closed-loop fingers), so K_J is exact, not a finite difference.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from .contacts import PLANAR_CONTACT_ROWS, component_names
+from .errors import SingularConfigurationError
+from .grasp import Grasp, GraspWarning, MatrixGrasp
+from .hand import Kinematics
+from .validation import check_array, check_positive_definite
+
+__all__ = ["GraspStiffness", "StiffnessTerms", "grasp_stiffness", "stiffness_terms", "batch_grasp_stiffness",
+           "geometric_wrench_matrix"]
+
+_PLANAR_ROWS = np.array([0, 1, 5])
+
+
+def _skew(u: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+
+
+def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
+    """Γ(w) = [[0, f̂], [0, ½ m̂]] for a wrench w = [f; m] (notes/exact-stiffness.md §0).
+
+    ``bᵀ Γ(w) a = f·(ω_a × v_b) + ½ m·(ω_a × ω_b)``: the second-order terms of the contact error
+    in R³ × SO(3) coordinates contracted with the contact wrench."""
+    G = np.zeros((6, 6))
+    G[:3, 3:] = _skew(w[:3])
+    G[3:, 3:] = 0.5 * _skew(w[3:])
+    return G
+
+
+@dataclass(frozen=True)
+class GraspStiffness:
+    """Result of :func:`grasp_stiffness`.
+
+    Attributes
+    ----------
+    K_p : ndarray (6n, 6n) (planar: (3n, 3n))
+        Contact stiffness (eq. 3.21) in concatenated contact coordinates; zero rows and columns for
+        non-transmitted components.
+    K_b, K_J, K_e : ndarray (6, 6) (planar: (3, 3))
+        Servo/structural stiffness (eq. 3.22), geometric term (eq. 3.34) and K_e = K_b + K_J
+        (eq. 3.35), in object coordinates B.
+    joint_motion : ndarray (m, 6) (planar: (m, 3))
+        ∂θ*/∂δx_b: joint deflection per object displacement at the minimum of the potential.
+    well_posed : bool
+        False when the hand itself is unstable under the preload (the stationary point of the
+        potential is a saddle: buckling); K_e is then the saddle's Hessian.
+    """
+
+    K_p: np.ndarray
+    K_b: np.ndarray
+    K_J: np.ndarray
+    K_e: np.ndarray
+    joint_motion: np.ndarray
+    well_posed: bool
+
+    def as_dict(self) -> dict:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+
+
+@dataclass(frozen=True)
+class ContactConstants:
+    """K_θ- and configuration-independent data of a grasp's contacts (built once per grasp)."""
+
+    rows: np.ndarray        # transmitted rows of the stacked 6n_c contact vector
+    signs: np.ndarray       # ±1 per row (planar ω is −ω_m)
+    H: np.ndarray           # (n, 6 n_c) stacked selection
+    A: np.ndarray           # (n_c, 6, 6) ^P_B J_i
+    D: np.ndarray           # (n, 6) = H ^P_B J
+    C: np.ndarray           # (n, n) blkdiag(H_i C_s,i H_iᵀ)
+    W: np.ndarray           # (6 n_c,) stacked contact wrenches
+    Gam: np.ndarray         # (n_c, 6, 6) Γ(w_i)
+    GamA: np.ndarray        # (6 n_c, 6) stacked Γ(w_i) A_i
+    W_xx: np.ndarray        # (6, 6) Σ A_iᵀ sym Γ(w_i) A_i
+    P: np.ndarray | None    # planar: (3 n_c, 6 n_c) spatial -> [l, n, ω] per contact
+
+
+def contact_constants(contacts, A: np.ndarray, planar: bool) -> ContactConstants:
+    """Assemble the constant contact data (H, D, C̃, Γ(w_i), W_xx) of notes/exact-stiffness.md §0."""
+    nc = len(contacts)
+    rows, signs = [], []
+    for i, s in enumerate(contacts):
+        for h in s.H:
+            k = int(np.argmax(np.abs(h)))
+            rows.append(6 * i + k)
+            signs.append(h[k])
+    rows, signs = np.array(rows, dtype=int), np.array(signs)
+    H = np.zeros((len(rows), 6 * nc))
+    H[np.arange(len(rows)), rows] = signs
+    Af = A.reshape(6 * nc, 6)
+    W = np.concatenate([s.wrench for s in contacts])
+    Gam = np.array([geometric_wrench_matrix(s.wrench) for s in contacts])
+    symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
+    P = scipy.linalg.block_diag(*[PLANAR_CONTACT_ROWS] * nc) if planar else None
+    return ContactConstants(rows, signs, H, A, signs[:, None] * Af[rows],
+                            scipy.linalg.block_diag(*[s.compliance for s in contacts]), W, Gam,
+                            (Gam @ A).reshape(6 * nc, 6), np.einsum("iba,ibc,icd->ad", A, symG, A), P)
+
+
+_potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
+
+
+def _cholesky(M: np.ndarray):
+    """Lower Cholesky factor (LAPACK potrf, no wrapper overhead), or None if M is not positive definite."""
+    L, info = _potrf(M, lower=1, clean=1)
+    return L if info == 0 else None
+
+
+def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
+    x, info = _potrs(L, b, lower=1)
+    return x
+
+
+class StiffnessTerms:
+    """Everything of the stiffness of one grasp that does not depend on K_θ.
+
+    ``B`` (n × m), ``D`` (n × 6), ``C`` = C̃ (n × n), ``G`` (m × m), ``W_tx`` (m × 6), ``W_xx`` (6 × 6);
+    see the module docstring. Build once with :func:`stiffness_terms` and evaluate K_b / K_e for
+    many joint stiffnesses (synthesis, sampling).
+    """
+
+    def __init__(self, grasp, const: ContactConstants, J: np.ndarray, dJ: np.ndarray | None):
+        self.grasp = grasp
+        self.const = const
+        self.planar = bool(grasp.planar)
+        self.second_order = dJ is not None
+        nc, m = J.shape[0], J.shape[2]
+        self.m, self.n = m, const.D.shape[0]
+        Jf = J.reshape(6 * nc, m)
+        self.B = const.signs[:, None] * Jf[const.rows]
+        self.D, self.C = const.D, const.C
+        if self.second_order:
+            # G = Σ ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i   (total derivatives: includes the loop forces, eq. 9.3)
+            G = (const.W @ dJ.reshape(6 * nc, m * m)).reshape(m, m) + Jf.T @ (const.Gam @ J).reshape(6 * nc, m)
+            self.G = 0.5 * (G + G.T)
+            self.W_tx = -Jf.T @ const.GamA
+            self.W_xx = const.W_xx
+        else:
+            self.G = np.zeros((m, m))
+            self.W_tx = np.zeros((m, 6))
+            self.W_xx = np.zeros((6, 6))
+
+    @property
+    def N(self) -> np.ndarray:
+        return np.vstack([self.W_tx, -self.D])
+
+    # ---- evaluation --------------------------------------------------------------------
+
+    def _out(self, K: np.ndarray) -> np.ndarray:
+        return K[np.ix_(_PLANAR_ROWS, _PLANAR_ROWS)] if self.planar else K
+
+    def contact_compliance(self, K_theta: np.ndarray) -> np.ndarray:
+        """H C_f Hᵀ = B C_θ Bᵀ + C̃ (eqs. 3.18, 3.20), n × n."""
+        return self.B @ np.linalg.solve(K_theta, self.B.T) + self.C
+
+    def kkt_matrix(self, K_theta: np.ndarray) -> np.ndarray:
+        """𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]] (notes/exact-stiffness.md §6)."""
+        return np.block([[K_theta + self.G, self.B.T], [self.B, -self.C]])
+
+    def solve(self, K_theta: np.ndarray, geometric: bool = True):
+        """Solve the stiffness problem for one K_θ.
+
+        Returns ``(K, joint_motion, Kc, well_posed)``: K = K_e (K_b if not geometric), the joint
+        motion ∂θ*/∂δx (m × 6), the transmitted contact stiffness (H C_f Hᵀ)⁻¹ when available, and
+        whether 𝒦 has the inertia (m, n, 0) of a well-posed minimum.
+
+        Block elimination: with W = K_θ + G ≻ 0 (Cholesky) and S = C̃ + B W⁻¹ Bᵀ ≻ 0, 𝒦 has
+        inertia (m, n, 0) and 𝒦⁻¹N follows from the two factors; otherwise an eigenvalue count and
+        a dense solve of 𝒦 decide (notes §6, §11).
+        """
+        geometric = geometric and self.second_order
+        Wtt = K_theta + self.G if geometric else K_theta
+        N1 = self.W_tx if geometric else None
+        L = _cholesky(Wtt)
+        if L is not None:
+            rhs = np.hstack([self.B.T, N1]) if geometric else self.B.T
+            Z = _cho_solve(L, rhs)
+            WiBt = Z[:, :self.n]
+            S = self.C + self.B @ WiBt
+            Ls = _cholesky(0.5 * (S + S.T))
+            if Ls is None:
+                raise SingularConfigurationError(self._locking_message())
+            if geometric:
+                WiN1 = Z[:, self.n:]
+                y = _cho_solve(Ls, self.B @ WiN1 + self.D)        # N2 = −D
+                x = WiN1 - WiBt @ y
+                K = self.W_xx - N1.T @ x + self.D.T @ y
+            else:
+                y = _cho_solve(Ls, self.D)
+                x = -WiBt @ y
+                K = self.D.T @ y
+            Kc = _cho_solve(Ls, np.eye(self.n)) if not geometric else None
+            well_posed = True
+        else:
+            Kkt = np.block([[Wtt, self.B.T], [self.B, -self.C]])
+            N = np.vstack([N1 if geometric else np.zeros((self.m, 6)), -self.D])
+            ev = np.linalg.eigvalsh(Kkt)
+            if np.abs(ev).min() < 1e-11 * max(np.abs(ev).max(), 1e-300):
+                raise SingularConfigurationError(self._locking_message())
+            well_posed = bool((ev > 0).sum() == self.m and (ev < 0).sum() == self.n)
+            X = np.linalg.solve(Kkt, N)
+            K = (self.W_xx if geometric else 0.0) - N.T @ X
+            x = X[:self.m]
+            Kc = None
+        # 𝒦 [θ'; λ'] = −N, so the joint motion is −x
+        return self._out(0.5 * (K + K.T)), -x, Kc, well_posed
+
+    def K_b(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K_b, (H C_f Hᵀ)⁻¹): eqs. 3.18–3.22."""
+        K, _, Kc, _ = self.solve(K_theta, geometric=False)
+        return K, Kc
+
+    def K_e(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(K_e, Y = [𝒦⁻¹N]_θ (m×6), well_posed). Y gives dK_e = Yᵀ ΔK_θ Y (eq. 6.1 of the notes)."""
+        K, motion, _, ok = self.solve(K_theta, geometric=True)
+        return K, -motion, ok
+
+    def _locking_message(self) -> str:
+        """Name the contact components that the rigid rows cannot reach (kinematic locking)."""
+        rigid_rows, labels = [], []
+        r = 0
+        for s in self.grasp.contacts:
+            n_i = s.H.shape[0]
+            ev, V = np.linalg.eigh(s.compliance)
+            names = component_names(s.kind, self.planar)
+            for k in range(n_i):
+                if ev[k] <= 1e-12 * max(np.abs(ev).max(), 1e-300) or not np.any(ev):
+                    rigid_rows.append(V[:, k] @ self.B[r:r + n_i])
+                    labels.append(f"{s.label} {names[int(np.argmax(np.abs(V[:, k])))]}")
+            r += n_i
+        if rigid_rows:
+            U, sv, _ = np.linalg.svd(np.array(rigid_rows))
+            tol = 1e-9 * max(sv.max() if sv.size else 0.0, 1e-300)
+            deficient = [U[:, k] for k in range(len(rigid_rows)) if k >= sv.size or sv[k] <= tol]
+            if deficient:
+                worst = sorted({labels[int(np.argmax(np.abs(u)))] for u in deficient})
+                return (f"the rigid contacts lock the fingers: the joints cannot produce the motion along "
+                        f"{', '.join(worst)}; add structural compliance to that contact, choose a contact kind with "
+                        "fewer components, or move away from the singular configuration")
+        return ("the grasp's stiffness problem is singular: a finger is at a singular configuration, or the joint "
+                "stiffness plus preload is singular on the feasible joint motions")
+
+    def K_p(self, Kc: np.ndarray) -> np.ndarray:
+        """K_p = Hᵀ (H C_f Hᵀ)⁻¹ H (eq. 3.21), concatenated contact coordinates."""
+        H = self.const.H
+        Kp = H.T @ Kc @ H
+        if self.planar:
+            Kp = self.const.P @ Kp @ self.const.P.T
+        return Kp
+
+
+def _hand_kinematics(grasp: Grasp, second_order: bool):
+    hand = grasp.hand
+    kin = Kinematics(hand, grasp.q, second_order=second_order, data=grasp._data)
+    model, data = hand.model, kin.data
+    nc, m = len(grasp.contacts), grasp.n_joints
+    J = np.empty((nc, 6, m))
+    dJ = np.empty((nc, 6, m, m)) if second_order else None
+    tv = grasp.joint_indices_v
+    if hand.loops:
+        cols = [hand.actuated_joint_names.index(n) for n in grasp.joint_names]
+        Sg = kin.S[:, cols]
+    for i, s in enumerate(grasp.contacts):
+        Jq = pin.getFrameJacobian(model, data, s.joint_id, s.placement, pin.LOCAL)
+        if not hand.loops:
+            J[i] = Jq[:, tv]
+            if second_order:
+                dJ[i] = kin.frame_hessian_q(s.joint_id, s.placement, pin.LOCAL)[:, tv[:, None], tv[None, :]]
+        else:
+            J[i] = Jq @ Sg
+            if second_order:
+                dJ[i] = kin.frame_jacobian_derivative(s.joint_id, s.placement, pin.LOCAL)[:, cols][:, :, cols]
+    return J, dJ
+
+
+def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
+    """The K_θ-independent terms of a grasp's stiffness (kinematics computed once)."""
+    if isinstance(grasp, MatrixGrasp):
+        dJ = grasp.dJ if second_order else None
+        return StiffnessTerms(grasp, grasp._constants, grasp.J, dJ)
+    J, dJ = _hand_kinematics(grasp, second_order)
+    return StiffnessTerms(grasp, grasp._constants, J, dJ)
+
+
+def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> GraspStiffness:
+    """K_p, K_b, K_J and K_e of a grasp (SPEC §2; thesis eqs. 3.14–3.35).
+
+    Parameters
+    ----------
+    grasp : Grasp or MatrixGrasp
+    geometric : bool
+        Include the geometric term K_J (kinematic Hessians). False gives K_e = K_b and skips the
+        second-order kinematics.
+    joint_stiffness : (m, m) array_like, optional
+        Use this K_θ instead of ``grasp.joint_stiffness``.
+
+    Raises
+    ------
+    SingularConfigurationError
+        Rigid contacts lock the fingers (more rigid components than the joints can move).
+
+    Examples
+    --------
+    Example 3.2 at matrix level (A.4.2, with its misprint in ^P_B J_1 row 1 fixed), k = (3, 2, 1), r = 0.5:
+
+    >>> import numpy as np, pingrasp as pg
+    >>> r = 0.5
+    >>> J1 = np.array([[0, -1, -1], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 1, 1], [-1, 0, 0]], float)
+    >>> A1 = np.array([[0, -1, 0, 0, 0, r], [0, 0, 1, 0, r, 0], [-1, 0, 0, 0, 0, 0],
+    ...                [0, 0, 0, 0, -1, 0], [0, 0, 0, 0, 0, 1], [0, 0, 0, -1, 0, 0]], float)
+    >>> M = np.diag([-1, 1, 1, 1, -1, -1.])       # mirror x -> -x acting on twists
+    >>> A2 = np.diag([1, 1, -1, 1, 1, -1.]) @ A1 @ M   # finger 2 mirrored (its a and c axes flip)
+    >>> J2 = np.diag([1, 1, -1, 1, 1, -1.]) @ J1 @ np.diag([-1, 1, 1.])
+    >>> g = pg.Grasp.from_matrices([J1, J2], [A1, A2], ["point", "point"], np.diag([3, 2, 1, 3, 2, 1.]))
+    >>> pg.grasp_stiffness(g).K_b.round(6).diagonal().tolist()      # eq. 3.39: 2(kb+kc), 2kc, 2ka, 0, 2r²ka, 2r²kc
+    [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
+    """
+    if not isinstance(grasp, (Grasp, MatrixGrasp)):
+        raise TypeError(f"grasp_stiffness needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    if joint_stiffness is None:
+        K_theta = grasp.joint_stiffness
+    else:
+        K_theta = check_positive_definite(check_array(joint_stiffness, "joint_stiffness", (grasp.n_joints,) * 2),
+                                          "joint_stiffness")
+    terms = stiffness_terms(grasp, second_order=geometric)
+    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False)
+    if terms.second_order:
+        K_e, motion, _, well_posed = terms.solve(K_theta, geometric=True)
+        if not well_posed:
+            warnings.warn("the hand is unstable under this preload (the potential's stationary point is a saddle: "
+                          "buckling); K_e is the saddle's Hessian", GraspWarning, stacklevel=2)
+    else:
+        K_e, well_posed = K_b, True
+    if terms.planar:
+        motion = motion[:, _PLANAR_ROWS]
+    return GraspStiffness(K_p=terms.K_p(Kc), K_b=K_b, K_J=K_e - K_b, K_e=K_e, joint_motion=motion,
+                          well_posed=well_posed)
+
+
+def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> np.ndarray:
+    """K_e for a stack of joint stiffnesses (N, m, m) -> (N, 6, 6) (planar: (N, 3, 3)), one batched solve.
+
+    The kinematics are computed once; use it to sample or scan joint stiffnesses."""
+    Ks = check_array(joint_stiffnesses, "joint_stiffnesses", (None, grasp.n_joints, grasp.n_joints))
+    if np.abs(Ks - Ks.transpose(0, 2, 1)).max() > 1e-8 * max(np.abs(Ks).max(), 1e-300):
+        raise SingularConfigurationError("joint_stiffnesses must be symmetric")
+    terms = stiffness_terms(grasp, second_order=geometric)
+    m, n = terms.m, terms.n
+    Kkt = np.zeros((Ks.shape[0], m + n, m + n))
+    Kkt[:, :m, :m] = Ks + terms.G
+    Kkt[:, :m, m:] = terms.B.T
+    Kkt[:, m:, :m] = terms.B
+    Kkt[:, m:, m:] = -terms.C
+    try:
+        X = np.linalg.solve(Kkt, np.broadcast_to(terms.N, (Ks.shape[0],) + terms.N.shape))
+    except np.linalg.LinAlgError:
+        raise SingularConfigurationError(terms._locking_message()) from None
+    Ke = terms.W_xx - np.einsum("ai,nib->nab", terms.N.T, X)
+    Ke = 0.5 * (Ke + Ke.transpose(0, 2, 1))
+    return Ke[:, _PLANAR_ROWS][:, :, _PLANAR_ROWS] if terms.planar else Ke

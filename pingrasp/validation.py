@@ -1,0 +1,79 @@
+"""Input validators that raise :class:`~pingrasp.errors.InvalidGraspError` with precise messages.
+
+Modelled on pytransform3d's ``check_*`` functions: each returns a clean float array
+or raises naming the argument and what is wrong with it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InvalidGraspError
+
+__all__ = [
+    "check_array",
+    "check_vector",
+    "check_symmetric",
+    "check_positive_definite",
+    "check_positive_semidefinite",
+]
+
+
+def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
+    """Return ``value`` as a finite float array, checking its shape (``None`` entries match any size)."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidGraspError(f"{name} must be numeric, got {value!r} ({exc})") from None
+    if shape is not None:
+        if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+            want = "x".join("n" if s is None else str(s) for s in shape)
+            raise InvalidGraspError(f"{name} must have shape {want}, got shape {'x'.join(map(str, arr.shape)) or 'scalar'}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidGraspError(f"{name} contains NaN or infinite entries")
+    return arr
+
+
+def check_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
+    """Return ``value`` as a finite 1-D float array of one of the allowed sizes."""
+    sizes = (size,) if isinstance(size, int) else tuple(size)
+    arr = check_array(value, name)
+    if arr.ndim != 1 or arr.size not in sizes:
+        raise InvalidGraspError(
+            f"{name} must be a vector of length {' or '.join(map(str, sizes))}, got shape {arr.shape}")
+    return arr
+
+
+def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-8) -> np.ndarray:
+    """Return a square finite matrix, symmetrised, after checking it is symmetric to ``rtol``."""
+    arr = check_array(value, name, (size, size))
+    if arr.shape[0] != arr.shape[1]:
+        raise InvalidGraspError(f"{name} must be square, got shape {arr.shape}")
+    scale = max(np.abs(arr).max(), 1e-300)
+    asym = np.abs(arr - arr.T).max()
+    if asym > rtol * scale:
+        i, j = np.unravel_index(np.argmax(np.abs(arr - arr.T)), arr.shape)
+        raise InvalidGraspError(
+            f"{name} must be symmetric: entry [{i},{j}] = {arr[i, j]:.6g} but [{j},{i}] = {arr[j, i]:.6g}")
+    return 0.5 * (arr + arr.T)
+
+
+def check_positive_definite(value, name: str, size: int | None = None) -> np.ndarray:
+    """Symmetric and positive definite (smallest eigenvalue > 1e-12 of the largest)."""
+    arr = check_symmetric(value, name, size)
+    ev = np.linalg.eigvalsh(arr)
+    if ev[0] <= 1e-12 * max(abs(ev[-1]), 1e-300):
+        raise InvalidGraspError(
+            f"{name} must be positive definite; its smallest eigenvalue is {ev[0]:.6g} "
+            f"(largest {ev[-1]:.6g})")
+    return arr
+
+
+def check_positive_semidefinite(value, name: str, size: int | None = None) -> np.ndarray:
+    """Symmetric and positive semi-definite (eigenvalues >= -1e-12 of the largest)."""
+    arr = check_symmetric(value, name, size)
+    if arr.size and np.abs(arr).max() > 0:
+        ev = np.linalg.eigvalsh(arr)
+        if ev[0] < -1e-10 * max(abs(ev[-1]), 1e-300):
+            raise InvalidGraspError(f"{name} must be positive semi-definite; its smallest eigenvalue is {ev[0]:.6g}")
+    return arr
