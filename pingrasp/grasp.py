@@ -278,6 +278,12 @@ class Grasp:
         return len(self.joint_names)
 
     @property
+    def joint_values(self) -> dict[str, float]:
+        """The assembled joint values (actuated and passive) by name."""
+        v = self.hand._values_from_q(self.q)
+        return {n: float(v[self.hand.idx_v(n)]) for n in self.hand._joint_order}
+
+    @property
     def resultant(self) -> np.ndarray:
         """Net wrench of the contact forces on the object, in B coordinates (zero for internal preload)."""
         total = np.zeros(6)

@@ -31,6 +31,7 @@ elements in the URDF file.
 from __future__ import annotations
 
 import contextlib
+import difflib
 import os
 import re
 import tempfile
@@ -48,7 +49,8 @@ from lxml import etree
 
 from .errors import InvalidGraspError, SingularConfigurationError, URDFError
 
-__all__ = ["Hand", "LoopClosure", "bundled_hands", "example_robot_data_hands", "PINGRASP_URDF_NS"]
+__all__ = ["Hand", "Kinematics", "LoopClosure", "bundled_hands", "example_robot_data_hands", "frame_jacobian",
+           "kinematic_hessian", "PINGRASP_URDF_NS"]
 
 PINGRASP_URDF_NS = "urn:pingrasp:urdf"
 _PLANAR_ROWS = np.array([0, 1, 5])  # [v_x, v_y, omega_z] of a 6-vector twist
@@ -221,6 +223,11 @@ def _hessian_needs_fix() -> bool:
             raise RuntimeError(f"Pinocchio kinematic Hessians match no known layout (errors {err_raw}, {err_fixed})")
         _HESSIAN_FIX.append(err_fixed < err_raw)
     return _HESSIAN_FIX[0]
+
+
+def frame_jacobian(model: pin.Model, data: pin.Data, *args) -> np.ndarray:
+    """``pin.getFrameJacobian`` as a (6, nv) array also when nv = 1 (Pinocchio then drops the unit axis)."""
+    return np.asarray(pin.getFrameJacobian(model, data, *args)).reshape(6, model.nv)
 
 
 def kinematic_hessian(model: pin.Model, data: pin.Data, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
@@ -434,7 +441,7 @@ class Hand:
         pin.computeJointJacobians(self.model, data, self._q_from_values(self.default_values()))
         z = np.array([0.0, 0.0, 1.0])
         for jid in range(1, self.model.njoints):
-            J = pin.getJointJacobian(self.model, data, jid, pin.WORLD)[:, self.model.joints[jid].idx_v]
+            J = np.asarray(pin.getJointJacobian(self.model, data, jid, pin.WORLD)).reshape(6, -1)[:, self.model.joints[jid].idx_v]
             ang, lin = J[3:], J[:3]
             if np.linalg.norm(ang) > 1e-12:
                 if np.linalg.norm(np.cross(ang, z)) > 1e-9:
@@ -460,7 +467,7 @@ class Hand:
     def frame_id(self, frame: str, what: str = "frame") -> int:
         """Pinocchio frame index of a frame name, with a readable error."""
         if not isinstance(frame, str) or not self.model.existFrame(frame):
-            close = [f.name for f in self.model.frames if isinstance(frame, str) and frame.lower() in f.name.lower()]
+            close = difflib.get_close_matches(str(frame), [f.name for f in self.model.frames], n=5, cutoff=0.6)
             hint = f" (did you mean {', '.join(close[:5])}?)" if close else ""
             raise InvalidGraspError(f"{what}: unknown frame {frame!r} in hand {getattr(self, 'name', '?')!r}{hint}")
         return self.model.getFrameId(frame)
@@ -564,8 +571,8 @@ class Hand:
         model, data = self.model, self._data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        Ja = pin.getFrameJacobian(model, data, lp.frame_a, pin.LOCAL_WORLD_ALIGNED)
-        Jb = pin.getFrameJacobian(model, data, lp.frame_b, pin.LOCAL_WORLD_ALIGNED)
+        Ja = frame_jacobian(model, data, lp.frame_a, pin.LOCAL_WORLD_ALIGNED)
+        Jb = frame_jacobian(model, data, lp.frame_b, pin.LOCAL_WORLD_ALIGNED)
         return (Ja - Jb)[:3]
 
     def _constraint(self, q: np.ndarray) -> np.ndarray:
@@ -580,8 +587,8 @@ class Hand:
         pin.updateFramePlacements(model, data)
         rows = []
         for lp in self.loops:
-            Ja = pin.getFrameJacobian(model, data, lp.frame_a, pin.LOCAL_WORLD_ALIGNED)
-            Jb = pin.getFrameJacobian(model, data, lp.frame_b, pin.LOCAL_WORLD_ALIGNED)
+            Ja = frame_jacobian(model, data, lp.frame_a, pin.LOCAL_WORLD_ALIGNED)
+            Jb = frame_jacobian(model, data, lp.frame_b, pin.LOCAL_WORLD_ALIGNED)
             rows.append(lp.projection @ (Ja - Jb)[:3])
         return np.vstack(rows)
 
@@ -591,11 +598,14 @@ class Hand:
                              and self.model.joints[self.model.getJointId(n)].nq == 1
                              for n in self.passive_joint_names])
         v = values.copy()
+        polished = False
         for _ in range(iters):
             q = self._q_from_values(v)
             r = self._constraint(q)
-            if np.abs(r).max() < 1e-13:
-                return v, True
+            if np.abs(r).max() < 1e-12:
+                if polished:  # one Newton step past the tolerance reaches round-off (quadratic convergence)
+                    return v, True
+                polished = True
             R = self._constraint_jacobian(q)[:, pv]
             step = np.linalg.lstsq(R, -r, rcond=None)[0]
             nrm = np.linalg.norm(step)
@@ -718,8 +728,8 @@ class Kinematics:
         if hand.loops:
             R, hess = [], []
             for lp in hand.loops:
-                Ja = pin.getFrameJacobian(model, data, lp.frame_a, pin.LOCAL_WORLD_ALIGNED)
-                Jb = pin.getFrameJacobian(model, data, lp.frame_b, pin.LOCAL_WORLD_ALIGNED)
+                Ja = frame_jacobian(model, data, lp.frame_a, pin.LOCAL_WORLD_ALIGNED)
+                Jb = frame_jacobian(model, data, lp.frame_b, pin.LOCAL_WORLD_ALIGNED)
                 fa, fb = model.frames[lp.frame_a], model.frames[lp.frame_b]
                 Ta = kinematic_hessian(model, data, fa.parentJoint, fa.placement, pin.LOCAL_WORLD_ALIGNED)
                 Tb = kinematic_hessian(model, data, fb.parentJoint, fb.placement, pin.LOCAL_WORLD_ALIGNED)
@@ -745,7 +755,7 @@ class Kinematics:
 
     def frame_jacobian_q(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
         """6 × nv Jacobian over all joints (no loop closure)."""
-        return pin.getFrameJacobian(self.hand.model, self.data, joint_id, placement, rf)
+        return frame_jacobian(self.hand.model, self.data, joint_id, placement, rf)
 
     def frame_hessian_q(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
         """(6, nv, nv) kinematic Hessian over all joints, ``T[:, j, k] = ∂J[:, j]/∂q_k``."""

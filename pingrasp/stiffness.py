@@ -29,7 +29,7 @@ import scipy.linalg
 from .contacts import PLANAR_CONTACT_ROWS, component_names
 from .errors import SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
-from .hand import Kinematics
+from .hand import Kinematics, frame_jacobian
 from .validation import check_array, check_positive_definite
 
 __all__ = ["GraspStiffness", "StiffnessTerms", "grasp_stiffness", "stiffness_terms", "batch_grasp_stiffness",
@@ -125,10 +125,14 @@ def contact_constants(contacts, A: np.ndarray, planar: bool) -> ContactConstants
 _potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
 
 
-def _cholesky(M: np.ndarray):
-    """Lower Cholesky factor (LAPACK potrf, no wrapper overhead), or None if M is not positive definite."""
+def _cholesky(M: np.ndarray, rtol: float = 1e-11):
+    """Lower Cholesky factor (LAPACK potrf, no wrapper overhead), or None if M is not positive definite
+    to the relative tolerance ``rtol`` (smallest squared pivot over the largest diagonal entry)."""
     L, info = _potrf(M, lower=1, clean=1)
-    return L if info == 0 else None
+    if info != 0:
+        return None
+    d = np.diag(L)
+    return L if d.min() ** 2 > rtol * np.diag(M).max() else None
 
 
 def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -286,7 +290,7 @@ def _hand_kinematics(grasp: Grasp, second_order: bool):
         cols = [hand.actuated_joint_names.index(n) for n in grasp.joint_names]
         Sg = kin.S[:, cols]
     for i, s in enumerate(grasp.contacts):
-        Jq = pin.getFrameJacobian(model, data, s.joint_id, s.placement, pin.LOCAL)
+        Jq = frame_jacobian(model, data, s.joint_id, s.placement, pin.LOCAL)
         if not hand.loops:
             J[i] = Jq[:, tv]
             if second_order:
