@@ -255,6 +255,17 @@ class Grasp:
         return contact_constants(self.contacts, A, self.planar)
 
     @cached_property
+    def _compliance_theta(self) -> np.ndarray:
+        """C_θ = K_θ⁻¹ (eq. 3.15)."""
+        return np.linalg.inv(self.joint_stiffness)
+
+    @cached_property
+    def _restriction(self) -> np.ndarray | None:
+        # the grasp's joints among Pinocchio's tangent coordinates (None: all of them, in order)
+        tv = self.joint_indices_v
+        return None if np.array_equal(tv, np.arange(self.hand.model.nv)) else tv
+
+    @cached_property
     def _data(self) -> pin.Data:
         # scratch Pinocchio data reused by the stiffness computations of this grasp (not thread-safe)
         return self.hand.model.createData()
@@ -295,7 +306,7 @@ class Grasp:
     def with_joint_stiffness(self, joint_stiffness) -> "Grasp":
         """A copy of this grasp with another K_θ (same contacts and configuration)."""
         new = object.__new__(Grasp)
-        new.__dict__.update(self.__dict__)
+        new.__dict__.update({k: v for k, v in self.__dict__.items() if k != "_compliance_theta"})
         new.joint_stiffness = _frozen(self._check_stiffness(joint_stiffness, self.n_joints))
         return new
 
@@ -382,12 +393,16 @@ class MatrixGrasp:
         from .stiffness import contact_constants
         return contact_constants(self.contacts, self.A, self.planar)
 
+    @cached_property
+    def _compliance_theta(self) -> np.ndarray:
+        return np.linalg.inv(self.joint_stiffness)
+
     @property
     def n_joints(self) -> int:
         return len(self.joint_names)
 
     def with_joint_stiffness(self, joint_stiffness) -> "MatrixGrasp":
         new = object.__new__(MatrixGrasp)
-        new.__dict__.update(self.__dict__)
+        new.__dict__.update({k: v for k, v in self.__dict__.items() if k != "_compliance_theta"})
         new.joint_stiffness = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", self.n_joints))
         return new

@@ -29,7 +29,7 @@ import scipy.linalg
 from .contacts import PLANAR_CONTACT_ROWS, component_names
 from .errors import SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
-from .hand import Kinematics, frame_jacobian
+from .hand import Kinematics, frame_jacobian, kinematic_hessian
 from .validation import check_array, check_positive_definite
 
 __all__ = ["GraspStiffness", "StiffnessTerms", "grasp_stiffness", "stiffness_terms", "batch_grasp_stiffness",
@@ -125,14 +125,13 @@ def contact_constants(contacts, A: np.ndarray, planar: bool) -> ContactConstants
 _potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
 
 
-def _cholesky(M: np.ndarray, rtol: float = 1e-11):
+def _cholesky(M: np.ndarray, rtol: float | None = 1e-11):
     """Lower Cholesky factor (LAPACK potrf, no wrapper overhead), or None if M is not positive definite
     to the relative tolerance ``rtol`` (smallest squared pivot over the largest diagonal entry)."""
     L, info = _potrf(M, lower=1, clean=1)
     if info != 0:
         return None
-    d = np.diag(L)
-    return L if d.min() ** 2 > rtol * np.diag(M).max() else None
+    return L if rtol is None or L.diagonal().min() ** 2 > rtol * M.diagonal().max() else None
 
 
 def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -148,23 +147,32 @@ class StiffnessTerms:
     many joint stiffnesses (synthesis, sampling).
     """
 
-    def __init__(self, grasp, const: ContactConstants, J: np.ndarray, dJ: np.ndarray | None):
+    def __init__(self, grasp, const: ContactConstants, J: np.ndarray, dJ: np.ndarray | None,
+                 cols: np.ndarray | None = None):
+        # J (n_c, 6, k) and dJ (n_c, 6, k, k) are contact Jacobians and their derivatives in contact
+        # axes over k joint coordinates; ``cols`` picks the grasp's m joints among them (None: all).
+        # Open chains pass Pinocchio's full tangent space and restrict once, after the contractions.
         self.grasp = grasp
         self.const = const
         self.planar = bool(grasp.planar)
         self.second_order = dJ is not None
-        nc, m = J.shape[0], J.shape[2]
-        self.m, self.n = m, const.D.shape[0]
-        Jf = J.reshape(6 * nc, m)
-        self.B = const.signs[:, None] * Jf[const.rows]
+        nc, k = J.shape[0], J.shape[2]
+        Jf = J.reshape(6 * nc, k)
+        B = const.signs[:, None] * Jf[const.rows]
+        self.B = B if cols is None else B[:, cols]
+        self.m, self.n = self.B.shape[1], const.D.shape[0]
         self.D, self.C = const.D, const.C
         if self.second_order:
             # G = Σ ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i   (total derivatives: includes the loop forces, eq. 9.3)
-            G = (const.W @ dJ.reshape(6 * nc, m * m)).reshape(m, m) + Jf.T @ (const.Gam @ J).reshape(6 * nc, m)
+            G = (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gam @ J).reshape(6 * nc, k)
+            W_tx = -Jf.T @ const.GamA
+            if cols is not None:
+                G, W_tx = G[cols[:, None], cols], W_tx[cols]
             self.G = 0.5 * (G + G.T)
-            self.W_tx = -Jf.T @ const.GamA
+            self.W_tx = W_tx
             self.W_xx = const.W_xx
         else:
+            m = self.m
             self.G = np.zeros((m, m))
             self.W_tx = np.zeros((m, 6))
             self.W_xx = np.zeros((6, 6))
@@ -186,12 +194,13 @@ class StiffnessTerms:
         """𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]] (notes/exact-stiffness.md §6)."""
         return np.block([[K_theta + self.G, self.B.T], [self.B, -self.C]])
 
-    def solve(self, K_theta: np.ndarray, geometric: bool = True):
+    def solve(self, K_theta: np.ndarray, geometric: bool = True, C_theta: np.ndarray | None = None):
         """Solve the stiffness problem for one K_θ.
 
         Returns ``(K, joint_motion, Kc, well_posed)``: K = K_e (K_b if not geometric), the joint
         motion ∂θ*/∂δx (m × 6), the transmitted contact stiffness (H C_f Hᵀ)⁻¹ when available, and
-        whether 𝒦 has the inertia (m, n, 0) of a well-posed minimum.
+        whether 𝒦 has the inertia (m, n, 0) of a well-posed minimum. ``C_theta`` = K_θ⁻¹, if known,
+        saves a factorisation on the first-order path.
 
         Block elimination: with W = K_θ + G ≻ 0 (Cholesky) and S = C̃ + B W⁻¹ Bᵀ ≻ 0, 𝒦 has
         inertia (m, n, 0) and 𝒦⁻¹N follows from the two factors; otherwise an eigenvalue count and
@@ -200,13 +209,15 @@ class StiffnessTerms:
         geometric = geometric and self.second_order
         Wtt = K_theta + self.G if geometric else K_theta
         N1 = self.W_tx if geometric else None
-        L = _cholesky(Wtt)
+        L = _cholesky(Wtt, rtol=None) if geometric or C_theta is None else True
         if L is not None:
-            rhs = np.hstack([self.B.T, N1]) if geometric else self.B.T
-            Z = _cho_solve(L, rhs)
+            if L is True:
+                Z = C_theta @ self.B.T
+            else:
+                Z = _cho_solve(L, np.hstack([self.B.T, N1]) if geometric else self.B.T)
             WiBt = Z[:, :self.n]
             S = self.C + self.B @ WiBt
-            Ls = _cholesky(0.5 * (S + S.T))
+            Ls = _cholesky(S)
             if Ls is None:
                 raise SingularConfigurationError(self._locking_message())
             if geometric:
@@ -214,11 +225,12 @@ class StiffnessTerms:
                 y = _cho_solve(Ls, self.B @ WiN1 + self.D)        # N2 = −D
                 x = WiN1 - WiBt @ y
                 K = self.W_xx - N1.T @ x + self.D.T @ y
+                Kc = None
             else:
-                y = _cho_solve(Ls, self.D)
+                Kc = _cho_solve(Ls, np.eye(self.n))
+                y = Kc @ self.D
                 x = -WiBt @ y
                 K = self.D.T @ y
-            Kc = _cho_solve(Ls, np.eye(self.n)) if not geometric else None
             well_posed = True
         else:
             Kkt = np.block([[Wtt, self.B.T], [self.B, -self.C]])
@@ -279,27 +291,35 @@ class StiffnessTerms:
 
 
 def _hand_kinematics(grasp: Grasp, second_order: bool):
+    """Contact Jacobians (and derivatives) in contact axes: (J, dJ, cols) for :class:`StiffnessTerms`."""
     hand = grasp.hand
-    kin = Kinematics(hand, grasp.q, second_order=second_order, data=grasp._data)
-    model, data = hand.model, kin.data
-    nc, m = len(grasp.contacts), grasp.n_joints
-    J = np.empty((nc, 6, m))
-    dJ = np.empty((nc, 6, m, m)) if second_order else None
-    tv = grasp.joint_indices_v
-    if hand.loops:
+    model, data = hand.model, grasp._data
+    nc = len(grasp.contacts)
+    if hand.loops:  # through the loop closures, over the grasp's actuated joints (eqs. 9.1–9.2 of the notes)
+        kin = Kinematics(hand, grasp.q, second_order=second_order, data=data)
         cols = [hand.actuated_joint_names.index(n) for n in grasp.joint_names]
         Sg = kin.S[:, cols]
-    for i, s in enumerate(grasp.contacts):
-        Jq = frame_jacobian(model, data, s.joint_id, s.placement, pin.LOCAL)
-        if not hand.loops:
-            J[i] = Jq[:, tv]
-            if second_order:
-                dJ[i] = kin.frame_hessian_q(s.joint_id, s.placement, pin.LOCAL)[:, tv[:, None], tv[None, :]]
-        else:
-            J[i] = Jq @ Sg
+        m = len(cols)
+        J = np.empty((nc, 6, m))
+        dJ = np.empty((nc, 6, m, m)) if second_order else None
+        for i, s in enumerate(grasp.contacts):
+            J[i] = frame_jacobian(model, data, s.joint_id, s.placement, pin.LOCAL) @ Sg
             if second_order:
                 dJ[i] = kin.frame_jacobian_derivative(s.joint_id, s.placement, pin.LOCAL)[:, cols][:, :, cols]
-    return J, dJ
+        return J, dJ, None
+    # open chains: Pinocchio's tangent space; the Hessian is the derivative of the LOCAL Jacobian
+    pin.computeJointJacobians(model, data, grasp.q)
+    nv = model.nv
+    J = np.empty((nc, 6, nv))
+    for i, s in enumerate(grasp.contacts):
+        J[i] = frame_jacobian(model, data, s.joint_id, s.placement, pin.LOCAL)
+    dJ = None
+    if second_order:
+        pin.computeJointKinematicHessians(model, data)
+        dJ = np.empty((nc, 6, nv, nv))
+        for i, s in enumerate(grasp.contacts):
+            dJ[i] = kinematic_hessian(model, data, s.joint_id, s.placement, pin.LOCAL)
+    return J, dJ, grasp._restriction
 
 
 def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
@@ -307,8 +327,8 @@ def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
     if isinstance(grasp, MatrixGrasp):
         dJ = grasp.dJ if second_order else None
         return StiffnessTerms(grasp, grasp._constants, grasp.J, dJ)
-    J, dJ = _hand_kinematics(grasp, second_order)
-    return StiffnessTerms(grasp, grasp._constants, J, dJ)
+    J, dJ, cols = _hand_kinematics(grasp, second_order)
+    return StiffnessTerms(grasp, grasp._constants, J, dJ, cols)
 
 
 def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> GraspStiffness:
@@ -352,7 +372,8 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
         K_theta = check_positive_definite(check_array(joint_stiffness, "joint_stiffness", (grasp.n_joints,) * 2),
                                           "joint_stiffness")
     terms = stiffness_terms(grasp, second_order=geometric)
-    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False)
+    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False,
+                                     C_theta=grasp._compliance_theta if joint_stiffness is None else None)
     if terms.second_order:
         K_e, motion, _, well_posed = terms.solve(K_theta, geometric=True)
         if not well_posed:
