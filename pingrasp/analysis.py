@@ -84,7 +84,7 @@ def center_of_compliance(K) -> tuple[np.ndarray, float]:
         C12, C22 = C[:2, 2], C[2, 2]
         if abs(C22) < 1e-300:
             return np.zeros(2), 1.0 if np.any(C12) else 0.0
-        c = np.array([C12[1] / C22, -C12[0] / C22])
+        c = np.array([-C12[1] / C22, C12[0] / C22])  # coupling C12 − (c_y, −c_x) C22 = 0
         return c, 0.0
     C12, C22 = C[:3, 3:], C[3:, 3:]
     # column k of the coupling at c: C12[:, k] − c × C22[:, k] = C12[:, k] + skew(C22[:, k]) c
