@@ -234,8 +234,10 @@ class _Parser:
         if isinstance(value, bool) or value is None:
             raise self.error(path, f"must be a number, got {_describe(value)}")
         if isinstance(value, str):
+            text = value.strip().lower()
+            text = {".nan": "nan", ".inf": "inf", "+.inf": "inf", "-.inf": "-inf"}.get(text, text)
             try:
-                value = float(value.strip())
+                value = float(text)
             except ValueError:
                 raise self.error(path, f"must be a number, got {value!r}") from None
         if not isinstance(value, (int, float)):
