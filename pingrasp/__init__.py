@@ -12,7 +12,10 @@ from .errors import (GraspFileError, InfeasibleError, InvalidGraspError, Pingras
                      URDFError)
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Hand, bundled_hands, example_robot_data_hands
+from .finite_motion import NominalConfiguration, nominal_configuration
+from .maps import StiffnessMap, stiffness_map, write_map
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
+from .variation import StiffnessVariation, stiffness_variation
 
 __version__ = "0.1.0"
 
@@ -20,6 +23,8 @@ __all__ = [
     "Hand", "Contact", "Grasp", "MatrixGrasp", "CONTACT_KINDS", "selection_matrix",
     "StructuralCompliance", "beam_compliance", "transform_compliance",
     "grasp_stiffness", "batch_grasp_stiffness", "stiffness_terms", "GraspStiffness",
+    "stiffness_variation", "StiffnessVariation", "nominal_configuration", "NominalConfiguration",
+    "stiffness_map", "StiffnessMap", "write_map",
     "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
