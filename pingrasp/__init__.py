@@ -12,6 +12,7 @@ from .errors import (GraspFileError, InfeasibleError, InvalidGraspError, Pingras
                      URDFError)
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Hand, bundled_hands, example_robot_data_hands
+from .gfile import GraspFile, load_grasp, read_grasp_file
 from .finite_motion import NominalConfiguration, nominal_configuration
 from .maps import StiffnessMap, stiffness_map, write_map
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
@@ -24,7 +25,7 @@ __all__ = [
     "StructuralCompliance", "beam_compliance", "transform_compliance",
     "grasp_stiffness", "batch_grasp_stiffness", "stiffness_terms", "GraspStiffness",
     "stiffness_variation", "StiffnessVariation", "nominal_configuration", "NominalConfiguration",
-    "stiffness_map", "StiffnessMap", "write_map",
+    "stiffness_map", "StiffnessMap", "write_map", "load_grasp", "read_grasp_file", "GraspFile",
     "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",

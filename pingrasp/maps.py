@@ -41,7 +41,8 @@ from .errors import InvalidGraspError, PingraspError, SingularConfigurationError
 from .hand import Hand
 from .validation import check_array, check_positive_definite, check_positive_semidefinite
 
-__all__ = ["StiffnessMap", "stiffness_map", "write_map", "add_map_parser", "map_command", "MAP_MEASURES"]
+__all__ = ["StiffnessMap", "stiffness_map", "write_map", "add_map_parser", "map_arguments", "map_command",
+           "MAP_MEASURES"]
 
 _PLANAR_ROWS = np.array([0, 1, 5])
 MAP_MEASURES = ("condition", "log_condition", "min_eigenvalue", "max_eigenvalue", "trace")
@@ -637,12 +638,13 @@ def _range(text: str) -> tuple[float, float, int]:
     return parts[0], parts[1], int(parts[2]) if len(parts) == 3 else 0
 
 
-def add_map_parser(subparsers) -> argparse.ArgumentParser:
-    """Register ``pingrasp map`` on an argparse sub-parser collection; the handler is :func:`map_command`."""
-    p = subparsers.add_parser(
-        "map", help="stiffness map of a finger's workspace (PNG + NPZ/CSV)",
-        description="K_p over a grid of the finger's joints (default: the joint limits; the five-bar's are the "
-                    "A.8 work space), coloured by a measure.")
+MAP_HELP = "stiffness map of a finger's workspace (PNG + NPZ/CSV)"
+
+
+def map_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``pingrasp map`` to a parser; the handler is :func:`map_command`."""
+    p.description = ("K_p over a grid of the finger's joints (default: the joint limits; the five-bar's are the "
+                     "A.8 work space), coloured by a measure.")
     p.add_argument("--hand", default="five_bar", help="bundled / example-robot-data hand name or URDF path")
     p.add_argument("--finger", default=None, help="finger name (default: the hand's first finger)")
     p.add_argument("--range", dest="ranges", action="append", type=_range, default=None, metavar="START:STOP[:N]",
@@ -655,6 +657,12 @@ def add_map_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--png", default="stiffness_map.png", help="output PNG (default stiffness_map.png)")
     p.add_argument("--npz", default=None, help="output values, .npz or .csv (default: next to the PNG, .npz)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
+
+
+def add_map_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``pingrasp map`` on an argparse sub-parser collection; the handler is :func:`map_command`."""
+    p = subparsers.add_parser("map", help=MAP_HELP)
+    map_arguments(p)
     p.set_defaults(func=map_command)
     return p
 

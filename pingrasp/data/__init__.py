@@ -1,0 +1,1 @@
+"""Data files shipped with pingrasp (the demo grasp)."""
