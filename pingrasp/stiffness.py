@@ -95,7 +95,9 @@ class ContactConstants:
     C: np.ndarray           # (n, n) blkdiag(H_i C_s,i H_iᵀ)
     W: np.ndarray           # (6 n_c,) stacked contact wrenches
     Gam: np.ndarray         # (n_c, 6, 6) Γ(w_i)
-    GamA: np.ndarray        # (6 n_c, 6) stacked Γ(w_i) A_i
+    Gbig: np.ndarray        # (6 n_c, 6 n_c) blkdiag Γ(w_i)
+    negGamA: np.ndarray     # (6 n_c, 6) stacked −Γ(w_i) A_i
+    positive: bool          # all selection signs are +1 (spatial contacts)
     W_xx: np.ndarray        # (6, 6) Σ A_iᵀ sym Γ(w_i) A_i
     P: np.ndarray | None    # planar: (3 n_c, 6 n_c) spatial -> [l, n, ω] per contact
 
@@ -118,8 +120,9 @@ def contact_constants(contacts, A: np.ndarray, planar: bool) -> ContactConstants
     symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
     P = scipy.linalg.block_diag(*[PLANAR_CONTACT_ROWS] * nc) if planar else None
     return ContactConstants(rows, signs, H, A, signs[:, None] * Af[rows],
-                            scipy.linalg.block_diag(*[s.compliance for s in contacts]), W, Gam,
-                            (Gam @ A).reshape(6 * nc, 6), np.einsum("iba,ibc,icd->ad", A, symG, A), P)
+                            scipy.linalg.block_diag(*[s.compliance for s in contacts]), W, Gam, scipy.linalg.block_diag(*Gam),
+                            -(Gam @ A).reshape(6 * nc, 6), bool(np.all(signs > 0)),
+                            np.einsum("iba,ibc,icd->ad", A, symG, A), P)
 
 
 _potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
@@ -158,17 +161,18 @@ class StiffnessTerms:
         self.second_order = dJ is not None
         nc, k = J.shape[0], J.shape[2]
         Jf = J.reshape(6 * nc, k)
-        B = const.signs[:, None] * Jf[const.rows]
+        B = Jf[const.rows] if const.positive else const.signs[:, None] * Jf[const.rows]
         self.B = B if cols is None else B[:, cols]
         self.m, self.n = self.B.shape[1], const.D.shape[0]
         self.D, self.C = const.D, const.C
         if self.second_order:
             # G = Σ ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i   (total derivatives: includes the loop forces, eq. 9.3)
-            G = (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gam @ J).reshape(6 * nc, k)
-            W_tx = -Jf.T @ const.GamA
+            G = (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gbig @ Jf)
+            W_tx = Jf.T @ const.negGamA
             if cols is not None:
                 G, W_tx = G[cols[:, None], cols], W_tx[cols]
-            self.G = 0.5 * (G + G.T)
+            # G is symmetric up to round-off (the structure equation); the factorisations read one triangle
+            self.G = G
             self.W_tx = W_tx
             self.W_xx = const.W_xx
         else:

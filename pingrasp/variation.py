@@ -356,7 +356,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
         dW_xx = np.einsum("iba,ibc,icd->ad", dA, symG, A) + np.einsum("iba,ibc,icd->ad", A, symG, dA)
         Jf = J.reshape(6 * nc, m)
         dJf = dJ_dir.reshape(6 * nc, m)
-        dW_tx = -dJf.T @ const.GamA - Jf.T @ (Gam @ dA).reshape(6 * nc, 6)
+        dW_tx = dJf.T @ const.negGamA - Jf.T @ (Gam @ dA).reshape(6 * nc, 6)
         dN = np.vstack([dW_tx, -dD])
         if is_matrix:
             # matrices carry no third-order data: keep the terms first and second derivatives give
