@@ -576,7 +576,7 @@ def write_map(result: StiffnessMap, path_png=None, path_npz=None, measure: str =
         try:
             from matplotlib.figure import Figure
         except ImportError:
-            raise PingraspError("writing a PNG needs matplotlib (pip install 'pingrasp[plot]')") from None
+            raise PingraspError("writing a PNG needs matplotlib (pip install matplotlib)") from None
         fig = Figure(figsize=(11, 4.5), constrained_layout=True)
         ax1, ax2 = fig.subplots(1, 2)
         th = np.degrees(result.thetas) if result.thetas.shape[1] >= 2 else None
