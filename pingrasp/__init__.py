@@ -15,6 +15,9 @@ from .hand import Hand, bundled_hands, example_robot_data_hands
 from .gfile import GraspFile, load_grasp, read_grasp_file
 from .finite_motion import NominalConfiguration, nominal_configuration
 from .maps import StiffnessMap, stiffness_map, write_map
+from .identification import IdentificationResult, identify_joint_stiffness
+from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis, controllable_dimension,
+                        synthesize)
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
 from .variation import StiffnessVariation, stiffness_variation
 
@@ -26,6 +29,8 @@ __all__ = [
     "grasp_stiffness", "batch_grasp_stiffness", "stiffness_terms", "GraspStiffness",
     "stiffness_variation", "StiffnessVariation", "nominal_configuration", "NominalConfiguration",
     "stiffness_map", "StiffnessMap", "write_map", "load_grasp", "read_grasp_file", "GraspFile",
+    "synthesize", "SynthesisResult", "closed_form_synthesis", "ClosedFormResult", "controllable_dimension",
+    "identify_joint_stiffness", "IdentificationResult",
     "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",

@@ -1,0 +1,1030 @@
+"""Reverse stiffness synthesis: joint servo stiffness K_θ for a desired grasp stiffness (thesis §3.5, SPEC §3).
+
+Problem (SPEC §3): find a symmetric K_θ over ``grasp.joint_names`` minimising
+
+    F(K_θ) = ‖W ⊙ (S (K_e(K_θ) − K_e^d) Sᵀ)‖_F² + ρ ‖K_θ‖_F²
+
+subject to the coupling pattern (entries outside it are zero), bounds on diag(K_θ) and
+λ_min(K_θ) ≥ ε, with the same exact K_e(K_θ) as the forward procedure (K_J included).
+
+Algorithm
+---------
+* Variables: the free entries of K_θ (upper triangle restricted to the pattern), x = vech(K_θ).
+* Gauss–Newton: at fixed (θ₀, f) the exact K_e satisfies dK_e = Yᵀ ΔK_θ Y (notes/exact-stiffness.md
+  eq. 6.1), so r(x + δ) ≈ r(x) + A δ with A built from Y by one vectorised product. Each outer
+  iteration solves the convex QP ``min ½‖A z − b‖² + ½ρ‖z‖²`` over the new K_θ = unvech(z), with a
+  trust region (a box on z − x) and a ratio test. For rigid square grasps Y does not depend on
+  K_θ (Y = B⁻¹D), K_e is affine and one outer iteration is exact.
+* Positive definiteness by cutting planes vᵀ K_θ v ≥ ε on the eigenvectors of violating eigenvalues
+  (an outer approximation of the PSD cone), accumulated across outer iterations, each QP a dense
+  proxsuite QP warm-started from the previous solution. A final step toward the current (feasible)
+  point guarantees λ_min ≥ ε: no indefinite K_θ is ever returned.
+* The regularisation ρ is a tie-break: when the regularised optimum misses the target by more than
+  the "exact" tolerance, a polish (Levenberg–Marquardt, damping toward the current K_θ, no ρ)
+  tries to reach it; it is kept only if it does.
+
+The thesis's closed-form route (eqs. 3.49, 3.53, 3.56, A.8) is :func:`closed_form_synthesis`, and the
+count of Table 3.3 is :func:`controllable_dimension`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+import scipy.linalg
+
+from .analysis import scaling_matrix
+from .errors import InfeasibleError, InvalidGraspError, SingularConfigurationError
+from .grasp import Grasp, MatrixGrasp
+from .stiffness import stiffness_terms
+from .validation import check_array, check_symmetric
+
+__all__ = ["SynthesisResult", "ClosedFormResult", "synthesize", "closed_form_synthesis", "minimum_norm_contact_stiffness",
+           "controllable_dimension", "coupling_mask", "minimum_fingers", "generic_grasp", "TABLE_3_3", "TABLE_3_3_MEASURED", "synthesis_objective"]
+
+_PQ = proxsuite.proxqp
+_PLANAR_COLS = np.array([0, 1, 5])
+EXACT_TOL = 1e-6
+_DEBUG = False
+
+#: Table 3.3 as printed: minimum number of fingers needed to control all 21 entries of K_e, per contact kind
+#: and coupling, for generic (non-singular, generic placement) fingers with as many joints as transmitted
+#: components (frictionless 1, point 3, soft 4) and rigid contacts (see :func:`minimum_fingers`).
+#: The soft row and the inter-finger column reproduce (point, full: 2 fingers control the 15 entries of the
+#: non-singular subset, 3 all 21). Without inter-finger coupling, contacts that transmit no moment cannot
+#: reach 21: every term of K_b is Tᵢᵀ Pᵢ Tᵢ with Tᵢ = [I, −r̂ᵢ] and Pᵢ symmetric, so tr(K_vω) = −Σ tr(Pᵢ r̂ᵢ) = 0
+#: (at most 20 entries), and for point contacts with intra-finger coupling a force along the line joining two
+#: contacts cancels between them (C(n, 2) null combinations: 3 fingers 15, 4 fingers 18, 5 fingers 20).
+#: :data:`TABLE_3_3_MEASURED` lists what :func:`controllable_dimension` gives: (fingers, entries reached).
+TABLE_3_3 = {
+    "frictionless": {"none": 21, "intra": 21, "full": 6},
+    "point": {"none": 7, "intra": 4, "full": 3},
+    "soft": {"none": 6, "intra": 3, "full": 2},
+}
+
+TABLE_3_3_MEASURED = {
+    "frictionless": {"none": (20, 20), "intra": (20, 20), "full": (6, 21)},
+    "point": {"none": (7, 20), "intra": (5, 20), "full": (3, 21)},
+    "soft": {"none": (6, 21), "intra": (3, 21), "full": (2, 21)},
+}
+
+
+# ---------------------------------------------------------------------------------------------
+# results
+# ---------------------------------------------------------------------------------------------
+
+def _jsonable(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return v.item()
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    return v
+
+
+@dataclass(frozen=True)
+class SynthesisResult:
+    """Result of :func:`synthesize` (SPEC §4).
+
+    Attributes
+    ----------
+    K_theta : ndarray (m, m)
+        Joint stiffness over ``joint_names``; symmetric, in the coupling pattern, λ_min ≥ pd_margin.
+    K_e : ndarray (6, 6) (planar (3, 3))
+        Achieved exact grasp stiffness (unscaled, B coordinates), K_J included.
+    K_desired : ndarray
+        The target (unscaled).
+    status : str
+        ``"exact"`` (relative residual ≤ 1e-6), ``"closest"`` (the best admissible K_θ; ``message`` says
+        what could not be met) or ``"infeasible"`` (no admissible K_θ keeps the grasp stable).
+    residual : ndarray
+        K_e − K_desired per entry (unscaled).
+    relative_residual : float
+        ‖W ⊙ S (K_e − K_d) Sᵀ‖_F / ‖W ⊙ S K_d Sᵀ‖_F.
+    min_eigenvalue : float
+        λ_min(K_θ).
+    iterations : int
+        Gauss–Newton (outer) iterations, polish included.
+    qp_solves, cuts, qp_iterations : int
+        QPs solved, PD cutting planes added, proxsuite iterations in total.
+    objective : float
+        F(K_θ) = fit + rho ‖K_θ‖_F² at the returned K_θ (scaled and weighted).
+    fit : float
+        ‖W ⊙ S (K_e − K_d) Sᵀ‖_F².
+    rho : float
+        The absolute regularisation weight used (``regularization`` × the mean curvature of the fit term
+        at the start point).
+    uncontrollable_directions : ndarray (k, d, d)
+        Orthonormal (Frobenius) basis of the symmetric matrices, in the scaled coordinates S K Sᵀ, that no
+        change of K_θ within the coupling pattern can produce at the solution (left null space of the
+        linearised map ΔK_θ ↦ S Yᵀ ΔK_θ Y Sᵀ).
+    uncontrollable_fraction : float
+        Share of the scaled target's norm lying in those directions relative to the achieved K_e
+        (‖P_null (S (K_d − K_e) Sᵀ)‖ / ‖S K_d Sᵀ‖).
+    fixed_motions : ndarray (d, k)
+        Object twists (B coordinates, columns orthonormal) that the joints cannot follow: D δx lies in the
+        left null space of B = H J_θ, the null space of Ω (eqs. 3.47–3.48, A.9). Along them the stiffness is
+        set by the contacts (zero if not transmitted) and the structural compliance alone.
+    pd_active, bounds_active : bool
+        Whether λ_min(K_θ) or a diagonal bound is at its limit.
+    message : str
+        One line: what was achieved and what could not be met.
+    coupling_mask : ndarray (m, m) bool
+    joint_names : tuple of str
+    time : float
+        Wall time in seconds.
+    """
+
+    K_theta: np.ndarray
+    K_e: np.ndarray
+    K_desired: np.ndarray
+    status: str
+    residual: np.ndarray
+    relative_residual: float
+    min_eigenvalue: float
+    iterations: int
+    qp_solves: int
+    cuts: int
+    qp_iterations: int
+    objective: float
+    fit: float
+    rho: float
+    uncontrollable_directions: np.ndarray
+    uncontrollable_fraction: float
+    fixed_motions: np.ndarray
+    pd_active: bool
+    bounds_active: bool
+    message: str
+    coupling_mask: np.ndarray
+    joint_names: tuple
+    time: float = 0.0
+
+    def as_dict(self) -> dict:
+        """All fields as JSON-ready Python objects (matrices as nested lists)."""
+        return {k: _jsonable(v) for k, v in self.__dict__.items()}
+
+
+@dataclass(frozen=True)
+class ClosedFormResult:
+    """Result of :func:`closed_form_synthesis` (the thesis's route, eqs. 3.49/3.53/3.56/A.8).
+
+    Attributes
+    ----------
+    K_p : ndarray (n, n)
+        Minimum-norm transmitted contact stiffness (eq. 3.53 restricted to the transmitted rows, so that it
+        satisfies the contact constraints of §3.5.1 by construction).
+    K_b : ndarray
+        The servo/structural target K_b = K_e^d − K_J (eq. 3.35 backwards), K_J taken at the grasp's K_θ.
+    K_theta : ndarray (m, m)
+        Symmetric joint stiffness from eq. 3.56 (or A.8); generally full (the closed form has no coupling
+        pattern) and possibly indefinite.
+    positive_definite : bool
+        Whether K_theta is positive definite (if not, it is not a valid servo setting: eq. 3.46).
+    K_e : ndarray or None
+        Forward K_e of K_theta when it is positive definite and the grasp is well posed.
+    relative_residual : float or None
+    method : str
+    """
+
+    K_p: np.ndarray
+    K_b: np.ndarray
+    K_theta: np.ndarray
+    positive_definite: bool
+    K_e: np.ndarray | None
+    relative_residual: float | None
+    method: str
+
+    def as_dict(self) -> dict:
+        return {k: _jsonable(v) for k, v in self.__dict__.items()}
+
+
+# ---------------------------------------------------------------------------------------------
+# coupling patterns and vech parametrisation
+# ---------------------------------------------------------------------------------------------
+
+def coupling_mask(grasp, coupling="full") -> np.ndarray:
+    """Boolean m×m pattern of the free entries of K_θ over ``grasp.joint_names``.
+
+    ``"none"``: diagonal; ``"intra"``: block-diagonal per finger chain (each contact's ``joint_names``;
+    chains sharing a joint are merged into one block); ``"full"``; or an explicit symmetric boolean
+    m×m array (its diagonal must be free).
+    """
+    names = list(grasp.joint_names)
+    m = len(names)
+    if isinstance(coupling, str):
+        if coupling == "none":
+            return np.eye(m, dtype=bool)
+        if coupling == "full":
+            return np.ones((m, m), dtype=bool)
+        if coupling == "intra":
+            parent = list(range(m))
+
+            def find(i):
+                while parent[i] != i:
+                    parent[i] = parent[parent[i]]
+                    i = parent[i]
+                return i
+            for s in grasp.contacts:
+                idx = [names.index(j) for j in s.joint_names if j in names]
+                for a in idx[1:]:
+                    parent[find(a)] = find(idx[0])
+            roots = np.array([find(i) for i in range(m)])
+            return roots[:, None] == roots[None, :]
+        raise InvalidGraspError(f"coupling must be 'none', 'intra', 'full' or an {m}x{m} boolean mask, got {coupling!r}")
+    mask = np.asarray(coupling)
+    if mask.shape != (m, m):
+        raise InvalidGraspError(f"a coupling mask must be {m}x{m} over grasp.joint_names {names}, got shape {mask.shape}")
+    if mask.dtype != bool:
+        if not np.all(np.isin(mask, (0, 1))):
+            raise InvalidGraspError("a coupling mask must be boolean (True where K_theta may be non-zero)")
+        mask = mask.astype(bool)
+    if not np.array_equal(mask, mask.T):
+        i, j = np.argwhere(mask != mask.T)[0]
+        raise InvalidGraspError(f"the coupling mask must be symmetric: entry [{i},{j}] differs from [{j},{i}]")
+    if not mask.diagonal().all():
+        k = int(np.argmin(mask.diagonal()))
+        raise InvalidGraspError(f"the coupling mask must leave the diagonal free (joint {names[k]!r} has no stiffness, "
+                                "so K_theta could not be positive definite)")
+    return mask
+
+
+def _free_entries(mask: np.ndarray):
+    I, J = np.nonzero(np.triu(mask))
+    return I, J
+
+
+class _Param:
+    """x = free entries of K_θ (upper triangle in the pattern); K = unvech(x)."""
+
+    def __init__(self, mask):
+        self.m = mask.shape[0]
+        self.I, self.J = _free_entries(mask)
+        self.n = self.I.size
+        self.diag = self.I == self.J
+        self.dpos = np.nonzero(self.diag)[0]          # positions of K_ii in x, in joint order
+        order = np.argsort(self.I[self.dpos])
+        self.dpos = self.dpos[order]
+        self.fro = np.where(self.diag, 1.0, 2.0)       # ‖K‖_F² = Σ fro_k x_k²
+
+    def vech(self, K):
+        return K[self.I, self.J]
+
+    def unvech(self, x):
+        K = np.zeros((self.m, self.m))
+        K[self.I, self.J] = x
+        K[self.J, self.I] = x
+        return K
+
+    def cut(self, v):
+        """Row c with cᵀx = vᵀ K v."""
+        return v[self.I] * v[self.J] * self.fro
+
+
+# ---------------------------------------------------------------------------------------------
+# the objective (shared by the synthesis, its tests and the benchmark reference)
+# ---------------------------------------------------------------------------------------------
+
+class _Objective:
+    """Scaled/weighted residual r(K_θ) = w ⊙ vech(S (K_e − K_d) Sᵀ) (√2 on off-diagonals) and its Jacobian."""
+
+    def __init__(self, grasp, K_desired, r_c=None, weights=None, terms=None):
+        self.terms = terms if terms is not None else stiffness_terms(grasp)
+        self.planar = self.terms.planar
+        d = 3 if self.planar else 6
+        self.d = d
+        self.K_d = check_symmetric(K_desired, "K_desired", d)
+        self.S = np.eye(d) if r_c is None else scaling_matrix(r_c, d)
+        if weights is None:
+            Wsq = np.ones((d, d))
+        else:
+            W = check_array(weights, "weights", (d, d))
+            if np.any(W < 0):
+                raise InvalidGraspError("weights must be non-negative")
+            Wsq = 0.5 * (W ** 2 + W.T ** 2)
+        self.pa, self.pb = np.triu_indices(d)
+        self.w = np.sqrt(Wsq[self.pa, self.pb]) * np.where(self.pa == self.pb, 1.0, np.sqrt(2.0))
+        self.target = (self.S @ self.K_d @ self.S.T)[self.pa, self.pb] * self.w
+        self.target_norm2 = float(self.target @ self.target)
+
+    def evaluate(self, K_theta, second: bool = False):
+        """(K_e, r, Ys, well_posed, P) or None if the stiffness problem is singular at K_θ.
+
+        P = [𝒦⁻¹]_θθ (m × m) when ``second``: dY = −P ΔK_θ Y, so d²K_e[Δ₁, Δ₂] = −Yᵀ(Δ₁PΔ₂ + Δ₂PΔ₁)Y."""
+        try:
+            K_e, Y, ok = self.terms.K_e(K_theta)
+            P = None
+            if second:
+                P = np.linalg.inv(self.terms.kkt_matrix(K_theta))[:self.terms.m, :self.terms.m]
+        except (SingularConfigurationError, np.linalg.LinAlgError):
+            return None
+        if self.planar:
+            Y = Y[:, _PLANAR_COLS]
+        Ys = Y @ self.S.T
+        r = (self.S @ K_e @ self.S.T)[self.pa, self.pb] * self.w - self.target
+        return K_e, r, Ys, ok, P
+
+    def second_order(self, K_theta, ev, p: "_Param"):
+        """Σ_k r_k ∇²r_k over the free entries (n_free × n_free), the non-Gauss–Newton part of ½∇²‖r‖²."""
+        P = ev[4]
+        if P is None:
+            P = np.linalg.inv(self.terms.kkt_matrix(K_theta))[:self.terms.m, :self.terms.m]
+        c = np.where(self.pa == self.pb, 1.0, 2.0)
+        R = np.zeros((self.d, self.d))
+        v = ev[1] * self.w / c
+        R[self.pa, self.pb] = v
+        R[self.pb, self.pa] = v                      # R̂ = Wsq ⊙ S(K_e − K_d)Sᵀ
+        Ys = ev[2]
+        M = Ys @ R @ Ys.T
+        I, J = p.I, p.J
+        T = (M[np.ix_(I, J)] * P[np.ix_(J, I)] + M[np.ix_(I, I)] * P[np.ix_(J, J)]
+             + M[np.ix_(J, J)] * P[np.ix_(I, I)] + M[np.ix_(J, I)] * P[np.ix_(I, J)])
+        h = np.where(p.diag, 0.5, 1.0)
+        T *= h[:, None] * h[None, :]
+        return -(T + T.T)
+
+    def jacobian(self, Ys, p: _Param):
+        """∂r/∂x (n_out × n_free): columns vech(S Yᵀ E_k Y Sᵀ) ⊙ w, one vectorised product."""
+        Yi, Yj = Ys[p.I], Ys[p.J]
+        A = Yi[:, self.pa] * Yj[:, self.pb] + Yj[:, self.pa] * Yi[:, self.pb]
+        A[p.diag] *= 0.5
+        return A.T * self.w[:, None]
+
+
+def synthesis_objective(grasp, K_theta, K_desired, r_c=None, weights=None, rho=0.0) -> float:
+    """F(K_θ) = ‖W ⊙ S (K_e(K_θ) − K_d) Sᵀ‖_F² + rho ‖K_θ‖_F² (SPEC §3), evaluated by the forward procedure."""
+    ob = _Objective(grasp, K_desired, r_c, weights)
+    K = np.asarray(K_theta, float)
+    ev = ob.evaluate(K)
+    if ev is None:
+        return np.inf
+    return float(ev[1] @ ev[1] + rho * np.sum(K * K))
+
+
+# ---------------------------------------------------------------------------------------------
+# QP with PD cutting planes
+# ---------------------------------------------------------------------------------------------
+
+class _CutQP:
+    """min ½ zᵀHz + gᵀz  s.t.  lb ≤ z ≤ ub,  C z ≥ ε_c (accumulated PD cuts), in normalised units."""
+
+    def __init__(self, p: _Param, kappa: float, eps: float, max_cut_rounds: int = 30):
+        self.p = p
+        self.kappa = kappa
+        self.eps = eps                                 # target margin, absolute
+        self.eps_c = eps + max(1e-7 * kappa, 1e-6 * eps)   # cuts slightly beyond ε: λ_min ≥ ε is reached finitely
+        self.cuts: list[np.ndarray] = []          # unit rows c, c·z ≥ level  ⇔  vᵀ K_θ v ≥ ε_c
+        self.cut_levels: list[float] = []
+        self.deadline = np.inf
+        self.last_duals = np.zeros(0)
+        self.pruned = 0
+        self.n_added = 0
+        self.max_cut_rounds = max_cut_rounds
+        self.qp_solves = 0
+        self.qp_iterations = 0
+        self.failures = 0
+
+    def _proxqp(self, H, g, lb, ub, x0):
+        n, nc = self.p.n, len(self.cuts)
+        hs = max(float(np.max(np.diag(H))), 1e-300)      # objective scaling only: eps_abs relative to H ~ 1
+        H, g = H / hs, g / hs
+        C = np.array(self.cuts) if nc else np.zeros((0, n))
+        lo = np.array(self.cut_levels) if nc else np.zeros(0)
+        best = None
+        # 1st try: warm start from x, preconditioned; 2nd (if the KKT check fails): cold, unpreconditioned
+        for attempt in range(2):
+            qp = _PQ.dense.QP(n, 0, nc, True)
+            s = qp.settings
+            s.eps_abs = 1e-10
+            s.eps_rel = 0.0
+            s.max_iter = 400
+            s.max_iter_in = 100
+            s.initial_guess = (_PQ.InitialGuess.WARM_START if attempt == 0
+                               else _PQ.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS)
+            # a small primal proximal weight: the fit Hessians are rank-deficient + tiny ρ (cond ~1e7-1e10);
+            # proxsuite's default 1e-6 needs ~200 iterations there, 1e-9 two to four, same objective
+            qp.init(H, g, None, None, C if nc else None, lo if nc else None, np.full(nc, np.inf) if nc else None,
+                    l_box=lb, u_box=ub, rho=1e-9, compute_preconditioner=(attempt == 0))
+            if attempt == 0:
+                # box QPs: pass x only (passing z corrupts the heap in proxsuite 0.8, notes §5)
+                qp.solve(np.clip(x0, lb, ub), None, None)
+            else:
+                qp.solve()
+            self.qp_solves += 1
+            self.qp_iterations += int(qp.results.info.iter)
+            st = qp.results.info.status
+            if _DEBUG:
+                print(f"      qp n={n} cuts={nc} iter={qp.results.info.iter} status={st} attempt={attempt}")
+            if st != _PQ.QPSolverOutput.PROXQP_SOLVED:
+                continue
+            x, z = np.array(qp.results.x), np.array(qp.results.z)
+            zc = z[:nc]
+            # KKT check (proxsuite 0.8 sometimes stops early after a warm start from x alone, with an inactive
+            # cut carrying a multiplier): stationarity and complementarity
+            kkt = np.abs(H @ x + g + C.T @ zc + z[nc:]).max()
+            slack = C @ x - lo
+            comp = float(np.max(np.abs(zc) * np.maximum(slack, 0.0))) if nc else 0.0
+            best = (x, zc)
+            if kkt <= 1e-6 * max(1.0, np.abs(g).max()) and comp <= 1e-8:
+                break
+        if best is None:
+            self.failures += 1
+            return None
+        self.last_duals = best[1]
+        return best[0]
+
+    def prune(self, z):
+        """Drop cuts that were inactive in the last QP (zero dual, positive slack at z): the pool stays small and
+        proxsuite well conditioned; dropped cuts come back if they are violated again."""
+        nc = len(self.cuts)
+        if nc <= 2 * self.p.m or self.last_duals.size != nc:
+            return
+        C = np.array(self.cuts)
+        slack = C @ z - np.array(self.cut_levels)
+        keep = (np.abs(self.last_duals) > 1e-12) | (slack <= 1e-9 * max(np.max(np.abs(self.cut_levels)), 1e-300))
+        if keep.all():
+            return
+        idx = np.nonzero(keep)[0]
+        self.cuts = [self.cuts[k] for k in idx]
+        self.cut_levels = [self.cut_levels[k] for k in idx]
+        self.last_duals = self.last_duals[idx]
+        self.pruned += nc - idx.size
+
+    def add_cuts(self, K, level):
+        """Cuts vᵀ K_θ v ≥ ε_c on the eigenvectors of K with eigenvalue < level; returns how many were new."""
+        lam, V = np.linalg.eigh(K)
+        added = 0
+        for k in np.nonzero(lam < level)[0]:
+            c = self.p.cut(V[:, k])
+            nrm = np.linalg.norm(c)
+            c /= nrm
+            if self.cuts and np.max(np.array(self.cuts) @ c) > 1.0 - 1e-9:
+                continue          # (near-)duplicate cut: the QP already holds it
+            self.cuts.append(c)
+            self.cut_levels.append(self.eps_c / self.kappa / nrm)
+            self.last_duals = np.append(self.last_duals, 0.0)
+            added += 1
+            self.n_added += 1
+        return added
+
+    def solve(self, H, g, lb, ub, x0):
+        """Return (z, feasible): z minimises the QP over the cuts; feasible = λ_min(unvech(z κ)) ≥ ε."""
+        z = None
+        self.prune(x0)
+        # warm start of the outer approximation: the soft eigenvectors of the current (feasible) K_θ; these cuts
+        # are valid everywhere, and near an active PD face they hold its tangent, so few rounds follow
+        self.add_cuts(self.p.unvech(x0 * self.kappa), 4.0 * self.eps_c)
+        for _ in range(self.max_cut_rounds):
+            if not self.cuts:
+                try:
+                    z = -scipy.linalg.cho_solve(scipy.linalg.cho_factor(H, check_finite=False), g, check_finite=False)
+                    self.qp_solves += 1
+                    if np.any(z < lb) or np.any(z > ub):
+                        z = self._proxqp(H, g, lb, ub, x0)
+                except np.linalg.LinAlgError:
+                    z = self._proxqp(H, g, lb, ub, x0)
+            else:
+                z = self._proxqp(H, g, lb, ub, x0 if z is None else z)
+            if z is None:
+                return None, False
+            K = self.p.unvech(z * self.kappa)
+            if np.linalg.eigvalsh(K)[0] >= self.eps:
+                return z, True
+            added = self.add_cuts(K, self.eps_c)
+            if not added or time.perf_counter() > self.deadline:
+                break
+        return z, False
+
+
+def _pd_step(K0, K1, eps):
+    """Largest t ∈ [0, 1] with λ_min(K0 + t (K1 − K0)) ≥ ε, given λ_min(K0) ≥ ε (bisection; concave λ_min)."""
+    if np.linalg.eigvalsh(K1)[0] >= eps:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        t = 0.5 * (lo + hi)
+        if np.linalg.eigvalsh(K0 + t * (K1 - K0))[0] >= eps:
+            lo = t
+        else:
+            hi = t
+    return lo
+
+
+# ---------------------------------------------------------------------------------------------
+# synthesize
+# ---------------------------------------------------------------------------------------------
+
+def _bounds(bounds, m, eps, names):
+    lo = np.zeros(m)
+    hi = np.full(m, np.inf)
+    if bounds is not None:
+        try:
+            b_lo, b_hi = bounds
+        except (TypeError, ValueError):
+            raise InvalidGraspError("bounds must be a (lo, hi) pair of numbers or of per-joint arrays") from None
+        lo = np.broadcast_to(np.asarray(-np.inf if b_lo is None else b_lo, float), (m,)).copy()
+        hi = np.broadcast_to(np.asarray(np.inf if b_hi is None else b_hi, float), (m,)).copy()
+        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
+            raise InvalidGraspError("bounds contain NaN")
+        bad = np.nonzero(lo > hi)[0]
+        if bad.size:
+            k = bad[0]
+            raise InvalidGraspError(f"bounds: lower bound {lo[k]:.6g} exceeds upper bound {hi[k]:.6g} for joint {names[k]!r}")
+    bad = np.nonzero(hi < eps)[0]
+    if bad.size:
+        k = bad[0]
+        raise InfeasibleError(f"the upper bound {hi[k]:.6g} on the servo stiffness of joint {names[k]!r} is below the "
+                              f"positive-definiteness margin {eps:.6g} (λ_min(K_θ) ≤ min diag K_θ); raise the bound "
+                              "or lower pd_margin")
+    return lo, hi
+
+
+def _start_point(grasp, p: _Param, mask, lo, hi, eps, ob: _Objective):
+    """A feasible, well-posed start: the grasp's K_θ in the pattern, else diagonal versions of it, stiffer if needed."""
+    K_g = np.asarray(grasp.joint_stiffness, float)
+    d = np.clip(np.diag(K_g), np.maximum(lo, eps * 1.01), hi)
+    cands = [np.where(mask, K_g, 0.0), np.diag(d)]
+    for s in (10.0, 100.0, 1e3, 1e4):
+        cands.append(np.diag(np.clip(d * s, np.maximum(lo, eps * 1.01), hi)))
+    for K in cands:
+        if np.any(K.diagonal() < lo) or np.any(K.diagonal() > hi):
+            continue
+        if np.linalg.eigvalsh(K)[0] < eps:
+            continue
+        ev = ob.evaluate(K)
+        if ev is not None and ev[3]:
+            return K, ev
+    return None, None
+
+
+def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regularization: float = 1e-6,
+               pd_margin: float | None = None, bounds=None, max_iter: int = 50, effort_rounds: int = 3,
+               time_limit: float = 10.0) -> SynthesisResult:
+    """Joint servo stiffness K_θ achieving a desired grasp stiffness as closely as possible (thesis §3.5, SPEC §3).
+
+    Minimises ``‖W ⊙ (S (K_e(K_θ) − K_d) Sᵀ)‖_F² + ρ ‖K_θ‖_F²`` over symmetric K_θ in the coupling pattern,
+    with bounds on diag(K_θ) and λ_min(K_θ) ≥ pd_margin, using the exact K_e (K_J included) of
+    :func:`pingrasp.grasp_stiffness`, so that forward(synthesize(K)) reproduces an achievable K.
+
+    Parameters
+    ----------
+    grasp : Grasp or MatrixGrasp
+        The grasp (configuration, contacts, preload). Its ``joint_stiffness`` is the start point.
+    K_desired : (6, 6) array_like (planar: (3, 3))
+        Target K_e, unscaled, B coordinates, symmetric (it may be indefinite: the result is then the closest
+        positive-definite-K_θ solution).
+    coupling : {"none", "intra", "full"} or (m, m) bool array
+        Pattern of the free entries of K_θ (diagonal; block-diagonal per finger chain; full; explicit mask,
+        e.g. for coupled tendons).
+    r_c : float, optional
+        Characteristic length: the fit is measured on S K Sᵀ (eqs. 3.36–3.37, SPEC §1). Only scales the
+        objective.
+    weights : (d, d) array_like, optional
+        Non-negative entry weights W (symmetrised as √((W_ij² + W_ji²)/2)).
+    regularization : float
+        Relative weight of the low-effort term: ρ = regularization × the mean curvature of the fit term
+        (mean diagonal of AᵀA) at the start point. A tie-break: it never stops an achievable target from
+        being reported "exact" (see ``polish``).
+    pd_margin : float, optional
+        ε in λ_min(K_θ) ≥ ε, absolute, joint-stiffness units. Default: 1e-3 × the mean diagonal of the grasp's
+        joint stiffness.
+    bounds : (lo, hi), optional
+        Bounds on the servo stiffnesses diag(K_θ): numbers or per-joint arrays (None for no bound).
+    max_iter : int
+        Gauss–Newton iterations (the whole run is bounded: QPs have iteration limits, cut rounds are capped).
+    effort_rounds : int
+        Rounds of the effort tie-break after the fit has converged (0: the first best fit found).
+    time_limit : float
+        Wall-clock bound in seconds: the iterations stop there and the best admissible K_θ so far is returned
+        (proxsuite reports some infeasible or degenerate QPs only by running to its iteration limit).
+
+    Returns
+    -------
+    SynthesisResult
+
+    Raises
+    ------
+    InvalidGraspError
+        Malformed target, weights, coupling or bounds.
+    InfeasibleError
+        The bounds contradict the positive-definiteness margin.
+    SingularConfigurationError
+        Rigid contacts lock the fingers (the stiffness is infinite for every K_θ).
+
+    Notes
+    -----
+    Contact constraints and joint constraints (eqs. 3.47–3.48): directions of K_e outside the range of
+    ΔK_θ ↦ Yᵀ ΔK_θ Y (within the pattern) cannot be set by the servos; they are reported in
+    ``uncontrollable_directions``, and the object motions that the joints cannot follow (null space of Ω, the
+    left null space of B) in ``fixed_motions``. A positive definite K_θ always gives a positive semidefinite
+    K_b (Appendix A.5), so the PD constraint is the thesis's "safe approach" of §3.5.
+    """
+    t_start = time.perf_counter()
+    if not isinstance(grasp, (Grasp, MatrixGrasp)):
+        raise InvalidGraspError(f"synthesize needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    ob = _Objective(grasp, K_desired, r_c, weights)
+    names = tuple(grasp.joint_names)
+    m = len(names)
+    mask = coupling_mask(grasp, coupling)
+    p = _Param(mask)
+    K_g = np.asarray(grasp.joint_stiffness, float)
+    kappa = float(np.mean(np.abs(np.diag(K_g))))
+    if pd_margin is None:
+        eps = 1e-3 * kappa
+    else:
+        eps = float(pd_margin)
+        if not np.isfinite(eps) or eps <= 0:
+            raise InvalidGraspError(f"pd_margin must be a positive number (joint-stiffness units), got {pd_margin!r}")
+    regularization = float(regularization)
+    if not np.isfinite(regularization) or regularization < 0:
+        raise InvalidGraspError(f"regularization must be non-negative, got {regularization!r}")
+    lo, hi = _bounds(bounds, m, eps, names)
+
+    K0, ev0 = _start_point(grasp, p, mask, lo, hi, eps, ob)
+    if K0 is None:
+        K = np.diag(np.clip(np.diag(K_g), np.maximum(lo, eps), hi))
+        return _result(grasp, ob, p, mask, K, None, "infeasible", 0, None, 0.0, eps, lo, hi, t_start,
+                       "no admissible K_theta keeps this grasp stable (the hand buckles under the preload for every "
+                       "K_theta tried within the bounds): raise the upper bounds or reduce the contact forces")
+    A0 = ob.jacobian(ev0[2], p)
+    # normalisation: variables z = x / κ, objective / F_s
+    F_s = ob.target_norm2 if ob.target_norm2 > 0 else max(float(ev0[1] @ ev0[1]), 1e-300)
+    curv = float(np.mean(np.sum(A0 * A0, axis=0)))
+    rho = regularization * curv
+    qp = _CutQP(p, kappa, eps)
+    qp.deadline = t_start + float(time_limit)
+    lb_n = np.full(p.n, -np.inf)
+    ub_n = np.full(p.n, np.inf)
+    lb_n[p.dpos] = np.maximum(lo, -np.inf) / kappa
+    ub_n[p.dpos] = hi / kappa
+
+    def F_of(x, ev, rho_, center):
+        dx = x - center
+        return float(ev[1] @ ev[1]) + rho_ * float(np.sum(p.fro * dx * dx))
+
+    def gauss_newton(x, ev, rho_, proximal, iters_left, delta0=np.inf, mu0=1e-3):
+        """Trust-region (Gauss–)Newton on F; proximal=True damps toward the current point (polish).
+
+        The model Hessian is the exact one, AᵀA + Σ r_k ∇²r_k + ρ (d²K_e from 𝒦⁻¹, see _Objective.second_order),
+        when it is positive definite, else the Gauss–Newton AᵀA + ρ."""
+        delta = delta0
+        mu = mu0            # Levenberg–Marquardt damping μ·curv‖z − x‖² (relative to the fit's mean curvature)
+        it = 0
+        A = ob.jacobian(ev[2], p)
+        zero = np.zeros(p.n)
+        sF = np.sqrt(F_s)
+        while it < iters_left and time.perf_counter() < qp.deadline:
+            it += 1
+            center = x if proximal else zero
+            rho_n = rho_ * kappa ** 2 / F_s
+            An = A * (kappa / sF)
+            H_gn = An.T @ An
+            H_gn[np.diag_indices(p.n)] += rho_n * p.fro
+            Hq = H_gn
+            # the non-Gauss–Newton term is proportional to the residual: skip it near an exact fit
+            if not linear_map and float(ev[1] @ ev[1]) > 1e-6 * F_s:
+                H2 = ob.second_order(K_of(x), ev, p) * (kappa ** 2 / F_s)
+                Hn = H_gn + H2
+                try:
+                    np.linalg.cholesky(Hn)
+                    Hq = Hn
+                except np.linalg.LinAlgError:
+                    pass
+            # gradient of ½F (normalised), model ½ zᵀ Hq z + gq·z around z0 = x / κ, plus the LM damping
+            z0 = x / kappa
+            grad = An.T @ (ev[1] / sF) + rho_n * p.fro * ((x - center) / kappa)
+            Hd = Hq.copy()
+            Hd[np.diag_indices(p.n)] += mu * curv * kappa ** 2 / F_s * p.fro
+            gq = grad - Hd @ z0
+            lb = lb_n.copy()
+            ub = ub_n.copy()
+            if np.isfinite(delta):
+                lb = np.maximum(lb, z0 - delta)
+                ub = np.minimum(ub, z0 + delta)
+            z, feasible = qp.solve(Hd, gq, lb, ub, z0)
+            if z is None:
+                # proxsuite hit its iteration limit (a degenerate or nearly unbounded QP): a tighter trust region
+                delta = 0.25 * (delta if np.isfinite(delta) else 1.0)
+                if delta <= 1e-10:
+                    break
+                continue
+            x_new = z * kappa
+            K_cur, K_new = K_of(x), K_of(x_new)
+            if not feasible:
+                t = _pd_step(K_cur, K_new, eps)
+                x_new = x + t * (x_new - x)
+                K_new = K_of(x_new)
+            dz = (x_new - x) / kappa
+            pred = -F_s * float(2.0 * grad @ dz + dz @ Hq @ dz)     # decrease of the model of F
+            m_old = F_of(x, ev, rho_, center)
+            if pred <= 1e-15 * F_s + 1e-11 * m_old or np.max(np.abs(dz)) <= 1e-13:
+                if mu <= 1e-10:
+                    break
+                mu = 1e-12          # converged at this damping: confirm with (almost) none
+                continue
+            ev_new = ob.evaluate(K_new, second=not linear_map)
+            if ev_new is None or not ev_new[3]:
+                delta = 0.25 * np.max(np.abs(dz))
+                mu = max(10 * mu, 1e-6)
+                continue
+            actual = m_old - F_of(x_new, ev_new, rho_, center)
+            ratio = actual / pred
+            if _DEBUG:
+                print(f"    it {it} F={m_old / F_s:.10e} pred={pred / F_s:.3e} act={actual / F_s:.3e} ratio={ratio:.3f} "
+                      f"delta={delta:.3g} newton={Hq is not H_gn} feas={feasible} cuts={len(qp.cuts)} "
+                      f"lam={np.linalg.eigvalsh(K_new)[0]:.4g} step={np.max(np.abs(dz)):.3g}")
+            if ratio < 1e-4:
+                delta = 0.25 * np.max(np.abs(dz))
+                mu = max(10 * mu, 1e-6)
+                if delta <= 1e-13:
+                    break
+                continue
+            if ratio > 0.5:
+                mu = max(mu / 10, 1e-12)
+            elif ratio < 0.25:
+                mu = 4 * mu
+            A = ob.jacobian(ev_new[2], p)
+            x, ev = x_new, ev_new
+            if ratio > 0.75 and np.isfinite(delta) and np.max(np.abs(dz)) >= 0.5 * delta:
+                delta = 3.0 * delta
+            if linear_map and not proximal and feasible and not np.isfinite(delta):
+                break            # K_e affine in K_θ: the QP just solved is the exact problem
+            if actual <= 1e-15 * F_s + 1e-11 * m_old and mu <= 1e-10:
+                break
+        return x, ev, it
+
+    K_of = p.unvech
+    terms = ob.terms
+    # rigid square grasps: Y = B⁻¹D does not depend on K_θ, K_e is affine (notes/exact-stiffness.md §6)
+    linear_map = bool(not np.any(terms.C) and terms.B.shape[0] == terms.B.shape[1]
+                      and np.linalg.matrix_rank(terms.B) == terms.B.shape[0])
+    x, ev = p.vech(K0), (ev0 if linear_map else ob.evaluate(K0, second=True))
+    fit_of = (lambda e: float(e[1] @ e[1]))
+    rel_of = (lambda e: np.sqrt(fit_of(e) / F_s) if ob.target_norm2 > 0 else np.sqrt(fit_of(e)))
+    x_start, ev_start = x, ev
+    # phase 1: the fit alone (Levenberg–Marquardt: trust-region (Gauss–)Newton damped toward the current K_θ).
+    # Achievable targets end here "exact"; the effort tie-break then moves along the exact fits.
+    x, ev, n_it = gauss_newton(x, ev, 0.0, True, min(max_iter, 30))
+    if rel_of(ev) <= 0.1 * EXACT_TOL:
+        if rho > 0:
+            for _ in range(effort_rounds):
+                norm0 = float(np.sum(p.fro * x * x))
+                qp.max_cut_rounds = 6
+                x1, ev1, k1 = gauss_newton(x, ev, rho, False, 3, mu0=1e-6)
+                qp.max_cut_rounds = 30
+                if ev1 is ev:
+                    break
+                x1, ev1, k2 = gauss_newton(x1, ev1, 0.0, True, 10, mu0=1e-6)
+                n_it += k1 + k2
+                norm1 = float(np.sum(p.fro * x1 * x1))
+                if rel_of(ev1) <= 0.1 * EXACT_TOL and norm1 < norm0:
+                    x, ev = x1, ev1
+                    if norm0 - norm1 <= 1e-6 * norm0:
+                        break
+                else:
+                    break
+    else:
+        # phase 2: not achievable — minimise the full objective fit + ρ‖K_θ‖² (bounded even when the fit's
+        # infimum needs an infinite servo stiffness), from the better start in that objective
+        F1 = F_of(x, ev, rho, np.zeros(p.n))
+        F0 = F_of(x_start, ev_start, rho, np.zeros(p.n))
+        xs, evs = (x, ev) if F1 <= F0 else (x_start, ev_start)
+        x2, ev2, k = gauss_newton(xs, evs, rho, False, max_iter)
+        n_it += k
+        if rel_of(ev2) > EXACT_TOL:
+            # a last fit polish without ρ: kept only if it makes the target exact (ρ is only a tie-break)
+            x3, ev3, k = gauss_newton(x2, ev2, 0.0, True, 10, mu0=1e-6)
+            n_it += k
+            if rel_of(ev3) <= EXACT_TOL:
+                x2, ev2 = x3, ev3
+        x, ev = x2, ev2
+    rel = rel_of(ev)
+    status = "exact" if rel <= EXACT_TOL else "closest"
+    return _result(grasp, ob, p, mask, p.unvech(x), ev, status, n_it, qp, rho, eps, lo, hi, t_start, None)
+
+
+def _result(grasp, ob, p, mask, K, ev, status, n_it, qp, rho, eps, lo, hi, t_start, message):
+    d = ob.d
+    if ev is None:
+        ev = ob.evaluate(K)
+    if ev is not None:
+        K_e, r, Ys = ev[0], ev[1], ev[2]
+        A = ob.jacobian(Ys, p)
+        fit = float(r @ r)
+    else:
+        K_e = np.full((d, d), np.nan)
+        A = np.zeros((ob.target.size, p.n))
+        r = np.full(ob.target.size, np.nan)
+        fit = np.inf
+    lam = float(np.linalg.eigvalsh(K)[0])
+    # uncontrollable directions of the scaled K_e (left null space of the unweighted map)
+    A_s = A / np.where(ob.w > 0, ob.w, 1.0)[:, None] * np.where(ob.pa == ob.pb, 1.0, np.sqrt(2.0))[:, None]
+    U, sv, _ = np.linalg.svd(A_s, full_matrices=True)
+    rank = int(np.sum(sv > 1e-9 * max(sv.max() if sv.size else 0.0, 1e-300)))
+    null = U[:, rank:]
+    dirs = np.zeros((null.shape[1], d, d))
+    off = ob.pa != ob.pb
+    for k in range(null.shape[1]):
+        u = null[:, k].copy()
+        u[off] /= np.sqrt(2.0)
+        M = np.zeros((d, d))
+        M[ob.pa, ob.pb] = u
+        M[ob.pb, ob.pa] = u
+        dirs[k] = M
+    Kd_s = ob.S @ ob.K_d @ ob.S.T
+    dev = (ob.S @ (ob.K_d - K_e) @ ob.S.T)[ob.pa, ob.pb] * np.where(off, np.sqrt(2.0), 1.0) if ev is not None else None
+    tn = np.linalg.norm(Kd_s)
+    frac = float(np.linalg.norm(null.T @ dev) / tn) if (dev is not None and tn > 0) else 0.0
+    # fixed motions: null space of Bᵀ D (eqs. 3.47–3.48, A.9)
+    terms = ob.terms
+    Dm = terms.D[:, _PLANAR_COLS] if ob.planar else terms.D
+    M = terms.B.T @ Dm
+    _, s2, Vt = np.linalg.svd(M)
+    tol2 = 1e-9 * max(np.linalg.norm(terms.B) * np.linalg.norm(Dm), 1e-300)
+    r2 = int(np.sum(s2 > tol2))
+    fixed = Vt[r2:].T
+    diagK = K.diagonal()
+    at_lo = np.isfinite(lo) & (lo > 0) & (diagK <= np.where(np.isfinite(lo), lo, 0.0) * (1 + 1e-7) + 1e-12)
+    at_hi = np.isfinite(hi) & (diagK >= np.where(np.isfinite(hi), hi, 0.0) * (1 - 1e-7) - 1e-12)
+    bounds_active = bool(np.any(at_lo) or np.any(at_hi))
+    pd_active = bool(lam <= eps * (1 + 1e-4) + 1e-9 * max(np.abs(diagK).max(), 1e-300))
+    rel = float(np.sqrt(fit / ob.target_norm2)) if ob.target_norm2 > 0 else float(np.sqrt(fit))
+    objective = fit + rho * float(np.sum(K * K))
+    if message is None:
+        message = _message(status, rel, frac, pd_active, bounds_active, mask, ob, K_e, eps)
+    return SynthesisResult(
+        K_theta=K, K_e=K_e, K_desired=ob.K_d.copy(), status=status, residual=K_e - ob.K_d, relative_residual=rel,
+        min_eigenvalue=lam, iterations=int(n_it), qp_solves=qp.qp_solves if qp else 0, cuts=qp.n_added if qp else 0,
+        qp_iterations=qp.qp_iterations if qp else 0, objective=objective, fit=fit, rho=float(rho),
+        uncontrollable_directions=dirs, uncontrollable_fraction=frac, fixed_motions=fixed, pd_active=pd_active,
+        bounds_active=bounds_active, message=message, coupling_mask=mask.copy(), joint_names=tuple(grasp.joint_names),
+        time=time.perf_counter() - t_start)
+
+
+def _message(status, rel, frac, pd_active, bounds_active, mask, ob, K_e, eps) -> str:
+    if status == "exact":
+        return f"target reproduced (relative residual {rel:.2g})"
+    reasons = []
+    if frac > 1e-6:
+        kind = "diagonal" if mask.sum() == mask.shape[0] else ("full" if mask.all() else "restricted")
+        reasons.append(f"{100 * frac:.3g}% of the target lies in directions the joints cannot set with {kind} coupling "
+                       "(contact/joint constraints, eqs. 3.47-3.48; see uncontrollable_directions)")
+    Kd_ev = np.linalg.eigvalsh(ob.S @ ob.K_d @ ob.S.T)
+    if Kd_ev[0] < -1e-12 * max(abs(Kd_ev[-1]), 1e-300):
+        reasons.append("the target is indefinite, which a positive definite K_theta cannot give without geometric "
+                       "softening (Appendix A.5)")
+    if pd_active:
+        reasons.append(f"positive definiteness is active (lambda_min(K_theta) = pd_margin {eps:.3g})")
+    if bounds_active:
+        reasons.append("a servo stiffness bound is active")
+    if not reasons:
+        reasons.append("the achievable set does not contain the target")
+    S = ob.S
+    dev = np.abs(S @ (K_e - ob.K_d) @ S.T)
+    i, j = np.unravel_index(np.argmax(dev), dev.shape)
+    return (f"closest admissible K_e: relative residual {rel:.3g}, largest miss at entry [{i},{j}]; "
+            + "; ".join(reasons))
+
+
+# ---------------------------------------------------------------------------------------------
+# closed-form baseline (eqs. 3.49, 3.53, 3.56, A.8)
+# ---------------------------------------------------------------------------------------------
+
+def minimum_norm_contact_stiffness(D: np.ndarray, K_b: np.ndarray) -> np.ndarray:
+    """Eq. 3.53: the minimum-Frobenius-norm K_p with Dᵀ K_p D = K_b, K_p = D (DᵀD)⁻¹ K_b (DᵀD)⁻¹ Dᵀ.
+
+    D stacks the transmitted rows H ^P_B J of all contacts, so K_p satisfies the contact constraints of
+    §3.5.1 by construction; a singular DᵀD (not force closure) uses the pseudo-inverse (eq. 3.52)."""
+    Dp = np.linalg.pinv(D)
+    Kp = Dp.T @ K_b @ Dp
+    return 0.5 * (Kp + Kp.T)
+
+
+def closed_form_synthesis(grasp, K_desired, method: str = "3.56", r_c=None, K_p=None) -> ClosedFormResult:
+    """The thesis's closed-form reverse procedure (§3.5.1, §3.5.3): a baseline for :func:`synthesize`.
+
+    1. K_b = K_e^d − K_J (eq. 3.35 backwards), with K_J at the grasp's own K_θ (exact when K_J does not
+       depend on K_θ: no redundancy, or zero preload).
+    2. K_p: minimum norm (eq. 3.53) in transmitted contact coordinates.
+    3. K_θ: ``method="3.56"``: C_θ = B* (K_p⁻¹ − C̃) B*ᵀ (eqs. 3.54–3.56, K_p inverted on its non-singular
+       subspace; works for rigid contacts); ``method="A.8"``: K_θ = [B* Ω B*ᵀ]⁻¹ − Bᵀ C̃⁻¹ B with
+       Ω = C̃ − C̃ K_p C̃ (eqs. 3.47, 3.49, A.8; needs C̃ invertible).
+
+    The result is generally full (no coupling pattern) and may be indefinite (eq. 3.46):
+    ``positive_definite`` says whether it is a valid servo setting.
+
+    ``K_p`` (n × n, transmitted contact coordinates) replaces step 2 by a contact stiffness of your choice
+    (the thesis's A.4.4 constructs one satisfying eqs. 3.47–3.48); step 3 then inverts it exactly when it is
+    the K_p of some K_θ and B has full column rank.
+    """
+    if method not in ("3.56", "A.8"):
+        raise InvalidGraspError(f"method must be '3.56' or 'A.8', got {method!r}")
+    terms = stiffness_terms(grasp)
+    d = 3 if terms.planar else 6
+    K_d = check_symmetric(K_desired, "K_desired", d)
+    K_g = np.asarray(grasp.joint_stiffness, float)
+    K_e0, _, _, _ = terms.solve(K_g, geometric=True)
+    K_b0, _, _, _ = terms.solve(K_g, geometric=False)
+    K_J = K_e0 - K_b0
+    K_b = K_d - K_J
+    Dm = terms.D[:, _PLANAR_COLS] if terms.planar else terms.D
+    if K_p is None:
+        Kp = minimum_norm_contact_stiffness(Dm, K_b)
+    else:
+        Kp = check_symmetric(K_p, "K_p", Dm.shape[0])
+    B, Ct = terms.B, terms.C
+    Bp = np.linalg.pinv(B)
+    if method == "3.56":
+        Cf = np.linalg.pinv(Kp, hermitian=True)
+        C_theta = Bp @ (Cf - Ct) @ Bp.T
+        C_theta = 0.5 * (C_theta + C_theta.T)
+        K_theta = np.linalg.pinv(C_theta, hermitian=True)
+    else:
+        try:
+            Cti = np.linalg.inv(Ct)
+        except np.linalg.LinAlgError:
+            raise InvalidGraspError("method 'A.8' needs invertible contact structural compliance H C_s Hᵀ; "
+                                    "use method='3.56' for rigid contacts") from None
+        Omega = Ct - Ct @ Kp @ Ct
+        K_theta = np.linalg.pinv(Bp @ Omega @ Bp.T, hermitian=True) - B.T @ Cti @ B
+    K_theta = 0.5 * (K_theta + K_theta.T)
+    lam = np.linalg.eigvalsh(K_theta)
+    pd = bool(lam[0] > 1e-12 * max(abs(lam[-1]), 1e-300))
+    K_e, rel = None, None
+    if pd:
+        ob = _Objective(grasp, K_d, r_c, None, terms)
+        ev = ob.evaluate(K_theta)
+        if ev is not None and ev[3]:
+            K_e = ev[0]
+            rel = float(np.sqrt((ev[1] @ ev[1]) / ob.target_norm2)) if ob.target_norm2 > 0 else None
+    return ClosedFormResult(K_p=Kp, K_b=K_b, K_theta=K_theta, positive_definite=pd, K_e=K_e, relative_residual=rel,
+                            method=method)
+
+
+# ---------------------------------------------------------------------------------------------
+# controllability (Table 3.3)
+# ---------------------------------------------------------------------------------------------
+
+def controllable_dimension(grasp, coupling="full", rtol: float = 1e-9) -> int:
+    """How many independent entries of K_b the joint servos can set under a coupling pattern (Table 3.3).
+
+    The rank of the linear map ΔK_θ ↦ ΔK_b = Y_bᵀ ΔK_θ Y_b (K_θ restricted to the pattern), Y_b the joint
+    motion of the forward procedure (eqs. 3.18–3.22) at the grasp's K_θ; with rigid contacts and square
+    non-singular B (the thesis's setting) the map is linear and the count exact. At most 21 (planar 6).
+    """
+    terms = stiffness_terms(grasp, second_order=False)
+    K = np.asarray(grasp.joint_stiffness, float)
+    _, motion, _, _ = terms.solve(K, geometric=False)
+    Y = motion[:, _PLANAR_COLS] if terms.planar else motion
+    p = _Param(coupling_mask(grasp, coupling))
+    d = Y.shape[1]
+    pa, pb = np.triu_indices(d)
+    Yi, Yj = Y[p.I], Y[p.J]
+    A = Yi[:, pa] * Yj[:, pb] + Yj[:, pa] * Yi[:, pb]
+    sv = np.linalg.svd(A, compute_uv=False)
+    if sv.size == 0:
+        return 0
+    return int(np.sum(sv > rtol * sv.max()))
+
+
+_N_ROWS = {"frictionless": 1, "point": 3, "soft": 4, "complete": 6}
+
+
+def generic_grasp(kind: str, n_fingers: int, joints_per_finger: int | None = None, seed: int = 0,
+                  compliance: float = 0.0) -> MatrixGrasp:
+    """A generic grasp at matrix level: n_fingers contacts of one kind at random points/normals on a unit ball,
+    random (non-singular) finger Jacobians with ``joints_per_finger`` joints (default: the contact's transmitted
+    components, so that B_i is square), rigid contacts unless ``compliance`` > 0 (C_s = compliance · I)."""
+    rng = np.random.default_rng(seed)
+    mj = _N_ROWS[kind] if joints_per_finger is None else int(joints_per_finger)
+    Js, As = [], []
+    for _ in range(n_fingers):
+        r = rng.normal(size=3)
+        r *= rng.uniform(0.5, 1.5) / np.linalg.norm(r)
+        n = -r / np.linalg.norm(r) + 0.7 * rng.normal(size=3)     # inward, generically not through the centre
+        n /= np.linalg.norm(n)
+        Q, _ = np.linalg.qr(np.column_stack([rng.normal(size=3), rng.normal(size=3), n]))
+        Ax = np.column_stack([Q[:, 1], Q[:, 0], n]) if np.linalg.det(np.column_stack([Q[:, 1], Q[:, 0], n])) > 0 \
+            else np.column_stack([Q[:, 0], Q[:, 1], n])
+        R = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+        A = np.block([[Ax.T, Ax.T @ R.T], [np.zeros((3, 3)), Ax.T]])
+        As.append(A)
+        Js.append(rng.normal(size=(6, mj)))
+    m = mj * n_fingers
+    Cs = None if compliance <= 0 else [compliance * np.eye(6)] * n_fingers
+    return Grasp.from_matrices(Js, As, [kind] * n_fingers, np.eye(m), structural_compliance=Cs)
+
+
+def minimum_fingers(kind: str, coupling: str, joints_per_finger: int | None = None, target: int = 21,
+                    max_fingers: int = 30, seed: int = 0) -> int | None:
+    """Smallest number of generic fingers (see :func:`generic_grasp`) whose servos control ``target`` independent
+    entries of K_b under ``coupling`` (Table 3.3 for the defaults); None if not reached by ``max_fingers``."""
+    for nf in range(1, max_fingers + 1):
+        if controllable_dimension(generic_grasp(kind, nf, joints_per_finger, seed), coupling) >= target:
+            return nf
+    return None
