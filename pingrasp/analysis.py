@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidGraspError
+from .spatial import skew as _skew
 from .validation import check_symmetric
 
 __all__ = ["StiffnessAnalysis", "analyze", "scaled", "unscaled", "scaling_matrix", "center_of_compliance"]
@@ -56,10 +57,6 @@ def unscaled(K_dagger, r_c: float) -> np.ndarray:
         raise InvalidGraspError(f"a stiffness matrix must be square, got shape {K.shape}")
     Si = np.linalg.inv(scaling_matrix(r_c, K.shape[0]))
     return Si @ K @ Si.T
-
-
-def _skew(u):
-    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
 def center_of_compliance(K) -> tuple[np.ndarray, float]:

@@ -21,11 +21,11 @@ from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, contact_axes, selection_matrix
 from .errors import InvalidGraspError
 from .hand import Hand, Kinematics
+from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
 
 __all__ = ["Grasp", "ContactState", "GraspWarning", "as_se3"]
 
-_PLANAR_ROWS = np.array([0, 1, 5])
 
 
 class GraspWarning(UserWarning):

@@ -47,13 +47,13 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS
 from .errors import InvalidGraspError, SingularConfigurationError, URDFError
 
 __all__ = ["Hand", "Kinematics", "LoopClosure", "bundled_hands", "example_robot_data_hands", "frame_jacobian",
            "kinematic_hessian", "PINGRASP_URDF_NS"]
 
 PINGRASP_URDF_NS = "urn:pingrasp:urdf"
-_PLANAR_ROWS = np.array([0, 1, 5])  # [v_x, v_y, omega_z] of a 6-vector twist
 
 # example-robot-data hands pingrasp knows by name: URDF sub-path and fingertip frames.
 _ERD_HANDS = {

@@ -39,12 +39,12 @@ import pinocchio as pin
 from .contacts import selection_matrix
 from .errors import InvalidGraspError, PingraspError, SingularConfigurationError
 from .hand import Hand
+from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
 from .validation import check_array, check_positive_definite, check_positive_semidefinite
 
 __all__ = ["StiffnessMap", "stiffness_map", "write_map", "add_map_parser", "map_arguments", "map_command",
            "MAP_MEASURES"]
 
-_PLANAR_ROWS = np.array([0, 1, 5])
 MAP_MEASURES = ("condition", "log_condition", "min_eigenvalue", "max_eigenvalue", "trace")
 
 
@@ -110,8 +110,6 @@ class StiffnessMap:
 # vectorised kinematics of a Pinocchio model's 1-DoF joints
 # --------------------------------------------------------------------------------------------
 
-def _skew(u):
-    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
 # Batched LAPACK calls cost ~1 µs per tiny matrix; closed forms for the 1×1 and 2×2 loop systems.

@@ -30,16 +30,12 @@ from .contacts import PLANAR_CONTACT_ROWS, component_names
 from .errors import SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Kinematics, frame_jacobian, kinematic_hessian
+from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
 from .validation import check_array, check_positive_definite
 
 __all__ = ["GraspStiffness", "StiffnessTerms", "grasp_stiffness", "stiffness_terms", "batch_grasp_stiffness",
            "geometric_wrench_matrix"]
 
-_PLANAR_ROWS = np.array([0, 1, 5])
-
-
-def _skew(u: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
 def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
@@ -128,6 +124,15 @@ def contact_constants(contacts, A: np.ndarray, planar: bool) -> ContactConstants
 _potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
 
 
+def joint_geometric_stiffness(const: ContactConstants, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
+    """G = Σ_i ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i (notes/exact-stiffness.md §0; with total derivatives ∂J_i/∂θ
+    through loop closures it includes the loop forces, eq. 9.3). J (n_c, 6, k), dJ (n_c, 6, k, k); symmetric
+    up to round-off."""
+    nc, _, k = J.shape
+    Jf = J.reshape(6 * nc, k)
+    return (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gbig @ Jf)
+
+
 def _cholesky(M: np.ndarray, rtol: float | None = 1e-11):
     """Lower Cholesky factor (LAPACK potrf, no wrapper overhead), or None if M is not positive definite
     to the relative tolerance ``rtol`` (smallest squared pivot over the largest diagonal entry)."""
@@ -166,8 +171,7 @@ class StiffnessTerms:
         self.m, self.n = self.B.shape[1], const.D.shape[0]
         self.D, self.C = const.D, const.C
         if self.second_order:
-            # G = Σ ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i   (total derivatives: includes the loop forces, eq. 9.3)
-            G = (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gbig @ Jf)
+            G = joint_geometric_stiffness(const, J, dJ)
             W_tx = Jf.T @ const.negGamA
             if cols is not None:
                 G, W_tx = G[cols[:, None], cols], W_tx[cols]

@@ -54,17 +54,13 @@ import pinocchio as pin
 from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Kinematics
-from .stiffness import StiffnessTerms, stiffness_terms
+from .stiffness import StiffnessTerms, joint_geometric_stiffness, stiffness_terms
+from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
 from .validation import check_array
 
 __all__ = ["StiffnessVariation", "stiffness_variation", "corrected_delta_K_p", "jacobian_derivative_cartesian",
            "jacobian_change"]
 
-_PLANAR_ROWS = np.array([0, 1, 5])
-
-
-def _skew(u: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
 def _ad(xi: np.ndarray) -> np.ndarray:
@@ -255,9 +251,7 @@ def contact_kinematics(grasp: Grasp, q: np.ndarray, second_order: bool = True):
 
 
 def _geometric_G(const, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
-    nc, _, m = J.shape
-    Jf = J.reshape(6 * nc, m)
-    G = (const.W @ dJ.reshape(6 * nc, m * m)).reshape(m, m) + Jf.T @ (const.Gam @ J).reshape(6 * nc, m)
+    G = joint_geometric_stiffness(const, J, dJ)
     return 0.5 * (G + G.T)
 
 
