@@ -76,9 +76,11 @@ def test_jpl_rivet_equals_python_api():
     _close(_K_e(gf.grasp), _K_e(ref), 1e-10)
     t = gf.target
     assert t.scaled and t.coupling == "full" and gf.characteristic_length == 0.1
-    _close(t.K_e, np.diag([2500, 29000, 62000, 2200, 3700, 3500.0]))
+    # the target is the K_e of this grasp with the K_θ documented in the file (Example 3.4 style)
+    K_theta = 3 * np.array([[10, 0, 0, -4, 0, 0], [0, 5.65, 0, 0, -3, 0], [0, 0, 3.66, 0, 0, -2.0],
+                            [-4, 0, 0, 10, 0, 0], [0, -3, 0, 0, 5.65, 0], [0, 0, -2, 0, 0, 3.66]])
+    _close(t.K_desired, pg.grasp_stiffness(ref, joint_stiffness=K_theta).K_e, 1e-9)
     _close(pg.scaled(t.K_desired, 0.1), t.K_e)
-    assert np.allclose(t.K_desired.diagonal(), [2500, 29000, 62000, 22, 37, 35])
 
 
 def test_five_bar_equals_python_api():

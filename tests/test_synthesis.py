@@ -311,3 +311,15 @@ def test_closed_form_minimum_norm_is_not_always_pd():
     assert r.positive_definite == bool(np.linalg.eigvalsh(r.K_theta)[0] > 0)
     assert not r.positive_definite and r.K_e is None
     assert synthesize(g, K_d).status == "exact"     # the QP route does reach it
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (issue 3 note): with full coupling and the PD face active the "
+                   "eigenvector cuts converge slowly and the Gauss-Newton loop stops 2e-4 above the optimum")
+def test_full_coupling_pd_active_matches_reference():
+    g = jpl_rivet_grasp(kind="complete", preload=1.0)
+    K_e = _forward(g, np.asarray(g.joint_stiffness))
+    K_d = np.diag(np.diag(K_e))     # center of compliance at B: not reachable, PD margin active
+    r = synthesize(g, K_d, coupling="full", r_c=0.1, time_limit=3.0)
+    eps = 1e-3 * np.mean(np.diag(g.joint_stiffness))
+    _, F_ref, _ = reference_synthesis(g, K_d, r.coupling_mask, r.rho, eps, r_c=0.1)
+    assert (r.objective - F_ref) / F_ref <= 1e-6

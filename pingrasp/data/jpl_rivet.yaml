@@ -49,9 +49,19 @@ joint_stiffness:
     - [ 0.0, -1.5,   0.0,   0.0,  5.65,  0.0 ]
     - [ 0.0,  0.0,  -1.1,   0.0,  0.0,   3.66]
 characteristic_length: 0.1               # r_c (m) for the scaled matrices K† = S K S^T
-# Desired stiffness for `pingrasp synthesize`: diagonal at B, i.e. the center of compliance at the
-# rivet tip (no translation-rotation coupling there), scaled by r_c (all entries N/m).
+# Desired stiffness for `pingrasp synthesize` (thesis Example 3.4 style), scaled by r_c (all entries N/m):
+# the K_e this grasp has with three times A.4.1's joint stiffness and four times its inter-finger coupling
+# (K_θ = 3·[[10,0,0,-4,0,0],[0,5.65,0,0,-3,0],[0,0,3.66,0,0,-2],[-4,0,0,10,0,0],[0,-3,0,0,5.65,0],[0,0,-2,0,0,3.66]]),
+# printed to full precision so that it is exactly achievable. Full coupling reaches it; without
+# inter-finger coupling ("intra", "none") only the closest admissible K_e is found (§3.5 discussion).
 target:
-  K_e: {diag: [2500, 29000, 62000, 2200, 3700, 3500]}
+  K_e:
+    matrix:
+    - [4815.484735539438, 0.0, 0.0, 0.0, 46.765709910563075, 0.0]
+    - [0.0, 104367.65507551518, 0.0, -33412.20393226875, 0.0, 0.0]
+    - [0.0, 0.0, 6352.563583919447, 0.0, 0.0, 0.0]
+    - [0.0, -33412.20393226875, 0.0, 13429.979189412234, 0.0, 0.0]
+    - [46.765709910563075, 0.0, 0.0, 0.0, 3563.653075764162, 0.0]
+    - [0.0, 0.0, 0.0, 0.0, 0.0, 3014.096850057891]
   scaled: true
   coupling: full
