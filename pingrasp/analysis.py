@@ -33,6 +33,18 @@ def scaling_matrix(r_c: float, size: int = 6) -> np.ndarray:
     return np.diag([1.0] * lin + [1.0 / r_c] * (size - lin))
 
 
+def _square(K, name="stiffness matrix") -> np.ndarray:
+    if K is None or isinstance(K, (str, bytes)):
+        raise InvalidGraspError(f"{name} must be a square numeric matrix, got {K!r}")
+    try:
+        K = np.asarray(K, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidGraspError(f"{name} must be a square numeric matrix, got {K!r:.80}") from None
+    if K.ndim != 2 or K.shape[0] != K.shape[1]:
+        raise InvalidGraspError(f"{name} must be square, got shape {K.shape}")
+    return K
+
+
 def scaled(K, r_c: float) -> np.ndarray:
     """K† = S K Sᵀ (SPEC §1; eq. 3.37 is printed the other way round, the A.4.1/A.4.4 numbers follow this).
 
@@ -43,18 +55,14 @@ def scaled(K, r_c: float) -> np.ndarray:
     >>> scaled(np.diag([1.0, 1, 1, 2, 2, 2]), 0.1).diagonal().round(9).tolist()
     [1.0, 1.0, 1.0, 200.0, 200.0, 200.0]
     """
-    K = np.asarray(K, dtype=float)
-    if K.ndim != 2 or K.shape[0] != K.shape[1]:
-        raise InvalidGraspError(f"a stiffness matrix must be square, got shape {K.shape}")
+    K = _square(K)
     S = scaling_matrix(r_c, K.shape[0])
     return S @ K @ S.T
 
 
 def unscaled(K_dagger, r_c: float) -> np.ndarray:
     """Inverse of :func:`scaled`: K = S⁻¹ K† S⁻ᵀ."""
-    K = np.asarray(K_dagger, dtype=float)
-    if K.ndim != 2 or K.shape[0] != K.shape[1]:
-        raise InvalidGraspError(f"a stiffness matrix must be square, got shape {K.shape}")
+    K = _square(K_dagger)
     Si = np.linalg.inv(scaling_matrix(r_c, K.shape[0]))
     return Si @ K @ Si.T
 
@@ -70,9 +78,9 @@ def center_of_compliance(K) -> tuple[np.ndarray, float]:
 
     Examples
     --------
-    >>> K = np.diag([1.0, 2, 3, 4, 5, 6]); T = np.eye(6); T[:3, 3:] = -_skew([0.1, 0, 0])
+    >>> K = np.diag([1.0, 2, 3, 4, 5, 6]); T = np.eye(6); T[:3, 3:] = _skew([0.1, 0, 0])
     >>> c, res = center_of_compliance(np.linalg.inv(T @ np.linalg.inv(K) @ T.T))   # moved to (0.1, 0, 0)
-    >>> c.round(9).tolist(), res < 1e-12
+    >>> (c.round(9) + 0.0).tolist(), res < 1e-12
     ([0.1, 0.0, 0.0], True)
     """
     K = np.asarray(K, dtype=float)

@@ -31,7 +31,7 @@ def beam_compliance(length: float, E: float, area: float, I: float, G: float | N
     Examples
     --------
     >>> C = beam_compliance(0.05, 7e10, 1e-5, 1e-10)
-    >>> round(C[1, 1] / (0.05**3 / (3 * 7e10 * 1e-10)), 12), round(C[1, 5] / C[5, 5], 6)   # L³/3EI; L/2
+    >>> float(round(C[1, 1] / (0.05**3 / (3 * 7e10 * 1e-10)), 12)), float(round(C[1, 5] / C[5, 5], 6))  # L³/3EI; L/2
     (1.0, 0.025)
     """
     for name, val in (("length", length), ("E", E), ("area", area), ("I", I)):

@@ -125,9 +125,17 @@ class Contact:
         _check_kind(self.kind)
         if (self.finger is None) == (self.frame is None):
             raise InvalidGraspError("a Contact needs exactly one of finger=... or frame=...")
+        for attr in ("finger", "frame"):
+            val = getattr(self, attr)
+            if val is not None and not isinstance(val, str):
+                raise InvalidGraspError(f"contact {attr} must be a name (str), got {val!r}")
         for attr in ("mu", "m_max"):
             val = getattr(self, attr)
-            if val is not None and (not np.isfinite(float(val)) or float(val) < 0):
+            try:
+                ok = val is None or (np.isfinite(float(val)) and float(val) >= 0)
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
                 raise InvalidGraspError(f"contact {attr} must be a non-negative number, got {val!r}")
 
     @property

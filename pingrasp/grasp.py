@@ -42,9 +42,7 @@ def as_se3(pose, name: str = "object_pose") -> pin.SE3:
     """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated."""
     if pose is None:
         return pin.SE3.Identity()
-    if isinstance(pose, pin.SE3):
-        return pin.SE3(pose)
-    M = check_array(pose, name, (4, 4))
+    M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
     R = M[:3, :3]
     if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0 or np.abs(M[3] - [0, 0, 0, 1]).max() > 1e-9:
         raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
@@ -130,6 +128,8 @@ class Grasp:
     def __init__(self, hand: Hand, q, object_pose, contacts: Sequence[Contact], joint_stiffness):
         if not isinstance(hand, Hand):
             raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
+        if contacts is None or isinstance(contacts, (str, Contact)) or not hasattr(contacts, "__iter__"):
+            raise InvalidGraspError(f"contacts must be a list of pingrasp.Contact objects, got {type(contacts).__name__}")
         contacts = list(contacts)
         if not contacts:
             raise InvalidGraspError("a grasp needs at least one contact")
@@ -146,6 +146,13 @@ class Grasp:
                 raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
         kin = Kinematics(hand, self.q)
         states = [self._resolve(c, kin) for c in contacts]
+        seen = {}
+        for s in states:
+            key = (s.joint_id, tuple(np.round(s.X_OP.translation, 9)))
+            if key in seen:
+                raise InvalidGraspError(f"contacts {seen[key]} and {s.label} are the same contact (same link and point); "
+                                        "give each contact once")
+            seen[key] = s.label
         chain = set().union(*(s.joint_names for s in states))
         self.joint_names = tuple(n for n in hand.actuated_joint_names if n in chain)
         self.joint_indices_v = np.array([hand.idx_v(n) for n in self.joint_names], dtype=int)
@@ -232,14 +239,12 @@ class Grasp:
     def _check_friction(self):
         for s in self.contacts:
             c, w = s.contact, s.wrench
-            if c.kind == "complete":
-                continue
             fn = w[2]
             ft = np.hypot(w[0], w[1])
             if fn < 0:
                 warnings.warn(f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it "
                               "sticks", GraspWarning, stacklevel=3)
-            elif c.mu is not None and ft > c.mu * fn * (1 + 1e-9):
+            elif c.kind != "complete" and c.mu is not None and ft > c.mu * fn * (1 + 1e-9):
                 warnings.warn(f"contact {c.label}: tangential force {ft:.4g} exceeds mu*f_n = {c.mu * fn:.4g} "
                               "(outside the friction cone; it would slide)", GraspWarning, stacklevel=3)
             if c.kind == "soft" and c.m_max is not None and abs(w[5]) > c.m_max * (1 + 1e-9):
@@ -347,6 +352,11 @@ class MatrixGrasp:
         if not (len(J_theta) == len(J_B) == len(kinds)) or not J_theta:
             raise InvalidGraspError(f"J_theta, J_B and kinds need one entry per contact; got {len(J_theta)}, "
                                     f"{len(J_B)}, {len(kinds)}")
+        for name, seq in (("structural_compliance", structural_compliance), ("forces", forces),
+                          ("jacobian_derivatives", jacobian_derivatives)):
+            if seq is not None and (isinstance(seq, (str, dict)) or not hasattr(seq, "__len__")
+                                    or len(seq) != len(kinds)):
+                raise InvalidGraspError(f"{name} needs one entry per contact ({len(kinds)}), got {seq!r:.80}")
         first = check_array(J_theta[0], "J_theta[0]")
         self.planar = first.ndim == 2 and first.shape[0] == 3
         d = 3 if self.planar else 6

@@ -544,6 +544,8 @@ class Hand:
             pass
         elif isinstance(q, Mapping):
             for name, val in q.items():
+                if not isinstance(name, str):
+                    raise InvalidGraspError(f"q must map joint names (str) to values, got key {name!r}")
                 try:
                     val = float(val)
                 except (TypeError, ValueError):
@@ -553,11 +555,16 @@ class Hand:
                 values[self.idx_v(name)] = val
                 seeded |= name in self.passive_joint_names
         else:
-            arr = np.asarray(q, dtype=float)
+            try:
+                arr = np.asarray(q, dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidGraspError(f"q must be a dict name->value or an array of numbers, got {q!r:.80}") from None
             if arr.shape != (len(self.actuated_joint_names),):
+                hint = (" (a full Pinocchio configuration? pass grasp.joint_values, a dict by name)"
+                        if arr.shape == (self.model.nq,) else "")
                 raise InvalidGraspError(
                     f"q must be a dict name->value or an array of the {len(self.actuated_joint_names)} actuated "
-                    f"joints {list(self.actuated_joint_names)}, got shape {arr.shape}")
+                    f"joints {list(self.actuated_joint_names)}, got shape {arr.shape}{hint}")
             if not np.all(np.isfinite(arr)):
                 raise InvalidGraspError("q contains NaN or infinite values")
             values[self._act_v] = arr
@@ -697,7 +704,7 @@ class Hand:
 
 def _reference_frame(frame: str):
     try:
-        return {"world_aligned": pin.LOCAL_WORLD_ALIGNED, "local": pin.LOCAL, "world": pin.WORLD}[frame]
+        return {"world_aligned": pin.LOCAL_WORLD_ALIGNED, "local": pin.LOCAL}[frame]
     except (KeyError, TypeError):
         raise InvalidGraspError(f"frame must be 'world_aligned' or 'local', got {frame!r}") from None
 

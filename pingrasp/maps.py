@@ -633,6 +633,8 @@ def _range(text: str) -> tuple[float, float, int]:
         raise argparse.ArgumentTypeError(f"expected START:STOP[:COUNT] in degrees, got {text!r}") from None
     if len(parts) not in (2, 3):
         raise argparse.ArgumentTypeError(f"expected START:STOP[:COUNT] in degrees, got {text!r}")
+    if len(parts) == 3 and (parts[2] != int(parts[2]) or parts[2] < 2):
+        raise argparse.ArgumentTypeError(f"the COUNT of --range {text!r} must be a whole number >= 2")
     return parts[0], parts[1], int(parts[2]) if len(parts) == 3 else 0
 
 
@@ -702,8 +704,14 @@ def map_command(args) -> int:
             K = np.array([float(x) for x in args.stiffness.split(",")])
         except ValueError:
             raise InvalidGraspError(f"--stiffness must be comma-separated numbers, got {args.stiffness!r}") from None
-    result = stiffness_map(hand, finger, thetas, K, kind=args.kind)
     npz = args.npz or str(Path(args.png).with_suffix(".npz"))
+    if Path(npz).suffix.lower() not in (".npz", ".csv"):
+        raise InvalidGraspError(f"--npz must name a .npz or .csv file, got {npz!r}")
+    from matplotlib.figure import Figure
+    formats = Figure().canvas.get_supported_filetypes()
+    if Path(args.png).suffix.lower().lstrip(".") not in formats:
+        raise InvalidGraspError(f"--png must name an image file ({', '.join(sorted(formats))}), got {args.png!r}")
+    result = stiffness_map(hand, finger, thetas, K, kind=args.kind)
     write_map(result, args.png, npz, args.measure)
     vals = result.measure(args.measure)
     ok = result.assembled & np.isfinite(vals)
@@ -716,7 +724,11 @@ def map_command(args) -> int:
     else:
         print(f"{hand.name} finger {finger}: {summary['points']} configurations, {summary['assembled']} assembled, "
               f"{summary['singular']} singular; {args.measure} in [{summary['min']:.4g}, {summary['max']:.4g}]"
-              if ok.any() else f"{hand.name} finger {finger}: no assembled configuration")
+              if ok.any() else
+              f"{hand.name} finger {finger}: {summary['points']} configurations, {summary['assembled']} assembled; "
+              f"{args.measure} is not finite anywhere" + (
+                  f" (a {args.kind} contact transmits more components than the finger's {m} joints can move)"
+                  if result.assembled.any() else ""))
         print(f"wrote {args.png} and {npz}")
     return 0
 

@@ -27,7 +27,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from .contacts import PLANAR_CONTACT_ROWS, component_names
-from .errors import SingularConfigurationError
+from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Kinematics, frame_jacobian, kinematic_hessian
 from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
@@ -373,7 +373,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
     """
     if not isinstance(grasp, (Grasp, MatrixGrasp)):
-        raise TypeError(f"grasp_stiffness needs a pingrasp.Grasp, got {type(grasp).__name__}")
+        raise InvalidGraspError(f"grasp_stiffness needs a pingrasp.Grasp, got {type(grasp).__name__}")
     if joint_stiffness is None:
         K_theta = grasp.joint_stiffness
     else:
@@ -399,9 +399,16 @@ def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> n
     """K_e for a stack of joint stiffnesses (N, m, m) -> (N, 6, 6) (planar: (N, 3, 3)), one batched solve.
 
     The kinematics are computed once; use it to sample or scan joint stiffnesses."""
+    if not isinstance(grasp, (Grasp, MatrixGrasp)):
+        raise InvalidGraspError(f"batch_grasp_stiffness needs a pingrasp.Grasp, got {type(grasp).__name__}")
     Ks = check_array(joint_stiffnesses, "joint_stiffnesses", (None, grasp.n_joints, grasp.n_joints))
     if np.abs(Ks - Ks.transpose(0, 2, 1)).max() > 1e-8 * max(np.abs(Ks).max(), 1e-300):
-        raise SingularConfigurationError("joint_stiffnesses must be symmetric")
+        raise InvalidGraspError("joint_stiffnesses must be symmetric matrices")
+    lam = np.linalg.eigvalsh(Ks)
+    bad = np.nonzero(lam[:, 0] <= 1e-12 * np.maximum(np.abs(lam[:, -1]), 1e-300))[0]
+    if bad.size:
+        raise InvalidGraspError(f"joint_stiffnesses[{bad[0]}] is not positive definite (smallest eigenvalue "
+                                f"{lam[bad[0], 0]:.6g})")
     terms = stiffness_terms(grasp, second_order=geometric)
     m, n = terms.m, terms.n
     Kkt = np.zeros((Ks.shape[0], m + n, m + n))

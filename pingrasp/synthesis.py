@@ -310,7 +310,11 @@ class _Objective:
         self.pa, self.pb = np.triu_indices(d)
         self.w = np.sqrt(Wsq[self.pa, self.pb]) * np.where(self.pa == self.pb, 1.0, np.sqrt(2.0))
         self.target = (self.S @ self.K_d @ self.S.T)[self.pa, self.pb] * self.w
-        self.target_norm2 = float(self.target @ self.target)
+        with np.errstate(over="ignore"):
+            self.target_norm2 = float(self.target @ self.target)
+        if not np.isfinite(self.target_norm2) or self.target_norm2 > 1e200:
+            raise InvalidGraspError("K_desired is too large to fit (its squared norm overflows); give it in SI units "
+                                    "(N/m, N·m/rad) and unscaled")
 
     def evaluate(self, K_theta, second: bool = False):
         """(K_e, r, Ys, well_posed, P) or None if the stiffness problem is singular at K_θ.

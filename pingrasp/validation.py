@@ -21,10 +21,12 @@ __all__ = [
 
 def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
     """Return ``value`` as a finite float array, checking its shape (``None`` entries match any size)."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise InvalidGraspError(f"{name} must be numeric, got {value!r}")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InvalidGraspError(f"{name} must be numeric, got {value!r} ({exc})") from None
+        raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80} ({exc})") from None
     if shape is not None:
         if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
             want = "x".join("n" if s is None else str(s) for s in shape)

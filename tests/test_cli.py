@@ -257,3 +257,10 @@ def test_real_demo_synthesis_reaches_the_example_target(capsys):
     code, out, err = run(capsys, "demo")
     assert code == 0, err
     assert "synthesis (coupling full): status exact" in out
+
+
+@pytest.mark.parametrize("args", [["--range", "0:90:-5", "--range", "0:90"], ["--grid", "5", "--png", "m.txt"],
+                                  ["--grid", "5", "--npz", "x.json"], ["--hand", "nope"]])
+def test_map_bad_input_exits_2(capsys, tmp_path, args):
+    code, out, err = run(capsys, "map", *args)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and err.startswith("pingrasp: error:")

@@ -207,3 +207,81 @@ def test_no_nan_from_a_valid_grasp():
     s = pg.grasp_stiffness(jpl_rivet_grasp())
     for K in (s.K_p, s.K_b, s.K_J, s.K_e):
         assert np.all(np.isfinite(K))
+
+
+# --------------------------------------------------------------------------------------------
+# regressions from the independent review
+# --------------------------------------------------------------------------------------------
+
+
+def test_se3_object_pose_is_validated():
+    import pinocchio as pin
+    h = hand("jpl")
+    with pytest.raises(pg.InvalidGraspError, match="NaN"):
+        pg.Grasp(h, None, pin.SE3(np.eye(3), np.array([np.nan, 0, 0])), _jpl_contacts(), np.eye(3))
+    with pytest.raises(pg.InvalidGraspError, match="rotation"):
+        pg.Grasp(h, None, pin.SE3(2 * np.eye(3), np.zeros(3)), _jpl_contacts(), np.eye(3))
+
+
+def test_pulling_complete_contact_warns():
+    with pytest.warns(pg.GraspWarning, match="pulls on the object"):
+        pg.Grasp(hand("jpl"), None, None, _jpl_contacts(kind="complete", force=[0, 0, -1.0, 0, 0, 0],
+                                                        structural_compliance=np.eye(6) * 1e-3), np.eye(3))
+
+
+@pytest.mark.parametrize("build", [
+    lambda h: pg.Grasp(h, {3: 0.1}, None, _jpl_contacts(), np.eye(3)),
+    lambda h: pg.Grasp(h, "abc", None, _jpl_contacts(), np.eye(3)),
+    lambda h: pg.Grasp(h, None, None, None, np.eye(3)),
+    lambda h: pg.Grasp(h, None, None, _jpl_contacts(), None),
+    lambda h: pg.Contact(finger="f1", mu="abc"),
+    lambda h: pg.Contact(finger=["f1"]),
+    lambda h: pg.grasp_stiffness("grasp"),
+    lambda h: pg.scaled("K", 0.1),
+    lambda h: h.fingertip_jacobian(None, "f1", frame="world"),
+])
+def test_wrong_types_give_pingrasp_errors(build):
+    with pytest.raises(pg.InvalidGraspError):
+        build(hand("jpl"))
+
+
+def test_pinocchio_configuration_passed_as_q_gets_a_hint():
+    g = five_bar_grasp()
+    with pytest.raises(pg.InvalidGraspError, match="grasp.joint_values"):
+        g.hand.fingertip_jacobian(g.q, "left")
+    assert g.hand.fingertip_jacobian(g.joint_values, "left").shape == (3, 2)
+
+
+def test_duplicate_contacts_rejected():
+    with pytest.raises(pg.InvalidGraspError, match="same contact"):
+        pg.Grasp(hand("jpl"), None, None, _jpl_contacts() * 2, np.eye(3))
+
+
+def test_from_matrices_per_contact_lists_must_match():
+    J = np.zeros((6, 3))
+    for kw in (dict(structural_compliance=[np.eye(6)]), dict(forces=[[0, 0, 1]]), dict(forces={"a": 1})):
+        with pytest.raises(pg.InvalidGraspError, match="one entry per contact"):
+            pg.Grasp.from_matrices([J, J], [np.eye(6)] * 2, ["point"] * 2, np.eye(6), **kw)
+
+
+def test_batch_checks_joint_stiffnesses():
+    g = jpl_rivet_grasp()
+    with pytest.raises(pg.InvalidGraspError, match="not positive definite"):
+        pg.batch_grasp_stiffness(g, -np.eye(6)[None])
+    with pytest.raises(pg.InvalidGraspError, match="symmetric"):
+        pg.batch_grasp_stiffness(g, np.triu(np.ones((6, 6)))[None] + np.eye(6))
+
+
+def test_huge_synthesis_target_is_rejected():
+    g = jpl_rivet_grasp()
+    with pytest.raises(pg.InvalidGraspError, match="too large"):
+        pg.synthesize(g, np.eye(6) * 1e300)
+
+
+def test_docstring_examples_run():
+    import doctest
+    import importlib
+    for name in ("analysis", "compliance", "contacts", "hand", "stiffness", "spatial"):
+        mod = importlib.import_module(f"pingrasp.{name}")
+        failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert failed == 0, f"doctest failures in pingrasp.{name}"
