@@ -40,6 +40,8 @@ def _target(g, seed, kind):
     A = rng.normal(size=(m, m)) * 0.3
     K = (A @ A.T + np.diag(rng.uniform(0.5, 2.0, m))) * float(np.mean(np.diag(g.joint_stiffness)))
     K_e = pg.grasp_stiffness(g, joint_stiffness=K).K_e
+    if kind == "diag":  # center of compliance at B: not reachable, several eigenvalues of K_θ end at ε
+        return np.diag(np.diag(pg.grasp_stiffness(g).K_e))
     if kind == "indefinite":
         w, V = np.linalg.eigh(K_e)
         w[0] = -0.5 * abs(w[1])
@@ -57,6 +59,8 @@ PROBLEMS = [
     ("2 soft fingers x 3 (JPL), none, closest, rho=1e-6", lambda: jpl_rivet_grasp("soft", preload=1.0), "none", "pd", 1e-6),
     ("five-bar rigid, none, indefinite target (PD active)", lambda: five_bar_grasp(compliance=False, seed=3), "none",
      "indefinite", 1e-6),
+    ("JPL rivet (complete), full, diagonal target (PD face active)", lambda: jpl_rivet_grasp(preload=1.0), "full",
+     "diag", 1e-6),
 ]
 
 

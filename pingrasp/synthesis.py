@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 import proxsuite
 import scipy.linalg
+import scipy.optimize
 
 from .analysis import scaling_matrix
 from .errors import InfeasibleError, InvalidGraspError, SingularConfigurationError
@@ -307,6 +308,7 @@ class _Objective:
             if np.any(W < 0):
                 raise InvalidGraspError("weights must be non-negative")
             Wsq = 0.5 * (W ** 2 + W.T ** 2)
+        self.Wsq = Wsq
         self.pa, self.pb = np.triu_indices(d)
         self.w = np.sqrt(Wsq[self.pa, self.pb]) * np.where(self.pa == self.pb, 1.0, np.sqrt(2.0))
         self.target = (self.S @ self.K_d @ self.S.T)[self.pa, self.pb] * self.w
@@ -566,6 +568,73 @@ def _start_point(grasp, p: _Param, mask, lo, hi, eps, ob: _Objective):
     return None, None
 
 
+def _mask_blocks(mask: np.ndarray):
+    """The diagonal blocks of a block-diagonal mask (each block full), or None for other patterns."""
+    m = mask.shape[0]
+    seen, blocks = np.zeros(m, bool), []
+    for i in range(m):
+        if not seen[i]:
+            b = np.nonzero(mask[i])[0]
+            if seen[b].any() or not mask[np.ix_(b, b)].all():
+                return None
+            seen[b] = True
+            blocks.append(b)
+    block_mask = np.zeros_like(mask)
+    for b in blocks:
+        block_mask[np.ix_(b, b)] = True
+    return blocks if np.array_equal(block_mask, mask) else None
+
+
+def _face_refinement(ob: "_Objective", K: np.ndarray, blocks, eps: float, rho: float, deadline: float,
+                     lo: np.ndarray, hi: np.ndarray):
+    """Refine a closest solution on the positive-definiteness face: quasi-Newton (L-BFGS-B, scipy) on
+    K_θ = L Lᵀ + ε' I with L block-lower-triangular, which is positive definite with margin ε' > ε by
+    construction and keeps a block-diagonal pattern.
+
+    Eigenvector cuts approximate a curved PD face (several eigenvalues at ε) by facets and converge
+    linearly there; this smooth parametrisation follows it. Returns the refined K_θ or None."""
+    m = K.shape[0]
+    eps1 = eps * (1.0 + 1e-9)
+    idx = [(b[i], b[j]) for b in blocks for i in range(len(b)) for j in range(i + 1)]
+    rows = np.array([a for a, _ in idx])
+    cols = np.array([c for _, c in idx])
+    S, Kd_s, Wsq = ob.S, ob.S @ ob.K_d @ ob.S.T, ob.Wsq
+    scale = max(ob.target_norm2, 1e-300)
+
+    def unpack(v):
+        L = np.zeros((m, m))
+        L[rows, cols] = v
+        return L, L @ L.T + eps1 * np.eye(m)
+
+    def f(v):
+        L, Kv = unpack(v)
+        if time.perf_counter() > deadline:
+            raise TimeoutError
+        ev = ob.evaluate(Kv)
+        if ev is None or not ev[3]:
+            return 1e300, np.zeros_like(v)
+        E = S @ ev[0] @ S.T - Kd_s
+        Ew = Wsq * E
+        G = 2.0 * ev[2] @ Ew @ ev[2].T + 2.0 * rho * Kv
+        F = float(np.sum(Ew * E)) + rho * float(np.sum(Kv * Kv))
+        return F / scale, ((2.0 * G @ L)[rows, cols]) / scale
+
+    try:
+        L0 = np.linalg.cholesky(K - eps1 * np.eye(m) + 1e-12 * np.abs(K).max() * np.eye(m))
+    except np.linalg.LinAlgError:
+        return None
+    try:
+        res = scipy.optimize.minimize(f, L0[rows, cols], jac=True, method="L-BFGS-B",
+                                      options=dict(maxiter=5000, maxfun=10000, ftol=1e-15, gtol=1e-12, maxcor=30))
+        v = res.x
+    except TimeoutError:
+        return None
+    K1 = unpack(v)[1]
+    if np.any(K1.diagonal() < lo) or np.any(K1.diagonal() > hi):
+        return None
+    return 0.5 * (K1 + K1.T)
+
+
 def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regularization: float = 1e-6,
                pd_margin: float | None = None, bounds=None, max_iter: int = 50, effort_rounds: int = 3,
                time_limit: float = 10.0) -> SynthesisResult:
@@ -773,7 +842,12 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     x_start, ev_start = x, ev
     # phase 1: the fit alone (Levenberg–Marquardt: trust-region (Gauss–)Newton damped toward the current K_θ).
     # Achievable targets end here "exact"; the effort tie-break then moves along the exact fits.
-    x, ev, n_it = gauss_newton(x, ev, 0.0, True, min(max_iter, 30))
+    blocks = _mask_blocks(mask)
+    face_refinable = blocks is not None and len(blocks) < m
+    if face_refinable:
+        qp.max_cut_rounds = 6     # on a PD face the cuts crawl: the face refinement of phase 2 takes over
+    x, ev, n_it = gauss_newton(x, ev, 0.0, True, min(max_iter, 15 if face_refinable else 30))
+    qp.max_cut_rounds = 30
     if rel_of(ev) <= 0.1 * EXACT_TOL:
         if rho > 0:
             for _ in range(effort_rounds):
@@ -798,9 +872,25 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         F1 = F_of(x, ev, rho, np.zeros(p.n))
         F0 = F_of(x_start, ev_start, rho, np.zeros(p.n))
         xs, evs = (x, ev) if F1 <= F0 else (x_start, ev_start)
-        x2, ev2, k = gauss_newton(xs, evs, rho, False, max_iter)
-        n_it += k
-        if rel_of(ev2) > EXACT_TOL:
+        if face_refinable:
+            # coupled block patterns: a short cut-QP run finds the face, then the PD face is followed smoothly
+            qp.max_cut_rounds = 6
+            x2, ev2, k = gauss_newton(xs, evs, rho, False, min(max_iter, 5))
+            qp.max_cut_rounds = 30
+            n_it += k
+            K_ref = _face_refinement(ob, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi)
+            if K_ref is not None:
+                ev_ref = ob.evaluate(K_ref, second=not linear_map)
+                if (ev_ref is not None and ev_ref[3]
+                        and F_of(p.vech(K_ref), ev_ref, rho, np.zeros(p.n)) < F_of(x2, ev2, rho, np.zeros(p.n))):
+                    x2, ev2 = p.vech(K_ref), ev_ref
+            # a few cut-QP steps from there (they only accept improvements)
+            x2, ev2, k = gauss_newton(x2, ev2, rho, False, 3)
+            n_it += k
+        else:
+            x2, ev2, k = gauss_newton(xs, evs, rho, False, max_iter)
+            n_it += k
+        if EXACT_TOL < rel_of(ev2) < 1e-3:
             # a last fit polish without ρ: kept only if it makes the target exact (ρ is only a tie-break)
             x3, ev3, k = gauss_newton(x2, ev2, 0.0, True, 10, mu0=1e-6)
             n_it += k

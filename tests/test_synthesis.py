@@ -313,13 +313,17 @@ def test_closed_form_minimum_norm_is_not_always_pd():
     assert synthesize(g, K_d).status == "exact"     # the QP route does reach it
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 3 note): with full coupling and the PD face active the "
-                   "eigenvector cuts converge slowly and the Gauss-Newton loop stops 2e-4 above the optimum")
-def test_full_coupling_pd_active_matches_reference():
+@pytest.mark.parametrize("target", ["diag", "half"])
+@pytest.mark.parametrize("coupling", ["full", "intra"])
+def test_coupled_pd_active_closest_matches_reference(target, coupling):
+    """Coupled patterns with the PD face active (several eigenvalues at ε) and a large residual: the cut-QP
+    iterations alone crawl here; the face refinement must reach the reference optimum in a bounded effort."""
     g = jpl_rivet_grasp(kind="complete", preload=1.0)
     K_e = _forward(g, np.asarray(g.joint_stiffness))
-    K_d = np.diag(np.diag(K_e))     # center of compliance at B: not reachable, PD margin active
-    r = synthesize(g, K_d, coupling="full", r_c=0.1, time_limit=3.0)
+    K_d = np.diag(np.diag(K_e)) if target == "diag" else 0.5 * K_e
+    r = synthesize(g, K_d, coupling=coupling, r_c=0.1)
+    assert r.status == "closest" and r.min_eigenvalue >= 1e-3 * np.mean(np.diag(g.joint_stiffness)) * (1 - 1e-12)
+    assert r.qp_solves < 1000   # was 1800-2500 QP solves, stopping at the time limit
     eps = 1e-3 * np.mean(np.diag(g.joint_stiffness))
     _, F_ref, _ = reference_synthesis(g, K_d, r.coupling_mask, r.rho, eps, r_c=0.1)
     assert (r.objective - F_ref) / F_ref <= 1e-6
