@@ -696,6 +696,13 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     ``uncontrollable_directions``, and the object motions that the joints cannot follow (null space of Ω, the
     left null space of B) in ``fixed_motions``. A positive definite K_θ always gives a positive semidefinite
     K_b (Appendix A.5), so the PD constraint is the thesis's "safe approach" of §3.5.
+
+    Algorithm: Levenberg–Marquardt/Gauss–Newton steps on the free entries, each a proxsuite dense QP
+    with eigenvector cutting planes vᵀ K_θ v ≥ ε (outer approximation of the PD cone). On a curved PD
+    face (several eigenvalues of K_θ at ε) the cuts converge only linearly; for block patterns
+    (``"intra"``, ``"full"``) an unreachable target is therefore refined on that face by a quasi-Newton
+    method (scipy L-BFGS-B) in the parametrisation K_θ = L Lᵀ + ε′ I (ε′ ≳ ε, L block-lower-triangular),
+    followed by a few cut-QP steps; the better admissible point is kept.
     """
     t_start = time.perf_counter()
     if not isinstance(grasp, (Grasp, MatrixGrasp)):
