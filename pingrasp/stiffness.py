@@ -254,11 +254,6 @@ class StiffnessTerms:
         # 𝒦 [θ'; λ'] = −N, so the joint motion is −x
         return self._out(0.5 * (K + K.T)), -x, Kc, well_posed
 
-    def K_b(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(K_b, (H C_f Hᵀ)⁻¹): eqs. 3.18–3.22."""
-        K, _, Kc, _ = self.solve(K_theta, geometric=False)
-        return K, Kc
-
     def K_e(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """(K_e, Y = [𝒦⁻¹N]_θ (m×6), well_posed). Y gives dK_e = Yᵀ ΔK_θ Y (eq. 6.1 of the notes)."""
         K, motion, _, ok = self.solve(K_theta, geometric=True)

@@ -135,3 +135,15 @@ def test_component_model_link_and_tip():
         pg.Grasp(h, None, None, [pg.Contact(finger="f1", kind="point", normal=[0, 1, 0],
                                             structural_compliance=pg.StructuralCompliance(joints={"thumb_j1": 1.0}))],
                  np.eye(3))
+
+
+def test_jacobian_condition_grows_near_a_singular_finger():
+    import math
+    from grasps import hand
+    h = hand("five_bar")
+    conds = []
+    for t2 in (70.0, 85.0, 95.0):  # toward the line of singular configurations of the A.8 work space (θ2 ≈ 95°)
+        q = {"left_theta1": math.radians(100.0), "left_theta2": math.radians(t2)}
+        g = pg.Grasp(h, q, None, [pg.Contact(finger="left", kind="point", normal=[0, 1])], np.eye(2))
+        conds.append(g.jacobian_condition["finger 'left'"])
+    assert all(np.isfinite(conds)) and conds[0] < conds[1] < conds[2]
