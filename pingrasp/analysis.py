@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .serialization import to_jsonable
 from .errors import InvalidGraspError
 from .spatial import skew as _skew
 from .validation import check_symmetric
@@ -134,7 +135,7 @@ class StiffnessAnalysis:
     rank: int
 
     def as_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+        return to_jsonable(self.__dict__)
 
 
 def analyze(K, rtol: float = 1e-9) -> StiffnessAnalysis:

@@ -23,6 +23,8 @@ from typing import Callable
 
 import numpy as np
 
+from .serialization import to_jsonable
+
 __all__ = ["main", "add_command", "COMMANDS", "Command", "format_matrix", "axis_labels"]
 
 PROG = "pingrasp"
@@ -106,24 +108,8 @@ def _direction(v, labels) -> str:
     return " ".join(p for _, p in parts) or "0"
 
 
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, Path):
-        return str(x)
-    if hasattr(x, "__dataclass_fields__"):
-        return {k: _jsonable(getattr(x, k)) for k in x.__dataclass_fields__}
-    return x
-
-
 def _print_json(obj) -> None:
-    print(json.dumps(_jsonable(obj), indent=None, allow_nan=True))
+    print(json.dumps(to_jsonable(obj), indent=None, allow_nan=True))
 
 
 # --------------------------------------------------------------------------------------------

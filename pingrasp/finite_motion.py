@@ -46,6 +46,7 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
+from .serialization import to_jsonable
 from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp
 from .hand import Kinematics
@@ -99,7 +100,7 @@ class NominalConfiguration:
     iterations: int
 
     def as_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+        return to_jsonable(self.__dict__)
 
 
 class _Problem:

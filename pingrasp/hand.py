@@ -317,6 +317,10 @@ class Hand:
         self.actuated_joint_names = tuple(n for n in order if n not in passive)
         self._act_v = np.array([self.idx_v(n) for n in self.actuated_joint_names], dtype=int)
         self._pas_v = np.array([self.idx_v(n) for n in self.passive_joint_names], dtype=int)
+        # passive joints whose angle wraps (1-dof revolute; continuous joints are (cos, sin) in Pinocchio)
+        self._passive_revolute = np.array(
+            [model.joints[model.getJointId(n)].shortname().startswith("JointModelR")
+             and model.joints[model.getJointId(n)].nq == 1 for n in self.passive_joint_names], dtype=bool)
         self.fingers = {}
         for finger, tip in fingers.items():
             self.fingers[finger] = tip
@@ -601,9 +605,7 @@ class Hand:
 
     def _newton(self, values: np.ndarray, iters: int = 50) -> tuple[np.ndarray, bool]:
         pv = self._pas_v
-        revolute = np.array([self.model.joints[self.model.getJointId(n)].shortname().startswith("JointModelR")
-                             and self.model.joints[self.model.getJointId(n)].nq == 1
-                             for n in self.passive_joint_names])
+        revolute = self._passive_revolute
         v = values.copy()
         polished = False
         for _ in range(iters):

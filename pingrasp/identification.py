@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import proxsuite
 
+from .serialization import to_jsonable
 from .errors import InfeasibleError, InvalidGraspError
 from .validation import check_array
 
@@ -73,7 +74,7 @@ class IdentificationResult:
     qp_iterations: int
 
     def as_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+        return to_jsonable(self.__dict__)
 
 
 def identify_joint_stiffness(torques, deflections, pd_margin: float | None = None, reference=None,

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from .serialization import to_jsonable
 from .contacts import PLANAR_CONTACT_ROWS, component_names
 from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
@@ -76,7 +77,7 @@ class GraspStiffness:
     well_posed: bool
 
     def as_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
+        return to_jsonable(self.__dict__)
 
 
 @dataclass(frozen=True)

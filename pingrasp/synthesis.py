@@ -38,6 +38,8 @@ import scipy.linalg
 import scipy.optimize
 
 from .analysis import scaling_matrix
+from .serialization import to_jsonable
+from .spatial import PLANAR_TWIST_ROWS
 from .errors import InfeasibleError, InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, MatrixGrasp
 from .stiffness import stiffness_terms
@@ -47,7 +49,6 @@ __all__ = ["SynthesisResult", "ClosedFormResult", "synthesize", "closed_form_syn
            "controllable_dimension", "coupling_mask", "minimum_fingers", "generic_grasp", "TABLE_3_3", "TABLE_3_3_MEASURED", "synthesis_objective"]
 
 _PQ = proxsuite.proxqp
-_PLANAR_COLS = np.array([0, 1, 5])
 EXACT_TOL = 1e-6
 _DEBUG = False
 
@@ -76,18 +77,6 @@ TABLE_3_3_MEASURED = {
 # ---------------------------------------------------------------------------------------------
 # results
 # ---------------------------------------------------------------------------------------------
-
-def _jsonable(v):
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, (np.floating, np.integer, np.bool_)):
-        return v.item()
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    return v
-
 
 @dataclass(frozen=True)
 class SynthesisResult:
@@ -168,7 +157,7 @@ class SynthesisResult:
 
     def as_dict(self) -> dict:
         """All fields as JSON-ready Python objects (matrices as nested lists)."""
-        return {k: _jsonable(v) for k, v in self.__dict__.items()}
+        return to_jsonable(self.__dict__)
 
 
 @dataclass(frozen=True)
@@ -202,7 +191,7 @@ class ClosedFormResult:
     method: str
 
     def as_dict(self) -> dict:
-        return {k: _jsonable(v) for k, v in self.__dict__.items()}
+        return to_jsonable(self.__dict__)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -330,7 +319,7 @@ class _Objective:
         except (SingularConfigurationError, np.linalg.LinAlgError):
             return None
         if self.planar:
-            Y = Y[:, _PLANAR_COLS]
+            Y = Y[:, PLANAR_TWIST_ROWS]
         Ys = Y @ self.S.T
         r = (self.S @ K_e @ self.S.T)[self.pa, self.pb] * self.w - self.target
         return K_e, r, Ys, ok, P
@@ -943,7 +932,7 @@ def _result(grasp, ob, p, mask, K, ev, status, n_it, qp, rho, eps, lo, hi, t_sta
     frac = float(np.linalg.norm(null.T @ dev) / tn) if (dev is not None and tn > 0) else 0.0
     # fixed motions: null space of Bᵀ D (eqs. 3.47–3.48, A.9)
     terms = ob.terms
-    Dm = terms.D[:, _PLANAR_COLS] if ob.planar else terms.D
+    Dm = terms.D[:, PLANAR_TWIST_ROWS] if ob.planar else terms.D
     M = terms.B.T @ Dm
     _, s2, Vt = np.linalg.svd(M)
     tol2 = 1e-9 * max(np.linalg.norm(terms.B) * np.linalg.norm(Dm), 1e-300)
@@ -1033,7 +1022,7 @@ def closed_form_synthesis(grasp, K_desired, method: str = "3.56", r_c=None, K_p=
     K_b0, _, _, _ = terms.solve(K_g, geometric=False)
     K_J = K_e0 - K_b0
     K_b = K_d - K_J
-    Dm = terms.D[:, _PLANAR_COLS] if terms.planar else terms.D
+    Dm = terms.D[:, PLANAR_TWIST_ROWS] if terms.planar else terms.D
     if K_p is None:
         Kp = minimum_norm_contact_stiffness(Dm, K_b)
     else:
@@ -1081,7 +1070,7 @@ def controllable_dimension(grasp, coupling="full", rtol: float = 1e-9) -> int:
     terms = stiffness_terms(grasp, second_order=False)
     K = np.asarray(grasp.joint_stiffness, float)
     _, motion, _, _ = terms.solve(K, geometric=False)
-    Y = motion[:, _PLANAR_COLS] if terms.planar else motion
+    Y = motion[:, PLANAR_TWIST_ROWS] if terms.planar else motion
     p = _Param(coupling_mask(grasp, coupling))
     d = Y.shape[1]
     pa, pb = np.triu_indices(d)

@@ -55,6 +55,7 @@ from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Kinematics
 from .stiffness import StiffnessTerms, joint_geometric_stiffness, stiffness_terms
+from .serialization import to_jsonable
 from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
 from .validation import check_array
 
@@ -207,8 +208,7 @@ class StiffnessVariation:
         return jacobian_derivative_cartesian(self.dB_dtheta[contact], self.B_blocks[contact], overconstrained)
 
     def as_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()
-                if k not in ("B_blocks", "dB_dtheta")}
+        return to_jsonable({k: v for k, v in self.__dict__.items() if k not in ("B_blocks", "dB_dtheta")})
 
 
 def _parse_dtheta(grasp, dtheta) -> np.ndarray:
