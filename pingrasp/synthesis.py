@@ -50,7 +50,7 @@ __all__ = ["SynthesisResult", "ClosedFormResult", "synthesize", "closed_form_syn
 
 _PQ = proxsuite.proxqp
 EXACT_TOL = 1e-6
-_DEBUG = False
+_DEBUG = bool(int(__import__("os").environ.get("PGDEBUG", "0")))
 
 #: Table 3.3 as printed: minimum number of fingers needed to control all 21 entries of K_e, per contact kind
 #: and coupling, for generic (non-singular, generic placement) fingers with as many joints as transmitted
@@ -261,6 +261,10 @@ class _Param:
         order = np.argsort(self.I[self.dpos])
         self.dpos = self.dpos[order]
         self.fro = np.where(self.diag, 1.0, 2.0)       # ‖K‖_F² = Σ fro_k x_k²
+        m = self.m
+        # flat indices into m×m matrices for the pairwise gathers of the second-order terms: X[I_a, J_b] etc.
+        self.flat = {(a, b): (u[:, None] * m + v[None, :]) for a, u in (("I", self.I), ("J", self.J))
+                     for b, v in (("I", self.I), ("J", self.J))}
 
     def vech(self, K):
         return K[self.I, self.J]
@@ -336,9 +340,9 @@ class _Objective:
         R[self.pb, self.pa] = v                      # R̂ = Wsq ⊙ S(K_e − K_d)Sᵀ
         Ys = ev[2]
         M = Ys @ R @ Ys.T
-        I, J = p.I, p.J
-        T = (M[np.ix_(I, J)] * P[np.ix_(J, I)] + M[np.ix_(I, I)] * P[np.ix_(J, J)]
-             + M[np.ix_(J, J)] * P[np.ix_(I, I)] + M[np.ix_(J, I)] * P[np.ix_(I, J)])
+        f, Mf, Pf = p.flat, M.ravel(), np.ascontiguousarray(P).ravel()
+        T = (Mf[f["I", "J"]] * Pf[f["J", "I"]] + Mf[f["I", "I"]] * Pf[f["J", "J"]]
+             + Mf[f["J", "J"]] * Pf[f["I", "I"]] + Mf[f["J", "I"]] * Pf[f["I", "J"]])
         h = np.where(p.diag, 0.5, 1.0)
         T *= h[:, None] * h[None, :]
         return -(T + T.T)
@@ -375,6 +379,9 @@ class _CutQP:
         self.eps_c = eps + max(1e-7 * kappa, 1e-6 * eps)   # cuts slightly beyond ε: λ_min ≥ ε is reached finitely
         self.cuts: list[np.ndarray] = []          # unit rows c, c·z ≥ level  ⇔  vᵀ K_θ v ≥ ε_c
         self.cut_levels: list[float] = []
+        self.cut_vecs: list[np.ndarray] = []      # the eigenvectors v of the cuts (unit, joint space)
+        self.cut_norms: list[float] = []          # ‖c(v)‖ before normalisation
+        self.last_hs = 1.0                        # objective scale of the last QP (its duals are in those units)
         self.deadline = np.inf
         self.last_duals = np.zeros(0)
         self.pruned = 0
@@ -384,16 +391,21 @@ class _CutQP:
         self.qp_iterations = 0
         self.failures = 0
 
-    def _proxqp(self, H, g, lb, ub, x0):
+    def _proxqp(self, H, g, lb, ub, x0, E=None, e=None):
         n, nc = self.p.n, len(self.cuts)
+        ne = 0 if E is None else E.shape[0]
         hs = max(float(np.max(np.diag(H))), 1e-300)      # objective scaling only: eps_abs relative to H ~ 1
+        self.last_hs = hs
         H, g = H / hs, g / hs
         C = np.array(self.cuts) if nc else np.zeros((0, n))
         lo = np.array(self.cut_levels) if nc else np.zeros(0)
         best = None
-        # 1st try: warm start from x, preconditioned; 2nd (if the KKT check fails): cold, unpreconditioned
+        # diagonal lower bounds of 0 are implied by the PD margin: a box only for real bounds or a trust region
+        box = bool(np.any(np.isfinite(ub)) or np.any(lb > 0))
+        # 1st try: warm start from x, unpreconditioned (the QP is normalised: H ~ 1, unit cut rows, orthonormal E;
+        # the preconditioner would cost more than the solve); 2nd (if the KKT check fails): cold, preconditioned
         for attempt in range(2):
-            qp = _PQ.dense.QP(n, 0, nc, True)
+            qp = _PQ.dense.QP(n, ne, nc, box)
             s = qp.settings
             s.eps_abs = 1e-10
             s.eps_rel = 0.0
@@ -403,8 +415,9 @@ class _CutQP:
                                else _PQ.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS)
             # a small primal proximal weight: the fit Hessians are rank-deficient + tiny ρ (cond ~1e7-1e10);
             # proxsuite's default 1e-6 needs ~200 iterations there, 1e-9 two to four, same objective
-            qp.init(H, g, None, None, C if nc else None, lo if nc else None, np.full(nc, np.inf) if nc else None,
-                    l_box=lb, u_box=ub, rho=1e-9, compute_preconditioner=(attempt == 0))
+            boxes = dict(l_box=lb, u_box=ub) if box else {}
+            qp.init(H, g, E, e, C if nc else None, lo if nc else None, np.full(nc, np.inf) if nc else None,
+                    rho=1e-9, compute_preconditioner=(attempt == 1), **boxes)
             if attempt == 0:
                 # box QPs: pass x only (passing z corrupts the heap in proxsuite 0.8, notes §5)
                 qp.solve(np.clip(x0, lb, ub), None, None)
@@ -421,7 +434,12 @@ class _CutQP:
             zc = z[:nc]
             # KKT check (proxsuite 0.8 sometimes stops early after a warm start from x alone, with an inactive
             # cut carrying a multiplier): stationarity and complementarity
-            kkt = np.abs(H @ x + g + C.T @ zc + z[nc:]).max()
+            res = H @ x + g + C.T @ zc
+            if box:
+                res = res + z[nc:]
+            if ne:
+                res = res + E.T @ np.array(qp.results.y)
+            kkt = np.abs(res).max()
             slack = C @ x - lo
             comp = float(np.max(np.abs(zc) * np.maximum(slack, 0.0))) if nc else 0.0
             best = (x, zc)
@@ -431,6 +449,8 @@ class _CutQP:
             self.failures += 1
             return None
         self.last_duals = best[1]
+        if _DEBUG and best[1].size:
+            print("      duals", np.array2string(best[1], precision=3))
         return best[0]
 
     def prune(self, z):
@@ -447,28 +467,75 @@ class _CutQP:
         idx = np.nonzero(keep)[0]
         self.cuts = [self.cuts[k] for k in idx]
         self.cut_levels = [self.cut_levels[k] for k in idx]
+        self.cut_vecs = [self.cut_vecs[k] for k in idx]
+        self.cut_norms = [self.cut_norms[k] for k in idx]
         self.last_duals = self.last_duals[idx]
         self.pruned += nc - idx.size
 
     def add_cuts(self, K, level):
-        """Cuts vᵀ K_θ v ≥ ε_c on the eigenvectors of K with eigenvalue < level; returns how many were new."""
+        """Cuts vᵀ K_θ v ≥ ε_c on the eigenvectors of K with eigenvalue < level, and on (v_a ± v_b)/√2 for each pair
+        of them; returns how many were new.
+
+        Every such cut is valid for any unit v (K_θ ⪰ ε I implies it), so extra cuts never exclude an admissible
+        K_θ. The pair cuts matter on a face where k eigenvalues sit at ε: the eigenvector cuts alone pin only
+        the k diagonal entries of Vᵀ K_θ V, the pairs also its off-diagonal entries, so the polyhedral
+        approximation is exact at the face in one round instead of gaining one direction per round."""
         lam, V = np.linalg.eigh(K)
+        low = np.nonzero(lam < level)[0]
+        vecs = [V[:, k] for k in low]
+        if 2 <= low.size <= 6:
+            s = np.sqrt(0.5)
+            for a in range(low.size):
+                for b in range(a + 1, low.size):
+                    vecs += [s * (V[:, low[a]] + V[:, low[b]]), s * (V[:, low[a]] - V[:, low[b]])]
         added = 0
-        for k in np.nonzero(lam < level)[0]:
-            c = self.p.cut(V[:, k])
+        for v in vecs:
+            c = self.p.cut(v)
             nrm = np.linalg.norm(c)
             c /= nrm
             if self.cuts and np.max(np.array(self.cuts) @ c) > 1.0 - 1e-9:
                 continue          # (near-)duplicate cut: the QP already holds it
             self.cuts.append(c)
             self.cut_levels.append(self.eps_c / self.kappa / nrm)
+            self.cut_vecs.append(v.copy())
+            self.cut_norms.append(nrm)
             self.last_duals = np.append(self.last_duals, 0.0)
             added += 1
             self.n_added += 1
         return added
 
-    def solve(self, H, g, lb, ub, x0):
-        """Return (z, feasible): z minimises the QP over the cuts; feasible = λ_min(unvech(z κ)) ≥ ε."""
+    def curvature(self, K):
+        """Hessian (z units, the QP's unscaled objective) of −Σ μ_j λ_j(K_θ): the curvature of the PD face.
+
+        An eigenvalue at the face moves to second order as ∇²λ_j[Δ, Δ] = 2 Σ_l (u_jᵀ Δ v_l)² / (λ_j − λ_l) over
+        the eigenvectors v_l off the face (eigenvalue perturbation). The linear cuts miss this term, so that
+        without it the QP steps slide along their facets and the cuts converge only linearly on a curved face
+        (several eigenvalues at ε); with it, the sequential QP takes Newton steps on the face. The
+        multipliers μ_j are the duals of the active cuts in the last QP."""
+        n = self.p.n
+        mu = -self.last_duals * self.last_hs                 # proxsuite: z < 0 on an active lower bound
+        act = np.nonzero(mu > 1e-12 * self.last_hs)[0] if mu.size == len(self.cut_vecs) else np.zeros(0, int)
+        if act.size == 0:
+            return None
+        lam, V = np.linalg.eigh(K)
+        gap = lam - self.eps
+        off = gap > 1e-3 * max(gap[-1], 1e-300)
+        if not off.any():
+            return None
+        U = np.array([self.cut_vecs[j] for j in act])                      # (a, m)
+        w = 2.0 * mu[act] * self.kappa / np.array([self.cut_norms[j] for j in act])
+        Vo, go = V[:, off], gap[off]
+        I, J = self.p.I, self.p.J
+        # rows c(u, v) with c·x = uᵀ unvech(x) v, for every (active cut, off-face eigenvector) pair
+        R = U[:, None, I] * Vo.T[None, :, J] + U[:, None, J] * Vo.T[None, :, I]
+        R[:, :, self.p.diag] *= 0.5
+        R *= np.sqrt(w[:, None] / go[None, :])[:, :, None]
+        R = R.reshape(-1, n)
+        return R.T @ R
+
+    def solve(self, H, g, lb, ub, x0, E=None, e=None):
+        """Return (z, feasible): z minimises the QP over the cuts (and E z = e if given, E with orthonormal rows);
+        feasible = λ_min(unvech(z κ)) ≥ ε."""
         z = None
         self.prune(x0)
         # warm start of the outer approximation: the soft eigenvectors of the current (feasible) K_θ; these cuts
@@ -476,15 +543,11 @@ class _CutQP:
         self.add_cuts(self.p.unvech(x0 * self.kappa), 4.0 * self.eps_c)
         for _ in range(self.max_cut_rounds):
             if not self.cuts:
-                try:
-                    z = -scipy.linalg.cho_solve(scipy.linalg.cho_factor(H, check_finite=False), g, check_finite=False)
-                    self.qp_solves += 1
-                    if np.any(z < lb) or np.any(z > ub):
-                        z = self._proxqp(H, g, lb, ub, x0)
-                except np.linalg.LinAlgError:
-                    z = self._proxqp(H, g, lb, ub, x0)
+                z = self._unconstrained(H, g, E, e)
+                if z is None or np.any(z < lb) or np.any(z > ub):
+                    z = self._proxqp(H, g, lb, ub, x0, E, e)
             else:
-                z = self._proxqp(H, g, lb, ub, x0 if z is None else z)
+                z = self._proxqp(H, g, lb, ub, x0 if z is None else z, E, e)
             if z is None:
                 return None, False
             K = self.p.unvech(z * self.kappa)
@@ -494,6 +557,18 @@ class _CutQP:
             if not added or time.perf_counter() > self.deadline:
                 break
         return z, False
+
+    def _unconstrained(self, H, g, E, e):
+        """The QP without cuts and bounds: Cholesky, or the KKT system with the equalities; None if singular."""
+        self.qp_solves += 1
+        try:
+            if E is None:
+                return -scipy.linalg.cho_solve(scipy.linalg.cho_factor(H, check_finite=False), g, check_finite=False)
+            ne = E.shape[0]
+            Kkt = np.block([[H, E.T], [E, np.zeros((ne, ne))]])
+            return np.linalg.solve(Kkt, np.r_[-g, e])[:self.p.n]
+        except np.linalg.LinAlgError:
+            return None
 
 
 def _pd_step(K0, K1, eps):
@@ -513,6 +588,99 @@ def _pd_step(K0, K1, eps):
 # ---------------------------------------------------------------------------------------------
 # synthesize
 # ---------------------------------------------------------------------------------------------
+
+def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, lb_n, ub_n, linear_map: bool,
+                    tol: float, max_iter: int):
+    """The tie-break for an achievable target: min ‖K_θ‖_F² subject to the exact fit r(K_θ) = 0, PD and bounds.
+
+    Sequential QP on the fit manifold, started from an exact fit x. Each step solves
+    min Σ fro z² + ½ δzᵀ H_λ δz  s.t.  V_rᵀ δz = V_rᵀ δz_GN (the fit's linearisation on the range of A, rows
+    orthonormal), the PD cuts and the bounds, where H_λ = Σ λ_k ∇²r_k is the curvature of the fit manifold
+    weighted by the least-squares multipliers λ of the current point (exact Newton–Lagrange steps, quadratic
+    convergence; dropped where it makes the reduced Hessian indefinite). The step is then pulled back onto the
+    manifold by minimum-norm Gauss–Newton steps and kept only if the fit stays within ``tol``, K_θ admissible
+    and the effort lower. Affine maps (rigid square grasps) need one QP. Returns (x, ev, iterations)."""
+    F_s = ob.target_norm2 if ob.target_norm2 > 0 else 1.0
+    fit_ok = (lambda e: float(e[1] @ e[1]) <= tol ** 2 * F_s)
+    effort = (lambda v: float(np.sum(p.fro * v * v)))
+    n_it = 0
+    E0 = effort(x)
+    eye = np.where(p.diag, 1.0, 0.0)
+
+    def project(x1):
+        """Back onto the admissible exact fits: the PD margin by a shift of the diagonal (identity: in every pattern,
+        second order in the step on a curved face), the fit by minimum-norm Gauss–Newton; None if it fails."""
+        for _ in range(8):
+            lmin = np.linalg.eigvalsh(p.unvech(x1))[0]
+            if lmin < qp.eps:
+                x1 = x1 + (qp.eps_c - lmin) * eye
+            if (np.any(x1[p.dpos] < lb_n[p.dpos] * kappa - 1e-12 * kappa)
+                    or np.any(x1[p.dpos] > ub_n[p.dpos] * kappa + 1e-12 * kappa)):
+                return None, None
+            ev1 = ob.evaluate(p.unvech(x1))
+            if ev1 is None or not ev1[3]:
+                return None, None
+            if fit_ok(ev1) and lmin >= qp.eps:
+                return x1, ev1
+            x1 = x1 - np.linalg.lstsq(ob.jacobian(ev1[2], p), ev1[1], rcond=1e-10)[0]
+        return None, None
+
+    for _ in range(max_iter):
+        if time.perf_counter() > qp.deadline:
+            break
+        n_it += 1
+        z0 = x / kappa
+        Az = ob.jacobian(ev[2], p) * kappa
+        U, sv, Vt = np.linalg.svd(Az, full_matrices=False)
+        rank = int(np.sum(sv > 1e-9 * sv[0])) if sv.size and sv[0] > 0 else 0
+        if rank == p.n:
+            break                                   # the fit fixes K_θ: nothing to trade
+        Hq = np.diag(2.0 * p.fro)
+        if not linear_map:
+            lam = -(U[:, :rank] @ ((Vt[:rank] @ (2.0 * p.fro * z0)) / sv[:rank]))   # Aᵀλ = −∇E (least squares)
+            H2 = ob.second_order(p.unvech(x), (ev[0], lam, ev[2], ev[3], ev[4]), p) * kappa ** 2
+            N = Vt[rank:].T
+            try:
+                np.linalg.cholesky(N.T @ (Hq + H2) @ N)
+                Hq = Hq + H2
+            except np.linalg.LinAlgError:
+                if _DEBUG:
+                    print("  effort: fit curvature dropped (reduced Hessian indefinite)",
+                          np.linalg.eigvalsh(N.T @ (Hq + H2) @ N)[:3])
+        Hpd = qp.curvature(p.unvech(x))
+        if Hpd is not None:
+            Hq = Hq + Hpd
+        gq = -(Hq - np.diag(2.0 * p.fro)) @ z0
+        E = Vt[:rank]
+        e = E @ z0 - (U[:, :rank].T @ ev[1]) / sv[:rank]
+        z, feasible = qp.solve(Hq, gq, lb_n, ub_n, z0, E, e)
+        if z is None:
+            break
+        dz = z - z0
+        pred = -(2.0 * float(np.sum(p.fro * z0 * dz)) + 0.5 * float(dz @ Hq @ dz)) * kappa ** 2
+        if pred <= 1e-7 * E0 and fit_ok(ev):
+            break                                   # converged: the model promises no useful decrease
+        accepted = False
+        for _ in range(6):                         # backtracking on the manifold step
+            x1, ev1 = project(z * kappa)
+            if ev1 is not None and effort(x1) < effort(x):
+                accepted = True
+                break
+            z = 0.5 * (z + z0)
+        if _DEBUG:
+            print(f"  effort it: accepted={accepted} E={effort(x1) if x1 is not None else None} rank={rank}/{p.n} "
+                  f"feas={feasible} cuts={len(qp.cuts)}")
+        if not accepted:
+            break
+        E_old = effort(x)
+        x, ev = x1, ev1
+        actual = E_old - effort(x)
+        # stop when converged, or in the Newton regime (the model predicted the decrease to 10 %: the next
+        # decrease would be of the order of this one squared)
+        if linear_map or actual <= 1e-8 * E0 or (actual <= 1e-4 * E0 and abs(actual / pred - 1.0) < 0.1):
+            break
+    return x, ev, n_it
+
 
 def _bounds(bounds, m, eps, names):
     lo = np.zeros(m)
@@ -625,7 +793,7 @@ def _face_refinement(ob: "_Objective", K: np.ndarray, blocks, eps: float, rho: f
 
 
 def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regularization: float = 1e-6,
-               pd_margin: float | None = None, bounds=None, max_iter: int = 50, effort_rounds: int = 3,
+               pd_margin: float | None = None, bounds=None, max_iter: int = 50, effort_rounds: int = 20,
                time_limit: float = 10.0) -> SynthesisResult:
     """Joint servo stiffness K_θ achieving a desired grasp stiffness as closely as possible (thesis §3.5, SPEC §3).
 
@@ -747,6 +915,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         A = ob.jacobian(ev[2], p)
         zero = np.zeros(p.n)
         sF = np.sqrt(F_s)
+        shrink = 0.0        # last accepted fit ratio F_new / F_old: Gauss–Newton alone while it converges fast
         while it < iters_left and time.perf_counter() < qp.deadline:
             it += 1
             center = x if proximal else zero
@@ -755,8 +924,9 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             H_gn = An.T @ An
             H_gn[np.diag_indices(p.n)] += rho_n * p.fro
             Hq = H_gn
-            # the non-Gauss–Newton term is proportional to the residual: skip it near an exact fit
-            if not linear_map and float(ev[1] @ ev[1]) > 1e-6 * F_s:
+            # the non-Gauss–Newton term is proportional to the residual: skip it near an exact fit and while
+            # Gauss–Newton contracts the residual fast (a reachable target)
+            if not linear_map and float(ev[1] @ ev[1]) > 1e-6 * F_s and shrink > 0.05:
                 H2 = ob.second_order(K_of(x), ev, p) * (kappa ** 2 / F_s)
                 Hn = H_gn + H2
                 try:
@@ -768,6 +938,9 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             z0 = x / kappa
             grad = An.T @ (ev[1] / sF) + rho_n * p.fro * ((x - center) / kappa)
             Hd = Hq.copy()
+            Hpd = qp.curvature(K_of(x))      # the PD face's curvature (Lagrangian term; not part of the model of F)
+            if Hpd is not None:
+                Hd += Hpd
             Hd[np.diag_indices(p.n)] += mu * curv * kappa ** 2 / F_s * p.fro
             gq = grad - Hd @ z0
             lb = lb_n.copy()
@@ -796,7 +969,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
                     break
                 mu = 1e-12          # converged at this damping: confirm with (almost) none
                 continue
-            ev_new = ob.evaluate(K_new, second=not linear_map)
+            ev_new = ob.evaluate(K_new)
             if ev_new is None or not ev_new[3]:
                 delta = 0.25 * np.max(np.abs(dz))
                 mu = max(10 * mu, 1e-6)
@@ -818,6 +991,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             elif ratio < 0.25:
                 mu = 4 * mu
             A = ob.jacobian(ev_new[2], p)
+            shrink = float(ev_new[1] @ ev_new[1]) / max(float(ev[1] @ ev[1]), 1e-300)
             x, ev = x_new, ev_new
             if ratio > 0.75 and np.isfinite(delta) and np.max(np.abs(dz)) >= 0.5 * delta:
                 delta = 3.0 * delta
@@ -825,6 +999,8 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
                 break            # K_e affine in K_θ: the QP just solved is the exact problem
             if actual <= 1e-15 * F_s + 1e-11 * m_old and mu <= 1e-10:
                 break
+            if rho_ == 0.0 and float(ev[1] @ ev[1]) <= (0.01 * EXACT_TOL) ** 2 * F_s:
+                break            # the target is reproduced well inside the "exact" tolerance
         return x, ev, it
 
     K_of = p.unvech
@@ -832,7 +1008,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     # rigid square grasps: Y = B⁻¹D does not depend on K_θ, K_e is affine (notes/exact-stiffness.md §6)
     linear_map = bool(not np.any(terms.C) and terms.B.shape[0] == terms.B.shape[1]
                       and np.linalg.matrix_rank(terms.B) == terms.B.shape[0])
-    x, ev = p.vech(K0), (ev0 if linear_map else ob.evaluate(K0, second=True))
+    x, ev = p.vech(K0), ev0
     fit_of = (lambda e: float(e[1] @ e[1]))
     rel_of = (lambda e: np.sqrt(fit_of(e) / F_s) if ob.target_norm2 > 0 else np.sqrt(fit_of(e)))
     x_start, ev_start = x, ev
@@ -842,26 +1018,15 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     face_refinable = blocks is not None and len(blocks) < m
     if face_refinable:
         qp.max_cut_rounds = 6     # on a PD face the cuts crawl: the face refinement of phase 2 takes over
-    x, ev, n_it = gauss_newton(x, ev, 0.0, True, min(max_iter, 15 if face_refinable else 30))
+    x, ev, n_it = gauss_newton(x, ev, 0.0, True, min(max_iter, 15 if face_refinable else 30), mu0=1e-6)
     qp.max_cut_rounds = 30
     if rel_of(ev) <= 0.1 * EXACT_TOL:
         if rho > 0:
-            for _ in range(effort_rounds):
-                norm0 = float(np.sum(p.fro * x * x))
-                qp.max_cut_rounds = 6
-                x1, ev1, k1 = gauss_newton(x, ev, rho, False, 3, mu0=1e-6)
-                qp.max_cut_rounds = 30
-                if ev1 is ev:
-                    break
-                x1, ev1, k2 = gauss_newton(x1, ev1, 0.0, True, 10, mu0=1e-6)
-                n_it += k1 + k2
-                norm1 = float(np.sum(p.fro * x1 * x1))
-                if rel_of(ev1) <= 0.1 * EXACT_TOL and norm1 < norm0:
-                    x, ev = x1, ev1
-                    if norm0 - norm1 <= 1e-6 * norm0:
-                        break
-                else:
-                    break
+            # the tie-break: least effort among the exact fits (SPEC: ρ must not stop an exact target)
+            qp.max_cut_rounds = 2      # on the face the projection restores λ_min ≥ ε; more rounds only crawl
+            x, ev, k = _minimum_effort(ob, p, qp, x, ev, kappa, lb_n, ub_n, linear_map, 0.1 * EXACT_TOL, effort_rounds)
+            qp.max_cut_rounds = 30
+            n_it += k
     else:
         # phase 2: not achievable — minimise the full objective fit + ρ‖K_θ‖² (bounded even when the fit's
         # infimum needs an infinite servo stiffness), from the better start in that objective
@@ -876,7 +1041,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             n_it += k
             K_ref = _face_refinement(ob, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi)
             if K_ref is not None:
-                ev_ref = ob.evaluate(K_ref, second=not linear_map)
+                ev_ref = ob.evaluate(K_ref)
                 if (ev_ref is not None and ev_ref[3]
                         and F_of(p.vech(K_ref), ev_ref, rho, np.zeros(p.n)) < F_of(x2, ev2, rho, np.zeros(p.n))):
                     x2, ev2 = p.vech(K_ref), ev_ref
