@@ -377,10 +377,10 @@ class _CutQP:
         self.kappa = kappa
         self.eps = eps                                 # target margin, absolute
         self.eps_c = eps + max(1e-7 * kappa, 1e-6 * eps)   # cuts slightly beyond ε: λ_min ≥ ε is reached finitely
-        self.cuts: list[np.ndarray] = []          # unit rows c, c·z ≥ level  ⇔  vᵀ K_θ v ≥ ε_c
-        self.cut_levels: list[float] = []
-        self.cut_vecs: list[np.ndarray] = []      # the eigenvectors v of the cuts (unit, joint space)
-        self.cut_norms: list[float] = []          # ‖c(v)‖ before normalisation
+        self.cuts = np.zeros((0, p.n))            # unit rows c, c·z ≥ level  ⇔  vᵀ K_θ v ≥ ε_c
+        self.cut_levels = np.zeros(0)
+        self.cut_vecs = np.zeros((0, p.m))        # the unit vectors v of the cuts (joint space)
+        self.cut_norms = np.zeros(0)              # ‖c(v)‖ before normalisation
         self.last_hs = 1.0                        # objective scale of the last QP (its duals are in those units)
         self.deadline = np.inf
         self.last_duals = np.zeros(0)
@@ -397,8 +397,7 @@ class _CutQP:
         hs = max(float(np.max(np.diag(H))), 1e-300)      # objective scaling only: eps_abs relative to H ~ 1
         self.last_hs = hs
         H, g = H / hs, g / hs
-        C = np.array(self.cuts) if nc else np.zeros((0, n))
-        lo = np.array(self.cut_levels) if nc else np.zeros(0)
+        C, lo = self.cuts, self.cut_levels
         best = None
         # diagonal lower bounds of 0 are implied by the PD margin: a box only for real bounds or a trust region
         box = bool(np.any(np.isfinite(ub)) or np.any(lb > 0))
@@ -459,16 +458,13 @@ class _CutQP:
         nc = len(self.cuts)
         if nc <= 2 * self.p.m or self.last_duals.size != nc:
             return
-        C = np.array(self.cuts)
-        slack = C @ z - np.array(self.cut_levels)
+        slack = self.cuts @ z - self.cut_levels
         keep = (np.abs(self.last_duals) > 1e-12) | (slack <= 1e-9 * max(np.max(np.abs(self.cut_levels)), 1e-300))
         if keep.all():
             return
         idx = np.nonzero(keep)[0]
-        self.cuts = [self.cuts[k] for k in idx]
-        self.cut_levels = [self.cut_levels[k] for k in idx]
-        self.cut_vecs = [self.cut_vecs[k] for k in idx]
-        self.cut_norms = [self.cut_norms[k] for k in idx]
+        self.cuts, self.cut_levels = self.cuts[idx], self.cut_levels[idx]
+        self.cut_vecs, self.cut_norms = self.cut_vecs[idx], self.cut_norms[idx]
         self.last_duals = self.last_duals[idx]
         self.pruned += nc - idx.size
 
@@ -488,20 +484,28 @@ class _CutQP:
             for a in range(low.size):
                 for b in range(a + 1, low.size):
                     vecs += [s * (V[:, low[a]] + V[:, low[b]]), s * (V[:, low[a]] - V[:, low[b]])]
-        added = 0
-        for v in vecs:
-            c = self.p.cut(v)
-            nrm = np.linalg.norm(c)
-            c /= nrm
-            if self.cuts and np.max(np.array(self.cuts) @ c) > 1.0 - 1e-9:
-                continue          # (near-)duplicate cut: the QP already holds it
-            self.cuts.append(c)
-            self.cut_levels.append(self.eps_c / self.kappa / nrm)
-            self.cut_vecs.append(v.copy())
-            self.cut_norms.append(nrm)
-            self.last_duals = np.append(self.last_duals, 0.0)
-            added += 1
-            self.n_added += 1
+        if not vecs:
+            return 0
+        Vc = np.array(vecs)
+        I, J = self.p.I, self.p.J
+        Cn = Vc[:, I] * Vc[:, J] * self.p.fro                # rows c(v): c·x = vᵀ K v
+        nrm = np.linalg.norm(Cn, axis=1)
+        Cn /= nrm[:, None]
+        keep = []
+        for k in range(Cn.shape[0]):                        # drop (near-)duplicates of the pool and of each other
+            if self.cuts.shape[0] and np.max(self.cuts @ Cn[k]) > 1.0 - 1e-9:
+                continue
+            if keep and np.max(Cn[keep] @ Cn[k]) > 1.0 - 1e-9:
+                continue
+            keep.append(k)
+        added = len(keep)
+        if added:
+            self.cuts = np.vstack([self.cuts, Cn[keep]])
+            self.cut_levels = np.r_[self.cut_levels, self.eps_c / self.kappa / nrm[keep]]
+            self.cut_vecs = np.vstack([self.cut_vecs, Vc[keep]])
+            self.cut_norms = np.r_[self.cut_norms, nrm[keep]]
+            self.last_duals = np.r_[self.last_duals, np.zeros(added)]
+            self.n_added += added
         return added
 
     def curvature(self, K):
@@ -522,8 +526,8 @@ class _CutQP:
         off = gap > 1e-3 * max(gap[-1], 1e-300)
         if not off.any():
             return None
-        U = np.array([self.cut_vecs[j] for j in act])                      # (a, m)
-        w = 2.0 * mu[act] * self.kappa / np.array([self.cut_norms[j] for j in act])
+        U = self.cut_vecs[act]                                              # (a, m)
+        w = 2.0 * mu[act] * self.kappa / self.cut_norms[act]
         Vo, go = V[:, off], gap[off]
         I, J = self.p.I, self.p.J
         # rows c(u, v) with c·x = uᵀ unvech(x) v, for every (active cut, off-face eigenvector) pair
@@ -542,7 +546,7 @@ class _CutQP:
         # are valid everywhere, and near an active PD face they hold its tangent, so few rounds follow
         self.add_cuts(self.p.unvech(x0 * self.kappa), 4.0 * self.eps_c)
         for _ in range(self.max_cut_rounds):
-            if not self.cuts:
+            if not self.cuts.shape[0]:
                 z = self._unconstrained(H, g, E, e)
                 if z is None or np.any(z < lb) or np.any(z > ub):
                     z = self._proxqp(H, g, lb, ub, x0, E, e)
@@ -669,7 +673,7 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
             z = 0.5 * (z + z0)
         if _DEBUG:
             print(f"  effort it: accepted={accepted} E={effort(x1) if x1 is not None else None} rank={rank}/{p.n} "
-                  f"feas={feasible} cuts={len(qp.cuts)}")
+                  f"feas={feasible} cuts={qp.cuts.shape[0]}")
         if not accepted:
             break
         E_old = effort(x)
@@ -776,8 +780,10 @@ def _face_refinement(ob: "_Objective", K: np.ndarray, blocks, eps: float, rho: f
         F = float(np.sum(Ew * E)) + rho * float(np.sum(Kv * Kv))
         return F / scale, ((2.0 * G @ L)[rows, cols]) / scale
 
+    # start at K (raised to the margin ε' if it sits between ε and ε')
+    lift = max(eps1 - float(np.linalg.eigvalsh(K)[0]), 0.0) + 1e-12 * np.abs(K).max()
     try:
-        L0 = np.linalg.cholesky(K - eps1 * np.eye(m) + 1e-12 * np.abs(K).max() * np.eye(m))
+        L0 = np.linalg.cholesky(K + (lift - eps1) * np.eye(m))
     except np.linalg.LinAlgError:
         return None
     try:
@@ -978,7 +984,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             ratio = actual / pred
             if _DEBUG:
                 print(f"    it {it} F={m_old / F_s:.10e} pred={pred / F_s:.3e} act={actual / F_s:.3e} ratio={ratio:.3f} "
-                      f"delta={delta:.3g} newton={Hq is not H_gn} feas={feasible} cuts={len(qp.cuts)} "
+                      f"delta={delta:.3g} newton={Hq is not H_gn} feas={feasible} cuts={qp.cuts.shape[0]} "
                       f"lam={np.linalg.eigvalsh(K_new)[0]:.4g} step={np.max(np.abs(dz)):.3g}")
             if ratio < 1e-4:
                 delta = 0.25 * np.max(np.abs(dz))
