@@ -19,9 +19,10 @@ Algorithm
   (an outer approximation of the PSD cone), accumulated across outer iterations, each QP a dense
   proxsuite QP warm-started from the previous solution. A final step toward the current (feasible)
   point guarantees λ_min ≥ ε: no indefinite K_θ is ever returned.
-* The regularisation ρ is a tie-break: when the regularised optimum misses the target by more than
-  the "exact" tolerance, a polish (Levenberg–Marquardt, damping toward the current K_θ, no ρ)
-  tries to reach it; it is kept only if it does.
+* The regularisation ρ is a tie-break (SPEC §4): the fit alone first (Levenberg–Marquardt); when it
+  reaches the target, the least-effort exact fit (min ‖K_θ‖_F² subject to the fit, PD and bounds) by a
+  sequential QP with the linearised fit as equality constraints; otherwise (closest) the full objective
+  fit + ρ‖K_θ‖² is minimised, with a final fit polish kept only if it makes the target exact.
 
 The thesis's closed-form route (eqs. 3.49, 3.53, 3.56, A.8) is :func:`closed_form_synthesis`, and the
 count of Table 3.3 is :func:`controllable_dimension`.
@@ -611,13 +612,22 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
     E0 = effort(x)
     eye = np.where(p.diag, 1.0, 0.0)
 
+    stats = {"shift": 0.0, "gn": 0, "back": 0}
+
     def project(x1):
         """Back onto the admissible exact fits: the PD margin by a shift of the diagonal (identity: in every pattern,
         second order in the step on a curved face), the fit by minimum-norm Gauss–Newton; None if it fails."""
         for _ in range(8):
-            lmin = np.linalg.eigvalsh(p.unvech(x1))[0]
+            lam, V = np.linalg.eigh(p.unvech(x1))
+            lmin = lam[0]
             if lmin < qp.eps:
-                x1 = x1 + (qp.eps_c - lmin) * eye
+                # the nearest K_θ ⪰ ε I (eigenvalue clipping), restricted to the pattern, then a diagonal shift
+                # for what the restriction lost (none for full coupling)
+                x1 = x1 + p.vech((V * np.maximum(qp.eps_c - lam, 0.0)) @ V.T)
+                l2 = np.linalg.eigvalsh(p.unvech(x1))[0]
+                if l2 < qp.eps_c:
+                    x1 = x1 + (qp.eps_c - l2) * eye
+                stats["shift"] += qp.eps_c - lmin
             if (np.any(x1[p.dpos] < lb_n[p.dpos] * kappa - 1e-12 * kappa)
                     or np.any(x1[p.dpos] > ub_n[p.dpos] * kappa + 1e-12 * kappa)):
                 return None, None
@@ -627,6 +637,7 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
             if fit_ok(ev1) and lmin >= qp.eps:
                 return x1, ev1
             x1 = x1 - np.linalg.lstsq(ob.jacobian(ev1[2], p), ev1[1], rcond=1e-10)[0]
+            stats["gn"] += 1
         return None, None
 
     for _ in range(max_iter):
@@ -671,9 +682,12 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
                 accepted = True
                 break
             z = 0.5 * (z + z0)
+            stats["back"] += 1
         if _DEBUG:
             print(f"  effort it: accepted={accepted} E={effort(x1) if x1 is not None else None} rank={rank}/{p.n} "
-                  f"feas={feasible} cuts={qp.cuts.shape[0]}")
+                  f"feas={feasible} cuts={qp.cuts.shape[0]} pred={pred:.3g} act={effort(x) - effort(x1) if x1 is not None else 0:.3g} "
+                  f"{stats} lam/eps={np.linalg.eigvalsh(p.unvech(x1))[:4] / qp.eps if x1 is not None else None}")
+            stats.update(shift=0.0, gn=0, back=0)
         if not accepted:
             break
         E_old = effort(x)
@@ -746,39 +760,49 @@ def _mask_blocks(mask: np.ndarray):
     return blocks if np.array_equal(block_mask, mask) else None
 
 
-def _face_refinement(ob: "_Objective", K: np.ndarray, blocks, eps: float, rho: float, deadline: float,
-                     lo: np.ndarray, hi: np.ndarray):
-    """Refine a closest solution on the positive-definiteness face: quasi-Newton (L-BFGS-B, scipy) on
+def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: float, rho: float, deadline: float,
+                     lo: np.ndarray, hi: np.ndarray, max_iter: int = 200):
+    """Refine a closest solution on the positive-definiteness face: Newton (Levenberg–Marquardt safeguarded) on
     K_θ = L Lᵀ + ε' I with L block-lower-triangular, which is positive definite with margin ε' > ε by
     construction and keeps a block-diagonal pattern.
 
     Eigenvector cuts approximate a curved PD face (several eigenvalues at ε) by facets and converge
-    linearly there; this smooth parametrisation follows it. Returns the refined K_θ or None."""
+    linearly there; this smooth parametrisation follows it. With x = vech(K_θ(v)) quadratic in v = entries of L,
+    ∇_v F = Dᵀ g and ∇²_v F = Dᵀ H D + 2 (Ĝ ⊗ 1)[same column of L], where D = ∂x/∂v, g and H the gradient and
+    exact Hessian of F in x (_Objective.second_order) and Ĝ the symmetric matrix of g. Returns the refined K_θ
+    or None."""
     m = K.shape[0]
     eps1 = eps * (1.0 + 1e-9)
     idx = [(b[i], b[j]) for b in blocks for i in range(len(b)) for j in range(i + 1)]
-    rows = np.array([a for a, _ in idx])
-    cols = np.array([c for _, c in idx])
-    S, Kd_s, Wsq = ob.S, ob.S @ ob.K_d @ ob.S.T, ob.Wsq
+    ra = np.array([a for a, _ in idx])          # L[ra, cb] are the variables
+    cb = np.array([c for _, c in idx])
+    I, J = p.I, p.J
+    eqIa, eqJa = (I[:, None] == ra[None, :]), (J[:, None] == ra[None, :])
+    same_col = cb[:, None] == cb[None, :]
     scale = max(ob.target_norm2, 1e-300)
+    cfac = np.where(p.diag, 1.0, 2.0)
 
-    def unpack(v):
+    def state(v):
         L = np.zeros((m, m))
-        L[rows, cols] = v
-        return L, L @ L.T + eps1 * np.eye(m)
-
-    def f(v):
-        L, Kv = unpack(v)
-        if time.perf_counter() > deadline:
-            raise TimeoutError
+        L[ra, cb] = v
+        Kv = L @ L.T + eps1 * np.eye(m)
         ev = ob.evaluate(Kv)
         if ev is None or not ev[3]:
-            return 1e300, np.zeros_like(v)
-        E = S @ ev[0] @ S.T - Kd_s
-        Ew = Wsq * E
-        G = 2.0 * ev[2] @ Ew @ ev[2].T + 2.0 * rho * Kv
-        F = float(np.sum(Ew * E)) + rho * float(np.sum(Kv * Kv))
-        return F / scale, ((2.0 * G @ L)[rows, cols]) / scale
+            return None
+        x = p.vech(Kv)
+        return L, Kv, x, ev, (float(ev[1] @ ev[1]) + rho * float(np.sum(p.fro * x * x))) / scale
+
+    def derivatives(st):
+        L, Kv, x, ev, _ = st
+        A = ob.jacobian(ev[2], p)
+        g = (2.0 * A.T @ ev[1] + 2.0 * rho * p.fro * x) / scale
+        H = (2.0 * (A.T @ A + ob.second_order(Kv, ev, p)) + np.diag(2.0 * rho * p.fro)) / scale
+        D = eqIa * L[J][:, cb] + L[I][:, cb] * eqJa
+        G = np.zeros((m, m))
+        G[I, J] = g / cfac
+        G[J, I] = g / cfac
+        Hv = D.T @ H @ D + 2.0 * G[np.ix_(ra, ra)] * same_col
+        return D.T @ g, 0.5 * (Hv + Hv.T)
 
     # start at K (raised to the margin ε' if it sits between ε and ε')
     lift = max(eps1 - float(np.linalg.eigvalsh(K)[0]), 0.0) + 1e-12 * np.abs(K).max()
@@ -786,13 +810,40 @@ def _face_refinement(ob: "_Objective", K: np.ndarray, blocks, eps: float, rho: f
         L0 = np.linalg.cholesky(K + (lift - eps1) * np.eye(m))
     except np.linalg.LinAlgError:
         return None
-    try:
-        res = scipy.optimize.minimize(f, L0[rows, cols], jac=True, method="L-BFGS-B",
-                                      options=dict(maxiter=5000, maxfun=10000, ftol=1e-15, gtol=1e-12, maxcor=30))
-        v = res.x
-    except TimeoutError:
+    st = state(L0[ra, cb])
+    if st is None:
         return None
-    K1 = unpack(v)[1]
+    v = L0[ra, cb]
+    mu = 1e-8
+    grad, Hv = derivatives(st)
+    for _ in range(max_iter):
+        if time.perf_counter() > deadline:
+            break
+        dscale = max(float(np.mean(np.abs(np.diag(Hv)))), 1e-300)
+        while True:           # damping until the model is convex
+            try:
+                c = scipy.linalg.cho_factor(Hv + mu * dscale * np.eye(v.size), check_finite=False)
+                break
+            except np.linalg.LinAlgError:
+                mu = max(10.0 * mu, 1e-8)
+        step = -scipy.linalg.cho_solve(c, grad, check_finite=False)
+        pred = -float(grad @ step + 0.5 * step @ Hv @ step)
+        if pred <= 1e-16 * st[4]:
+            break
+        new = state(v + step)
+        ratio = (st[4] - new[4]) / pred if new is not None else -1.0
+        if ratio < 1e-4:
+            mu = max(10.0 * mu, 1e-8)
+            if mu > 1e8:
+                break
+            continue
+        v, st = v + step, new
+        if _DEBUG:
+            print(f"    face newton F={st[4]:.12e} pred={pred:.3g} ratio={ratio:.3f} mu={mu:.2g} "
+                  f"lam/eps={np.linalg.eigvalsh(st[1])[:3] / eps}")
+        mu = mu / 10.0 if ratio > 0.75 else (mu * 4.0 if ratio < 0.25 else mu)
+        grad, Hv = derivatives(st)
+    K1 = st[1]
     if np.any(K1.diagonal() < lo) or np.any(K1.diagonal() > hi):
         return None
     return 0.5 * (K1 + K1.T)
@@ -824,8 +875,10 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         Non-negative entry weights W (symmetrised as √((W_ij² + W_ji²)/2)).
     regularization : float
         Relative weight of the low-effort term: ρ = regularization × the mean curvature of the fit term
-        (mean diagonal of AᵀA) at the start point. A tie-break: it never stops an achievable target from
-        being reported "exact" (see ``polish``).
+        (mean diagonal of AᵀA) at the start point. A tie-break: an achievable target is reproduced and,
+        among the exact fits, the one of least ‖K_θ‖_F² returned (any regularization > 0 gives the same
+        exact result); it only weighs in when the target is out of reach (``"closest"``). 0: the first
+        exact fit found.
     pd_margin : float, optional
         ε in λ_min(K_θ) ≥ ε, absolute, joint-stiffness units. Default: 1e-3 × the mean diagonal of the grasp's
         joint stiffness.
@@ -834,7 +887,8 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     max_iter : int
         Gauss–Newton iterations (the whole run is bounded: QPs have iteration limits, cut rounds are capped).
     effort_rounds : int
-        Rounds of the effort tie-break after the fit has converged (0: the first best fit found).
+        Sequential-QP iterations of the least-effort tie-break after an exact fit (0: the first exact fit
+        found).
     time_limit : float
         Wall-clock bound in seconds: the iterations stop there and the best admissible K_θ so far is returned
         (proxsuite reports some infeasible or degenerate QPs only by running to its iteration limit).
@@ -861,11 +915,13 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     K_b (Appendix A.5), so the PD constraint is the thesis's "safe approach" of §3.5.
 
     Algorithm: Levenberg–Marquardt/Gauss–Newton steps on the free entries, each a proxsuite dense QP
-    with eigenvector cutting planes vᵀ K_θ v ≥ ε (outer approximation of the PD cone). On a curved PD
-    face (several eigenvalues of K_θ at ε) the cuts converge only linearly; for block patterns
-    (``"intra"``, ``"full"``) an unreachable target is therefore refined on that face by a quasi-Newton
-    method (scipy L-BFGS-B) in the parametrisation K_θ = L Lᵀ + ε′ I (ε′ ≳ ε, L block-lower-triangular),
-    followed by a few cut-QP steps; the better admissible point is kept.
+    with eigenvector cutting planes vᵀ K_θ v ≥ ε (outer approximation of the PD cone; pair cuts
+    (v_a ± v_b)/√2 on small clusters of low eigenvalues; the face's curvature from the cut duals in the QP
+    Hessian). An exact fit is followed by the tie-break: least ‖K_θ‖_F² on the exact-fit manifold, a
+    sequential QP whose equality constraints are the linearised fit (see ``_minimum_effort``). For block
+    patterns (``"intra"``, ``"full"``) an unreachable target is refined by Newton's method in the
+    parametrisation K_θ = L Lᵀ + ε′ I (ε′ ≳ ε, L block-lower-triangular, PD by construction), followed by
+    a few cut-QP steps; the better admissible point is kept.
     """
     t_start = time.perf_counter()
     if not isinstance(grasp, (Grasp, MatrixGrasp)):
@@ -1045,7 +1101,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             x2, ev2, k = gauss_newton(xs, evs, rho, False, min(max_iter, 5))
             qp.max_cut_rounds = 30
             n_it += k
-            K_ref = _face_refinement(ob, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi)
+            K_ref = _face_refinement(ob, p, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi)
             if K_ref is not None:
                 ev_ref = ob.evaluate(K_ref)
                 if (ev_ref is not None and ev_ref[3]
