@@ -594,6 +594,17 @@ def _pd_step(K0, K1, eps):
 # synthesize
 # ---------------------------------------------------------------------------------------------
 
+def _min_norm_step(A: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """δ ≈ A⁺ r, the minimum-norm Gauss–Newton step, as Aᵀ (A Aᵀ + τ I)⁻¹ r (a small Cholesky solve instead of an
+    SVD; τ = 1e-12 of the mean diagonal only regularises the rank-deficient cases, where r lies in the range)."""
+    G = A @ A.T
+    G[np.diag_indices_from(G)] += 1e-12 * max(float(np.trace(G)) / G.shape[0], 1e-300)
+    try:
+        return A.T @ scipy.linalg.cho_solve(scipy.linalg.cho_factor(G, check_finite=False), r, check_finite=False)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(A, r, rcond=1e-10)[0]
+
+
 def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, lb_n, ub_n, linear_map: bool,
                     tol: float, max_iter: int):
     """The tie-break for an achievable target: min ‖K_θ‖_F² subject to the exact fit r(K_θ) = 0, PD and bounds.
@@ -636,7 +647,7 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
                 return None, None
             if fit_ok(ev1) and lmin >= qp.eps:
                 return x1, ev1
-            x1 = x1 - np.linalg.lstsq(ob.jacobian(ev1[2], p), ev1[1], rcond=1e-10)[0]
+            x1 = x1 - _min_norm_step(ob.jacobian(ev1[2], p), ev1[1])
             stats["gn"] += 1
         return None, None
 
