@@ -689,7 +689,7 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
         accepted = False
         for _ in range(6):                         # backtracking on the manifold step
             x1, ev1 = project(z * kappa)
-            if ev1 is not None and effort(x1) < effort(x):
+            if ev1 is not None and (effort(x1) < effort(x) or not fit_ok(ev)):
                 accepted = True
                 break
             z = 0.5 * (z + z0)
@@ -977,7 +977,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         dx = x - center
         return float(ev[1] @ ev[1]) + rho_ * float(np.sum(p.fro * dx * dx))
 
-    def gauss_newton(x, ev, rho_, proximal, iters_left, delta0=np.inf, mu0=1e-3):
+    def gauss_newton(x, ev, rho_, proximal, iters_left, delta0=np.inf, mu0=1e-3, stop_rel=0.01 * EXACT_TOL):
         """Trust-region (Gauss–)Newton on F; proximal=True damps toward the current point (polish).
 
         The model Hessian is the exact one, AᵀA + Σ r_k ∇²r_k + ρ (d²K_e from 𝒦⁻¹, see _Objective.second_order),
@@ -1072,7 +1072,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
                 break            # K_e affine in K_θ: the QP just solved is the exact problem
             if actual <= 1e-15 * F_s + 1e-11 * m_old and mu <= 1e-10:
                 break
-            if rho_ == 0.0 and float(ev[1] @ ev[1]) <= (0.01 * EXACT_TOL) ** 2 * F_s:
+            if rho_ == 0.0 and float(ev[1] @ ev[1]) <= stop_rel ** 2 * F_s:
                 break            # the target is reproduced well inside the "exact" tolerance
         return x, ev, it
 
@@ -1091,15 +1091,33 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     face_refinable = blocks is not None and len(blocks) < m
     if face_refinable:
         qp.max_cut_rounds = 6     # on a PD face the cuts crawl: the face refinement of phase 2 takes over
-    x, ev, n_it = gauss_newton(x, ev, 0.0, True, min(max_iter, 15 if face_refinable else 30), mu0=1e-6)
+    n1 = min(max_iter, 15 if face_refinable else 30)
+    tie_break = rho > 0 and effort_rounds > 0
+
+    def least_effort(x, ev):
+        # the tie-break: least effort among the exact fits (SPEC: ρ must not stop an exact target)
+        rounds, qp.max_cut_rounds = qp.max_cut_rounds, 2    # the projection restores λ_min ≥ ε; more rounds crawl
+        out = _minimum_effort(ob, p, qp, x, ev, kappa, lb_n, ub_n, linear_map, 0.1 * EXACT_TOL, effort_rounds)
+        qp.max_cut_rounds = rounds
+        return out
+
+    # with a tie-break the fit stops at 1e-4: the least-effort SQP, whose equality constraints are the
+    # linearised fit, finishes it (and the fit resumes if that does not end exact)
+    x, ev, n_it = gauss_newton(x, ev, 0.0, True, n1, mu0=1e-6, stop_rel=1e-4 if tie_break else 0.01 * EXACT_TOL)
+    if tie_break and rel_of(ev) <= 1e-4:
+        x1, ev1, k = least_effort(x, ev)
+        n_it += k
+        if rel_of(ev1) <= 0.1 * EXACT_TOL:
+            x, ev = x1, ev1
+        else:
+            x, ev, k = gauss_newton(x, ev, 0.0, True, n1, mu0=1e-6)
+            n_it += k
+            if rel_of(ev) <= 0.1 * EXACT_TOL:
+                x, ev, k = least_effort(x, ev)
+                n_it += k
     qp.max_cut_rounds = 30
     if rel_of(ev) <= 0.1 * EXACT_TOL:
-        if rho > 0:
-            # the tie-break: least effort among the exact fits (SPEC: ρ must not stop an exact target)
-            qp.max_cut_rounds = 2      # on the face the projection restores λ_min ≥ ε; more rounds only crawl
-            x, ev, k = _minimum_effort(ob, p, qp, x, ev, kappa, lb_n, ub_n, linear_map, 0.1 * EXACT_TOL, effort_rounds)
-            qp.max_cut_rounds = 30
-            n_it += k
+        pass
     else:
         # phase 2: not achievable — minimise the full objective fit + ρ‖K_θ‖² (bounded even when the fit's
         # infimum needs an infinite servo stiffness), from the better start in that objective
