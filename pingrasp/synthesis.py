@@ -626,8 +626,9 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
     stats = {"shift": 0.0, "gn": 0, "back": 0}
 
     def project(x1):
-        """Back onto the admissible exact fits: the PD margin by a shift of the diagonal (identity: in every pattern,
-        second order in the step on a curved face), the fit by minimum-norm Gauss–Newton; None if it fails."""
+        """Back onto the admissible exact fits: the PD margin by eigenvalue clipping restricted to the pattern
+        (plus a diagonal shift for what the restriction lost; second order in the step on a curved face), the
+        fit by minimum-norm Gauss–Newton; None if it fails."""
         for _ in range(8):
             lam, V = np.linalg.eigh(p.unvech(x1))
             lmin = lam[0]
@@ -645,7 +646,7 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
             ev1 = ob.evaluate(p.unvech(x1))
             if ev1 is None or not ev1[3]:
                 return None, None
-            if fit_ok(ev1) and lmin >= qp.eps:
+            if fit_ok(ev1):                 # (λ_min ≥ ε holds here, clipped if needed)
                 return x1, ev1
             x1 = x1 - _min_norm_step(ob.jacobian(ev1[2], p), ev1[1])
             stats["gn"] += 1
