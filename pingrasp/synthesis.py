@@ -492,20 +492,27 @@ class _CutQP:
         Cn = Vc[:, I] * Vc[:, J] * self.p.fro                # rows c(v): c·x = vᵀ K v
         nrm = np.linalg.norm(Cn, axis=1)
         Cn /= nrm[:, None]
-        keep = []
-        for k in range(Cn.shape[0]):                        # drop (near-)duplicates of the pool and of each other
-            if self.cuts.shape[0] and np.max(self.cuts @ Cn[k]) > 1.0 - 1e-9:
-                continue
-            if keep and np.max(Cn[keep] @ Cn[k]) > 1.0 - 1e-9:
-                continue
-            keep.append(k)
-        added = len(keep)
+        # drop (near-)duplicates of the pool and of each other (one Gram matrix, then a greedy pass on it)
+        new = np.ones(Cn.shape[0], bool)
+        if self.cuts.shape[0]:
+            new = np.max(Cn @ self.cuts.T, axis=1) <= 1.0 - 1e-9
+        cand = np.nonzero(new)[0]
+        Gc = Cn[cand] @ Cn[cand].T
+        if np.any(np.triu(Gc, 1) > 1.0 - 1e-9):
+            keep = []
+            for k in range(cand.size):
+                if not keep or np.max(Gc[k, keep]) <= 1.0 - 1e-9:
+                    keep.append(k)
+            keep = cand[keep]
+        else:
+            keep = cand
+        added = keep.size
         if added:
-            self.cuts = np.vstack([self.cuts, Cn[keep]])
-            self.cut_levels = np.r_[self.cut_levels, self.eps_c / self.kappa / nrm[keep]]
-            self.cut_vecs = np.vstack([self.cut_vecs, Vc[keep]])
-            self.cut_norms = np.r_[self.cut_norms, nrm[keep]]
-            self.last_duals = np.r_[self.last_duals, np.zeros(added)]
+            self.cuts = np.concatenate([self.cuts, Cn[keep]])
+            self.cut_levels = np.concatenate([self.cut_levels, self.eps_c / self.kappa / nrm[keep]])
+            self.cut_vecs = np.concatenate([self.cut_vecs, Vc[keep]])
+            self.cut_norms = np.concatenate([self.cut_norms, nrm[keep]])
+            self.last_duals = np.concatenate([self.last_duals, np.zeros(added)])
             self.n_added += added
         return added
 
@@ -708,6 +715,10 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
         # stop when converged, or in the Newton regime (the model predicted the decrease to 10 %: the next
         # decrease would be of the order of this one squared)
         if linear_map or actual <= 1e-8 * E0 or (actual <= 1e-4 * E0 and abs(actual / pred - 1.0) < 0.1):
+            break
+        # or when the decrease is small and the model no longer predicts it (backtracked steps on a curved face
+        # of a large pattern: each further iteration buys < 1e-5 of the effort at the price of the first ones)
+        if actual <= 1e-5 * E0 and actual < 0.5 * pred:
             break
     return x, ev, n_it
 
