@@ -1011,7 +1011,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             Hq = H_gn
             # the non-Gauss–Newton term is proportional to the residual: skip it near an exact fit and while
             # Gauss–Newton contracts the residual fast (a reachable target)
-            if not linear_map and float(ev[1] @ ev[1]) > 1e-6 * F_s and shrink > 0.05:
+            if not linear_map and float(ev[1] @ ev[1]) > 1e-6 * F_s and shrink > 0.25:
                 H2 = ob.second_order(K_of(x), ev, p) * (kappa ** 2 / F_s)
                 Hn = H_gn + H2
                 try:
