@@ -851,7 +851,7 @@ def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: 
                 mu = max(10.0 * mu, 1e-8)
         step = -scipy.linalg.cho_solve(c, grad, check_finite=False)
         pred = -float(grad @ step + 0.5 * step @ Hv @ step)
-        if pred <= 1e-16 * st[4]:
+        if pred <= 1e-9 * st[4]:        # the tail converges only linearly (L is singular at the face)
             break
         new = state(v + step)
         ratio = (st[4] - new[4]) / pred if new is not None else -1.0
@@ -1102,8 +1102,8 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     blocks = _mask_blocks(mask)
     face_refinable = blocks is not None and len(blocks) < m
     if face_refinable:
-        qp.max_cut_rounds = 6     # on a PD face the cuts crawl: the face refinement of phase 2 takes over
-    n1 = min(max_iter, 15 if face_refinable else 30)
+        qp.max_cut_rounds = 6     # on a PD face the cuts crawl: the Newton refinement of phase 2 takes over
+    n1 = min(max_iter, 6 if face_refinable else 30)
     tie_break = rho > 0 and effort_rounds > 0
 
     def least_effort(x, ev):
@@ -1137,11 +1137,10 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         F0 = F_of(x_start, ev_start, rho, np.zeros(p.n))
         xs, evs = (x, ev) if F1 <= F0 else (x_start, ev_start)
         if face_refinable:
-            # coupled block patterns: a short cut-QP run finds the face, then the PD face is followed smoothly
-            qp.max_cut_rounds = 6
-            x2, ev2, k = gauss_newton(xs, evs, rho, False, min(max_iter, 5))
-            qp.max_cut_rounds = 30
-            n_it += k
+            # coupled block patterns: Newton in K_θ = L Lᵀ + ε'I from the fit phase's point (PD by construction,
+            # smooth on a curved PD face and along the flat valleys of unreachable targets, where the cut-QP
+            # steps crawl), then a few cut-QP steps
+            x2, ev2 = xs, evs
             K_ref = _face_refinement(ob, p, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi)
             if K_ref is not None:
                 ev_ref = ob.evaluate(K_ref)
