@@ -1115,7 +1115,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
 
     # with a tie-break the fit stops at 1e-4: the least-effort SQP, whose equality constraints are the
     # linearised fit, finishes it (and the fit resumes if that does not end exact)
-    x, ev, n_it = gauss_newton(x, ev, 0.0, True, n1, mu0=1e-6, stop_rel=1e-4 if tie_break else 0.01 * EXACT_TOL)
+    x, ev, n_it = gauss_newton(x, ev, 0.0, not linear_map, n1, mu0=1e-6, stop_rel=1e-4 if tie_break else 0.01 * EXACT_TOL)
     if tie_break and rel_of(ev) <= 1e-4:
         x1, ev1, k = least_effort(x, ev)
         n_it += k
