@@ -260,8 +260,9 @@ class StiffnessTerms:
         K, motion, _, ok = self.solve(K_theta, geometric=True)
         return K, -motion, ok
 
-    def _locking_message(self) -> str:
-        """Name the contact components that the rigid rows cannot reach (kinematic locking)."""
+    def locked_components(self) -> list[str]:
+        """The rigid contact components the joints cannot move (kinematic locking; empty if none). Locking does
+        not depend on K_θ: no joint stiffness makes such a grasp's stiffness finite."""
         rigid_rows, labels = [], []
         r = 0
         for s in self.grasp.contacts:
@@ -277,11 +278,16 @@ class StiffnessTerms:
             U, sv, _ = np.linalg.svd(np.array(rigid_rows))
             tol = 1e-9 * max(sv.max() if sv.size else 0.0, 1e-300)
             deficient = [U[:, k] for k in range(len(rigid_rows)) if k >= sv.size or sv[k] <= tol]
-            if deficient:
-                worst = sorted({labels[int(np.argmax(np.abs(u)))] for u in deficient})
-                return (f"the rigid contacts lock the fingers: the joints cannot produce the motion along "
-                        f"{', '.join(worst)}; add structural compliance to that contact, choose a contact kind with "
-                        "fewer components, or move away from the singular configuration")
+            return sorted({labels[int(np.argmax(np.abs(u)))] for u in deficient})
+        return []
+
+    def _locking_message(self) -> str:
+        """Name the contact components that the rigid rows cannot reach (kinematic locking)."""
+        worst = self.locked_components()
+        if worst:
+            return (f"the rigid contacts lock the fingers: the joints cannot produce the motion along "
+                    f"{', '.join(worst)}; add structural compliance to that contact, choose a contact kind with "
+                    "fewer components, or move away from the singular configuration")
         return ("the grasp's stiffness problem is singular: a finger is at a singular configuration, or the joint "
                 "stiffness plus preload is singular on the feasible joint motions")
 

@@ -636,6 +636,9 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
         """Back onto the admissible exact fits: the PD margin by eigenvalue clipping restricted to the pattern
         (plus a diagonal shift for what the restriction lost; second order in the step on a curved face), the
         fit by minimum-norm Gauss–Newton; None if it fails."""
+        # the QP meets the box only to proxsuite's tolerance (1e-10 in z), beyond the 1e-12 test below
+        x1 = x1.copy()
+        x1[p.dpos] = np.clip(x1[p.dpos], lb_n[p.dpos] * kappa, ub_n[p.dpos] * kappa)
         for _ in range(8):
             lam, V = np.linalg.eigh(p.unvech(x1))
             lmin = lam[0]
@@ -655,7 +658,13 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
                 return None, None
             if fit_ok(ev1):                 # (λ_min ≥ ε holds here, clipped if needed)
                 return x1, ev1
-            x1 = x1 - _min_norm_step(ob.jacobian(ev1[2], p), ev1[1])
+            # diagonal entries that sit on a bound stay there in the restoration step
+            Ar = ob.jacobian(ev1[2], p)
+            at_b = np.zeros(p.n, bool)
+            dd = x1[p.dpos]
+            at_b[p.dpos] = ((dd <= lb_n[p.dpos] * kappa + 1e-9 * kappa) | (dd >= ub_n[p.dpos] * kappa - 1e-9 * kappa))
+            Ar[:, at_b] = 0.0
+            x1 = x1 - _min_norm_step(Ar, ev1[1])
             stats["gn"] += 1
         return None, None
 
@@ -784,7 +793,7 @@ def _mask_blocks(mask: np.ndarray):
 
 
 def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: float, rho: float, deadline: float,
-                     lo: np.ndarray, hi: np.ndarray, max_iter: int = 200):
+                     lo: np.ndarray, hi: np.ndarray, max_iter: int = 200, scale: float | None = None):
     """Refine a closest solution on the positive-definiteness face: Newton (Levenberg–Marquardt safeguarded) on
     K_θ = L Lᵀ + ε' I with L block-lower-triangular, which is positive definite with margin ε' > ε by
     construction and keeps a block-diagonal pattern.
@@ -802,7 +811,7 @@ def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: 
     I, J = p.I, p.J
     eqIa, eqJa = (I[:, None] == ra[None, :]), (J[:, None] == ra[None, :])
     same_col = cb[:, None] == cb[None, :]
-    scale = max(ob.target_norm2, 1e-300)
+    scale = max(ob.target_norm2, 1e-300) if scale is None else scale     # the caller's F_s: finite for a zero target
     cfac = np.where(p.diag, 1.0, 2.0)
 
     def state(v):
@@ -842,14 +851,14 @@ def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: 
     for _ in range(max_iter):
         if time.perf_counter() > deadline:
             break
+        if not (np.all(np.isfinite(Hv)) and np.all(np.isfinite(grad))):
+            break
         dscale = max(float(np.mean(np.abs(np.diag(Hv)))), 1e-300)
-        while True:           # damping until the model is convex
-            try:
-                c = scipy.linalg.cho_factor(Hv + mu * dscale * np.eye(v.size), check_finite=False)
-                break
-            except np.linalg.LinAlgError:
-                mu = max(10.0 * mu, 1e-8)
-        step = -scipy.linalg.cho_solve(c, grad, check_finite=False)
+        # saddle-free Newton: |Hv| (eigenvalues by absolute value) plus the damping μ, so that the negative
+        # curvature of the factorisation's saddles near the face is followed downhill instead of damping
+        # every direction
+        w, Q = np.linalg.eigh(Hv)
+        step = -Q @ ((Q.T @ grad) / (np.abs(w) + mu * dscale))
         pred = -float(grad @ step + 0.5 * step @ Hv @ step)
         if pred <= 1e-9 * st[4]:        # the tail converges only linearly (L is singular at the face)
             break
@@ -866,10 +875,15 @@ def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: 
                   f"lam/eps={np.linalg.eigvalsh(st[1])[:3] / eps}")
         mu = mu / 10.0 if ratio > 0.75 else (mu * 4.0 if ratio < 0.25 else mu)
         grad, Hv = derivatives(st)
-    K1 = st[1]
+    K1 = 0.5 * (st[1] + st[1].T)
+    l1 = float(np.linalg.eigvalsh(K1)[0])          # L Lᵀ rounds at ~u‖K‖, which can exceed ε' − ε
+    if l1 < eps1:
+        K1 = K1 + (eps1 - l1 + 4 * np.finfo(float).eps * np.abs(K1).max()) * np.eye(m)
+        if np.linalg.eigvalsh(K1)[0] < eps:
+            return None
     if np.any(K1.diagonal() < lo) or np.any(K1.diagonal() > hi):
         return None
-    return 0.5 * (K1 + K1.T)
+    return K1
 
 
 def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regularization: float = 1e-6,
@@ -968,6 +982,8 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     lo, hi = _bounds(bounds, m, eps, names)
 
     K0, ev0 = _start_point(grasp, p, mask, lo, hi, eps, ob)
+    if K0 is None and ob.terms.locked_components():
+        raise SingularConfigurationError(ob.terms._locking_message())
     if K0 is None:
         K = np.diag(np.clip(np.diag(K_g), np.maximum(lo, eps), hi))
         return _result(grasp, ob, p, mask, K, None, "infeasible", 0, None, 0.0, eps, lo, hi, t_start,
@@ -1115,7 +1131,15 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
 
     # with a tie-break the fit stops at 1e-4: the least-effort SQP, whose equality constraints are the
     # linearised fit, finishes it (and the fit resumes if that does not end exact)
-    x, ev, n_it = gauss_newton(x, ev, 0.0, not linear_map, n1, mu0=1e-6, stop_rel=1e-4 if tie_break else 0.01 * EXACT_TOL)
+    stop1 = 1e-4 if tie_break else 0.01 * EXACT_TOL
+    x, ev, n_it = gauss_newton(x, ev, 0.0, not linear_map, n1, mu0=1e-6, stop_rel=stop1)
+    # a block pattern's short fit phase continues while it still contracts the fit 100× per round (a reachable
+    # target far from the start), so that ρ in phase 2 does not stop it short of exact
+    f_prev = fit_of(ev_start)
+    while face_refinable and n_it < min(max_iter, 30) and rel_of(ev) > stop1 and fit_of(ev) < 0.01 * f_prev:
+        f_prev = fit_of(ev)
+        x, ev, k = gauss_newton(x, ev, 0.0, not linear_map, 6, mu0=1e-6, stop_rel=stop1)
+        n_it += k
     if tie_break and rel_of(ev) <= 1e-4:
         x1, ev1, k = least_effort(x, ev)
         n_it += k
@@ -1128,6 +1152,9 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
                 x, ev, k = least_effort(x, ev)
                 n_it += k
     qp.max_cut_rounds = 30
+    # an exact (≤ EXACT_TOL) point so far: ρ in phase 2 must not turn it into a 'closest' result
+    best_exact = min([c for c in ((x, ev), (x_start, ev_start)) if rel_of(c[1]) <= EXACT_TOL],
+                     key=lambda c: float(np.sum(p.fro * c[0] ** 2)), default=None)
     if rel_of(ev) <= 0.1 * EXACT_TOL:
         pass
     else:
@@ -1141,7 +1168,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             # smooth on a curved PD face and along the flat valleys of unreachable targets, where the cut-QP
             # steps crawl), then a few cut-QP steps
             x2, ev2 = xs, evs
-            K_ref = _face_refinement(ob, p, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi)
+            K_ref = _face_refinement(ob, p, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi, scale=F_s)
             if K_ref is not None:
                 ev_ref = ob.evaluate(K_ref)
                 if (ev_ref is not None and ev_ref[3]
@@ -1153,13 +1180,35 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         else:
             x2, ev2, k = gauss_newton(xs, evs, rho, False, max_iter)
             n_it += k
-        if EXACT_TOL < rel_of(ev2) < 1e-3:
-            # a last fit polish without ρ: kept only if it makes the target exact (ρ is only a tie-break)
-            x3, ev3, k = gauss_newton(x2, ev2, 0.0, True, 10, mu0=1e-6)
+        def fit_polish(x, ev):
+            """The fit alone from (x, ev), then (with a tie-break) the least-effort SQP, whose equality
+            constraints finish the fit; returns the result if it is exact, else None."""
+            stop = 1e-4 if tie_break else 0.01 * EXACT_TOL
+            x3, ev3, k = gauss_newton(x, ev, 0.0, True, 10, mu0=1e-6, stop_rel=stop)
+            # the SQP's restoration (undamped minimum-norm Gauss–Newton) converges from farther than these
+            # trust-region steps, which alternate on strongly curved fits; worth trying when the fit still
+            # shrinks (an unreachable target's residual stalls)
+            if tie_break and (rel_of(ev3) <= 1e-4 or (rel_of(ev3) <= 3e-3 and rel_of(ev3) <= 0.5 * rel_of(ev))):
+                x4, ev4, k4 = least_effort(x3, ev3)
+                k += k4
+                if rel_of(ev4) <= 0.1 * EXACT_TOL:
+                    x3, ev3 = x4, ev4
+            return (x3, ev3, k) if rel_of(ev3) <= EXACT_TOL else (None, None, k)
+
+        # near the target (or exact already): a fit polish without ρ, kept only if exact (ρ is only a tie-break;
+        # an exact fit found here still gets the least-effort tie-break)
+        if rel_of(ev2) < 3e-2:
+            x3, ev3, k = fit_polish(x2, ev2)
             n_it += k
-            if rel_of(ev3) <= EXACT_TOL:
+            if x3 is not None:
                 x2, ev2 = x3, ev3
         x, ev = x2, ev2
+        if rel_of(ev) > EXACT_TOL and best_exact is not None:
+            x, ev = best_exact
+            x3, ev3, k = fit_polish(x, ev)
+            n_it += k
+            if x3 is not None:
+                x, ev = x3, ev3
     rel = rel_of(ev)
     status = "exact" if rel <= EXACT_TOL else "closest"
     return _result(grasp, ob, p, mask, p.unvech(x), ev, status, n_it, qp, rho, eps, lo, hi, t_start, None)
