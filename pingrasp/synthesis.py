@@ -395,55 +395,80 @@ class _CutQP:
     def _proxqp(self, H, g, lb, ub, x0, E=None, e=None):
         n, nc = self.p.n, len(self.cuts)
         ne = 0 if E is None else E.shape[0]
-        hs = max(float(np.max(np.diag(H))), 1e-300)      # objective scaling only: eps_abs relative to H ~ 1
+        hs = max(float(np.max(np.diag(H))), 1e-300)
         self.last_hs = hs
-        H, g = H / hs, g / hs
         C, lo = self.cuts, self.cut_levels
-        best = None
         # diagonal lower bounds of 0 are implied by the PD margin: a box only for real bounds or a trust region
         box = bool(np.any(np.isfinite(ub)) or np.any(lb > 0))
-        # 1st try: warm start from x, unpreconditioned (the QP is normalised: H ~ 1, unit cut rows, orthonormal E;
+        if box:
+            x0 = np.clip(x0, lb, ub)
+        # the QP is posed in the step u = (z − x0)/s, normalised so that H ~ 1 and the gradient or the constraint
+        # violation at x0 ~ 1: proxsuite's tolerances are absolute, and near convergence (gradient 1e-12) it
+        # would otherwise accept x0 after one iteration whatever the conditioning
+        g0 = H @ x0 + g
+        s = float(np.max(np.abs(g0))) / hs
+        if ne:
+            s = max(s, float(np.max(np.abs(E @ x0 - e))))
+        if nc:
+            s = max(s, float(np.max(lo - C @ x0)))
+        if not np.isfinite(s):
+            return None
+        if s <= 1e-300:
+            self.last_duals = np.zeros(nc)
+            return x0
+        Hu, gu = H / hs, g0 / (s * hs)
+        Eu = E
+        eu = (e - E @ x0) / s if ne else None
+        lou = (lo - C @ x0) / s
+        lbu, ubu = (lb - x0) / s, (ub - x0) / s
+        best = None
+        # 1st try: warm start from u = 0, unpreconditioned (the QP is normalised: unit cut rows, orthonormal E;
         # the preconditioner would cost more than the solve); 2nd (if the KKT check fails): cold, preconditioned
         for attempt in range(2):
+            if attempt == 1 and time.perf_counter() > self.deadline:
+                break
             qp = _PQ.dense.QP(n, ne, nc, box)
-            s = qp.settings
-            s.eps_abs = 1e-10
-            s.eps_rel = 0.0
-            s.max_iter = 400
-            s.max_iter_in = 100
-            s.initial_guess = (_PQ.InitialGuess.WARM_START if attempt == 0
-                               else _PQ.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS)
+            st_ = qp.settings
+            st_.eps_abs = 1e-10
+            st_.eps_rel = 0.0
+            st_.max_iter = 400
+            st_.max_iter_in = 100
+            st_.initial_guess = (_PQ.InitialGuess.WARM_START if attempt == 0
+                                 else _PQ.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS)
             # a small primal proximal weight: the fit Hessians are rank-deficient + tiny ρ (cond ~1e7-1e10);
             # proxsuite's default 1e-6 needs ~200 iterations there, 1e-9 two to four, same objective
-            boxes = dict(l_box=lb, u_box=ub) if box else {}
-            qp.init(H, g, E, e, C if nc else None, lo if nc else None, np.full(nc, np.inf) if nc else None,
+            boxes = dict(l_box=lbu, u_box=ubu) if box else {}
+            qp.init(Hu, gu, Eu, eu, C if nc else None, lou if nc else None, np.full(nc, np.inf) if nc else None,
                     rho=1e-9, compute_preconditioner=(attempt == 1), **boxes)
             if attempt == 0:
                 # box QPs: pass x only (passing z corrupts the heap in proxsuite 0.8, notes §5)
-                qp.solve(np.clip(x0, lb, ub), None, None)
+                qp.solve(np.zeros(n), None, None)
             else:
                 qp.solve()
             self.qp_solves += 1
             self.qp_iterations += int(qp.results.info.iter)
-            st = qp.results.info.status
+            status = qp.results.info.status
             if _DEBUG:
-                print(f"      qp n={n} cuts={nc} iter={qp.results.info.iter} status={st} attempt={attempt}")
-            if st != _PQ.QPSolverOutput.PROXQP_SOLVED:
+                print(f"      qp n={n} cuts={nc} iter={qp.results.info.iter} status={status} attempt={attempt} s={s:.2e}")
+            if status != _PQ.QPSolverOutput.PROXQP_SOLVED:
                 continue
-            x, z = np.array(qp.results.x), np.array(qp.results.z)
+            u, z = np.array(qp.results.x), np.array(qp.results.z)
             zc = z[:nc]
             # KKT check (proxsuite 0.8 sometimes stops early after a warm start from x alone, with an inactive
             # cut carrying a multiplier): stationarity and complementarity
-            res = H @ x + g + C.T @ zc
+            res = Hu @ u + gu + C.T @ zc
             if box:
                 res = res + z[nc:]
             if ne:
-                res = res + E.T @ np.array(qp.results.y)
+                res = res + Eu.T @ np.array(qp.results.y)
             kkt = np.abs(res).max()
-            slack = C @ x - lo
+            slack = C @ u - lou
             comp = float(np.max(np.abs(zc) * np.maximum(slack, 0.0))) if nc else 0.0
-            best = (x, zc)
-            if kkt <= 1e-6 * max(1.0, np.abs(g).max()) and comp <= 1e-8:
+            # duals in the units of the objective divided by hs; the box exactly (proxsuite meets it to its
+            # tolerance in u, i.e. s·1e-10 in z)
+            z_new = x0 + s * u
+            best = (np.clip(z_new, lb, ub) if box else z_new, s * zc)
+            if kkt <= 1e-6 * max(1.0, np.abs(gu).max()) and comp <= 1e-8:
                 break
         if best is None:
             self.failures += 1
@@ -701,6 +726,8 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
             break
         dz = z - z0
         pred = -(2.0 * float(np.sum(p.fro * z0 * dz)) + 0.5 * float(dz @ Hq @ dz)) * kappa ** 2
+        if _DEBUG:
+            print(f"  effort qp: pred={pred:.3g} feasible={feasible}")
         if pred <= 1e-7 * E0 and fit_ok(ev):
             break                                   # converged: the model promises no useful decrease
         accepted = False

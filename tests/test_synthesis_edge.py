@@ -24,7 +24,7 @@ import scipy.linalg
 
 import pingrasp as pg
 import pingrasp.synthesis as syn
-from grasps import five_bar_grasp, jpl_rivet_grasp
+from grasps import allegro_grasp, five_bar_grasp, jpl_rivet_grasp
 from pingrasp.analysis import scaling_matrix
 from pingrasp.synthesis import coupling_mask, synthesize
 
@@ -450,3 +450,16 @@ def test_rigid_locked_contacts_raise_singular_configuration():
     g = jpl_rivet_grasp("complete", compliance=False)
     with pytest.raises(pg.SingularConfigurationError):
         synthesize(g, np.eye(6))
+
+
+# Regression (review): Allegro with "none" coupling missed reachable diagonal targets (closest at rel 5e-5 / 1.3e-6):
+# near convergence the fit gradient was ~1e-12 and proxsuite, whose tolerances are absolute, accepted the warm start
+# after one iteration. The QPs are now posed in the normalised step from the warm start.
+@pytest.mark.parametrize("seed", [0, 1])
+def test_allegro_diagonal_coupling_reaches_a_reachable_target(seed):
+    g = allegro_grasp(seed=seed)
+    rng = np.random.default_rng(seed)
+    K = np.diag(rng.uniform(0.5, 2.0, g.n_joints)) * float(np.mean(np.diag(g.joint_stiffness)))
+    r = synthesize(g, _forward(g, K), coupling="none", r_c=0.05, regularization=0.0)
+    check_invariants(g, r, r_c=0.05)
+    assert r.status == "exact", r.message
