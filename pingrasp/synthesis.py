@@ -97,7 +97,7 @@ class SynthesisResult:
     residual : ndarray
         K_e − K_desired per entry (unscaled).
     relative_residual : float
-        ‖W ⊙ S (K_e − K_d) Sᵀ‖_F / ‖W ⊙ S K_d Sᵀ‖_F.
+        ‖W ⊙ S (K_e − K_d) Sᵀ‖_F / ‖W ⊙ S K_d Sᵀ‖_F (the numerator alone when the weighted target is zero).
     min_eigenvalue : float
         λ_min(K_θ).
     iterations : int
@@ -945,7 +945,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         exact fit found.
     pd_margin : float, optional
         ε in λ_min(K_θ) ≥ ε, absolute, joint-stiffness units. Default: 1e-3 × the mean diagonal of the grasp's
-        joint stiffness.
+        joint stiffness; at least 1e-9 of it (smaller margins give numerically singular K_θ).
     bounds : (lo, hi), optional
         Bounds on the servo stiffnesses diag(K_θ): numbers or per-joint arrays (None for no bound).
     max_iter : int
@@ -1003,6 +1003,10 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         eps = float(pd_margin)
         if not np.isfinite(eps) or eps <= 0:
             raise InvalidGraspError(f"pd_margin must be a positive number (joint-stiffness units), got {pd_margin!r}")
+        if eps < 1e-9 * kappa:
+            raise InvalidGraspError(f"pd_margin {eps:.3g} is below 1e-9 of the grasp's mean joint stiffness {kappa:.3g}: "
+                                    "a K_theta with that margin is numerically singular (the forward procedure rejects "
+                                    "it); use a margin of at least 1e-9 of the joint stiffness scale")
     regularization = float(regularization)
     if not np.isfinite(regularization) or regularization < 0:
         raise InvalidGraspError(f"regularization must be non-negative, got {regularization!r}")

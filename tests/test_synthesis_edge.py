@@ -369,8 +369,8 @@ def test_face_refinement_keeps_the_pd_margin():
     g = jpl_rivet_grasp(kind="complete", preload=1.0)
     K_e = _forward(g, g.joint_stiffness)
     ratios = []
-    r = synthesize(g, np.diag(np.diag(K_e)), coupling="full", r_c=0.1, pd_margin=1e-9)
-    ratios.append(r.min_eigenvalue / 1e-9)
+    r = synthesize(g, np.diag(np.diag(K_e)), coupling="full", r_c=0.1, pd_margin=1e-8)
+    ratios.append(r.min_eigenvalue / 1e-8)
     g2 = jpl_rivet_grasp()
     kap = float(np.mean(np.diag(g2.joint_stiffness)))
     rng = np.random.default_rng(5)
@@ -463,3 +463,11 @@ def test_allegro_diagonal_coupling_reaches_a_reachable_target(seed):
     r = synthesize(g, _forward(g, K), coupling="none", r_c=0.05, regularization=0.0)
     check_invariants(g, r, r_c=0.05)
     assert r.status == "exact", r.message
+
+
+def test_a_numerically_singular_pd_margin_is_refused():
+    """A margin below 1e-9 of the joint-stiffness scale gives K_θ that the forward procedure rejects as singular
+    (review finding): refused up front with a message saying what to use."""
+    g = jpl_rivet_grasp(kind="complete", preload=1.0)
+    with pytest.raises(pg.InvalidGraspError, match="pd_margin"):
+        synthesize(g, _forward(g, g.joint_stiffness), pd_margin=1e-12)
