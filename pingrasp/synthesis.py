@@ -385,6 +385,7 @@ class _CutQP:
         self.last_hs = 1.0                        # objective scale of the last QP (its duals are in those units)
         self.deadline = np.inf
         self.last_duals = np.zeros(0)
+        self.last_eq_duals = np.zeros(0)
         self.pruned = 0
         self.n_added = 0
         self.max_cut_rounds = max_cut_rounds
@@ -441,8 +442,11 @@ class _CutQP:
             qp.init(Hu, gu, Eu, eu, C if nc else None, lou if nc else None, np.full(nc, np.inf) if nc else None,
                     rho=1e-9, compute_preconditioner=(attempt == 1), **boxes)
             if attempt == 0:
-                # box QPs: pass x only (passing z corrupts the heap in proxsuite 0.8, notes §5)
-                qp.solve(np.zeros(n), None, None)
+                # warm start: u = 0 and, without a box, the previous QP's multipliers (the cut pool keeps them
+                # aligned; new cuts start at 0). Box QPs: x only (passing z corrupts the heap in proxsuite 0.8)
+                y0 = self.last_eq_duals / s if ne and self.last_eq_duals.size == ne else None
+                z0 = self.last_duals / s if nc and not box and self.last_duals.size == nc else None
+                qp.solve(np.zeros(n), y0, z0)
             else:
                 qp.solve()
             self.qp_solves += 1
@@ -467,13 +471,13 @@ class _CutQP:
             # duals in the units of the objective divided by hs; the box exactly (proxsuite meets it to its
             # tolerance in u, i.e. s·1e-10 in z)
             z_new = x0 + s * u
-            best = (np.clip(z_new, lb, ub) if box else z_new, s * zc)
+            best = (np.clip(z_new, lb, ub) if box else z_new, s * zc, s * np.array(qp.results.y) if ne else np.zeros(0))
             if kkt <= 1e-6 * max(1.0, np.abs(gu).max()) and comp <= 1e-8:
                 break
         if best is None:
             self.failures += 1
             return None
-        self.last_duals = best[1]
+        self.last_duals, self.last_eq_duals = best[1], best[2]
         if _DEBUG and best[1].size:
             print("      duals", np.array2string(best[1], precision=3))
         return best[0]
