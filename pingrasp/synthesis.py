@@ -757,8 +757,8 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
         if linear_map or actual <= 1e-8 * E0 or (actual <= 1e-4 * E0 and abs(actual / pred - 1.0) < 0.1):
             break
         # or when the decrease is small and the model no longer predicts it (backtracked steps on a curved face
-        # of a large pattern: each further iteration buys < 1e-5 of the effort at the price of the first ones)
-        if actual <= 1e-5 * E0 and actual < 0.5 * pred:
+        # of a large pattern: each further iteration buys < 1e-4 of the effort at the price of the first ones)
+        if actual <= 1e-4 * E0 and actual < 0.5 * pred:
             break
     return x, ev, n_it
 
