@@ -134,6 +134,17 @@ def joint_geometric_stiffness(const: ContactConstants, J: np.ndarray, dJ: np.nda
     return (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gbig @ Jf)
 
 
+def _kkt(A: np.ndarray, B: np.ndarray, D: np.ndarray) -> np.ndarray:
+    """[[A, Bᵀ], [B, D]] assembled in place (np.block costs more than the solve at these sizes)."""
+    m, n = A.shape[0], B.shape[0]
+    K = np.empty((m + n, m + n))
+    K[:m, :m] = A
+    K[:m, m:] = B.T
+    K[m:, :m] = B
+    K[m:, m:] = D
+    return K
+
+
 def _cholesky(M: np.ndarray, rtol: float | None = 1e-11):
     """Lower Cholesky factor (LAPACK potrf, no wrapper overhead), or None if M is not positive definite
     to the relative tolerance ``rtol`` (smallest squared pivot over the largest diagonal entry)."""
@@ -201,7 +212,7 @@ class StiffnessTerms:
 
     def kkt_matrix(self, K_theta: np.ndarray) -> np.ndarray:
         """𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]] (notes/exact-stiffness.md §6)."""
-        return np.block([[K_theta + self.G, self.B.T], [self.B, -self.C]])
+        return _kkt(K_theta + self.G, self.B, -self.C)
 
     def solve(self, K_theta: np.ndarray, geometric: bool = True, C_theta: np.ndarray | None = None):
         """Solve the stiffness problem for one K_θ.
@@ -242,7 +253,7 @@ class StiffnessTerms:
                 K = self.D.T @ y
             well_posed = True
         else:
-            Kkt = np.block([[Wtt, self.B.T], [self.B, -self.C]])
+            Kkt = _kkt(Wtt, self.B, -self.C)
             N = np.vstack([N1 if geometric else np.zeros((self.m, 6)), -self.D])
             ev = np.linalg.eigvalsh(Kkt)
             if np.abs(ev).min() < 1e-11 * max(np.abs(ev).max(), 1e-300):

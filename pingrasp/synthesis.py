@@ -36,7 +36,6 @@ from dataclasses import dataclass
 import numpy as np
 import proxsuite
 import scipy.linalg
-import scipy.optimize
 
 from .analysis import scaling_matrix
 from .serialization import to_jsonable
@@ -50,6 +49,7 @@ __all__ = ["SynthesisResult", "ClosedFormResult", "synthesize", "closed_form_syn
            "controllable_dimension", "coupling_mask", "minimum_fingers", "generic_grasp", "TABLE_3_3", "TABLE_3_3_MEASURED", "synthesis_objective"]
 
 _PQ = proxsuite.proxqp
+_dposv = scipy.linalg.lapack.dposv       # Cholesky solve without scipy's wrapper checks (small systems)
 EXACT_TOL = 1e-6
 _DEBUG = bool(int(__import__("os").environ.get("PGDEBUG", "0")))
 
@@ -605,9 +605,12 @@ class _CutQP:
         try:
             if E is None:
                 return -scipy.linalg.cho_solve(scipy.linalg.cho_factor(H, check_finite=False), g, check_finite=False)
-            ne = E.shape[0]
-            Kkt = np.block([[H, E.T], [E, np.zeros((ne, ne))]])
-            return np.linalg.solve(Kkt, np.r_[-g, e])[:self.p.n]
+            n, ne = self.p.n, E.shape[0]
+            Kkt = np.zeros((n + ne, n + ne))
+            Kkt[:n, :n] = H
+            Kkt[:n, n:] = E.T
+            Kkt[n:, :n] = E
+            return np.linalg.solve(Kkt, np.concatenate([-g, e]))[:n]
         except np.linalg.LinAlgError:
             return None
 
@@ -635,10 +638,10 @@ def _min_norm_step(A: np.ndarray, r: np.ndarray) -> np.ndarray:
     SVD; τ = 1e-12 of the mean diagonal only regularises the rank-deficient cases, where r lies in the range)."""
     G = A @ A.T
     G[np.diag_indices_from(G)] += 1e-12 * max(float(np.trace(G)) / G.shape[0], 1e-300)
-    try:
-        return A.T @ scipy.linalg.cho_solve(scipy.linalg.cho_factor(G, check_finite=False), r, check_finite=False)
-    except np.linalg.LinAlgError:
+    _, y, info = _dposv(G, r)
+    if info != 0:
         return np.linalg.lstsq(A, r, rcond=1e-10)[0]
+    return A.T @ y
 
 
 def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, lb_n, ub_n, linear_map: bool,
