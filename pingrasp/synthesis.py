@@ -828,12 +828,14 @@ def _mask_blocks(mask: np.ndarray):
 
 def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: float, rho: float, deadline: float,
                      lo: np.ndarray, hi: np.ndarray, max_iter: int = 200, scale: float | None = None):
-    """Refine a closest solution on the positive-definiteness face: Newton (Levenberg–Marquardt safeguarded) on
+    """Refine a closest solution: saddle-free Newton (|Hessian| plus a Levenberg–Marquardt damping, ratio test) on
     K_θ = L Lᵀ + ε' I with L block-lower-triangular, which is positive definite with margin ε' > ε by
     construction and keeps a block-diagonal pattern.
 
-    Eigenvector cuts approximate a curved PD face (several eigenvalues at ε) by facets and converge
-    linearly there; this smooth parametrisation follows it. With x = vech(K_θ(v)) quadratic in v = entries of L,
+    Eigenvector cuts approximate a curved PD face (several eigenvalues at ε) by facets, and the cut-QP steps
+    crawl along the flat valleys of unreachable targets (fit saturating as K_θ grows, only ρ bounding it);
+    this smooth parametrisation follows both. At the face L is singular and the tail converges linearly:
+    the iteration stops at a predicted decrease of 1e-9 of F. With x = vech(K_θ(v)) quadratic in v = entries of L,
     ∇_v F = Dᵀ g and ∇²_v F = Dᵀ H D + 2 (Ĝ ⊗ 1)[same column of L], where D = ∂x/∂v, g and H the gradient and
     exact Hessian of F in x (_Objective.second_order) and Ĝ the symmetric matrix of g. Returns the refined K_θ
     or None."""
