@@ -90,17 +90,18 @@ def main():
         gap = (r.objective - F_ref) / scale
         fit_ref = max(F_ref - r.rho * float(np.sum(K_ref * K_ref)), 0.0)
         effort = float(np.sum(r.K_theta ** 2)) / float(np.sum(K_ref ** 2))
-        rows.append((name, r.status, np.median(ts) * 1e3, np.median(tr) * 1e3, gap, r.relative_residual,
-                     np.sqrt(fit_ref / scale), effort, r.iterations, r.cuts))
+        rows.append((name, r.status, np.median(ts) * 1e3, np.min(ts) * 1e3, np.median(tr) * 1e3, gap,
+                     r.relative_residual, np.sqrt(fit_ref / scale), effort, r.iterations, r.cuts))
     # obj gap: (F_ours - F_ref) / |S K_d S|^2 with F = fit + rho |K|^2 (the reference minimises F itself).
     # rel fit: |S (K_e - K_d) S| / |S K_d S|. effort: |K_ours|^2 / |K_ref|^2. For a reachable target ours is the
     # least-effort EXACT fit (the SPEC's tie-break), the reference trades a little fit for effort, so its effort
     # can be lower at a larger fit.
-    print(f"{'problem':60s} {'status':8s} {'ours ms':>8s} {'ref ms':>8s} {'ratio':>7s} {'obj gap':>9s} "
+    # ours ms: median (min) over --repeat runs; ref ms: median over --ref-repeat runs; ratio of the medians
+    print(f"{'problem':60s} {'status':8s} {'ours ms':>8s} {'(min)':>7s} {'ref ms':>8s} {'ratio':>7s} {'obj gap':>9s} "
           f"{'rel fit':>8s} {'ref fit':>8s} {'effort':>7s} {'GN it':>6s} {'cuts':>5s}")
-    for name, st, t1, t2, gap, fo, fr, eff, it, cuts in rows:
-        print(f"{name:60s} {st:8s} {t1:8.2f} {t2:8.2f} {t2 / t1:7.2f} {gap:9.1e} {fo:8.1e} {fr:8.1e} {eff:7.4f} "
-              f"{it:6d} {cuts:5d}")
+    for name, st, t1, t1m, t2, gap, fo, fr, eff, it, cuts in rows:
+        print(f"{name:60s} {st:8s} {t1:8.2f} {t1m:7.2f} {t2:8.2f} {t2 / t1:7.2f} {gap:9.1e} {fo:8.1e} {fr:8.1e} "
+              f"{eff:7.4f} {it:6d} {cuts:5d}")
 
 
 if __name__ == "__main__":
