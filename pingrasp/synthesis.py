@@ -1045,7 +1045,8 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         dx = x - center
         return float(ev[1] @ ev[1]) + rho_ * float(np.sum(p.fro * dx * dx))
 
-    def gauss_newton(x, ev, rho_, proximal, iters_left, delta0=np.inf, mu0=1e-3, stop_rel=0.01 * EXACT_TOL):
+    def gauss_newton(x, ev, rho_, proximal, iters_left, delta0=np.inf, mu0=1e-3, stop_rel=0.01 * EXACT_TOL,
+                     stall=False):
         """Trust-region (Gauss–)Newton on F; proximal=True damps toward the current point (polish).
 
         The model Hessian is the exact one, AᵀA + Σ r_k ∇²r_k + ρ (d²K_e from 𝒦⁻¹, see _Objective.second_order),
@@ -1132,8 +1133,11 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             elif ratio < 0.25:
                 mu = 4 * mu
             A = ob.jacobian(ev_new[2], p)
+            slow = shrink > 0.5
             shrink = float(ev_new[1] @ ev_new[1]) / max(float(ev[1] @ ev[1]), 1e-300)
             x, ev = x_new, ev_new
+            if stall and slow and shrink > 0.5 and float(ev[1] @ ev[1]) > 1e-4 * F_s:
+                break            # two steps in a row less than halved the fit, still 1 % away: unreachable
             if ratio > 0.75 and np.isfinite(delta) and np.max(np.abs(dz)) >= 0.5 * delta:
                 delta = 3.0 * delta
             if linear_map and not proximal and feasible and not np.isfinite(delta):
@@ -1172,13 +1176,15 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     # with a tie-break the fit stops at 1e-4: the least-effort SQP, whose equality constraints are the
     # linearised fit, finishes it (and the fit resumes if that does not end exact)
     stop1 = 1e-4 if tie_break else 0.01 * EXACT_TOL
-    x, ev, n_it = gauss_newton(x, ev, 0.0, not linear_map, n1, mu0=1e-6, stop_rel=stop1)
+    # (block patterns: the Newton refinement of phase 2 handles unreachable targets better than the cut-QP
+    # steps, so the fit phase gives up as soon as it stalls)
+    x, ev, n_it = gauss_newton(x, ev, 0.0, not linear_map, n1, mu0=1e-6, stop_rel=stop1, stall=face_refinable)
     # a block pattern's short fit phase continues while it still contracts the fit 100× per round (a reachable
     # target far from the start), so that ρ in phase 2 does not stop it short of exact
     f_prev = fit_of(ev_start)
     while face_refinable and n_it < min(max_iter, 30) and rel_of(ev) > stop1 and fit_of(ev) < 0.01 * f_prev:
         f_prev = fit_of(ev)
-        x, ev, k = gauss_newton(x, ev, 0.0, not linear_map, 6, mu0=1e-6, stop_rel=stop1)
+        x, ev, k = gauss_newton(x, ev, 0.0, not linear_map, 6, mu0=1e-6, stop_rel=stop1, stall=True)
         n_it += k
     if tie_break and rel_of(ev) <= 1e-4:
         x1, ev1, k = least_effort(x, ev)
@@ -1209,14 +1215,16 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
             # steps crawl), then a few cut-QP steps
             x2, ev2 = xs, evs
             K_ref = _face_refinement(ob, p, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi, scale=F_s)
+            refined = False
             if K_ref is not None:
                 ev_ref = ob.evaluate(K_ref)
                 if (ev_ref is not None and ev_ref[3]
                         and F_of(p.vech(K_ref), ev_ref, rho, np.zeros(p.n)) < F_of(x2, ev2, rho, np.zeros(p.n))):
-                    x2, ev2 = p.vech(K_ref), ev_ref
-            # a few cut-QP steps from there (they only accept improvements)
-            x2, ev2, k = gauss_newton(x2, ev2, rho, False, 3)
-            n_it += k
+                    x2, ev2, refined = p.vech(K_ref), ev_ref, True
+            if not refined:
+                # the refinement failed (time limit, bounds): cut-QP steps instead (they only accept improvements)
+                x2, ev2, k = gauss_newton(x2, ev2, rho, False, max_iter)
+                n_it += k
         else:
             x2, ev2, k = gauss_newton(xs, evs, rho, False, max_iter)
             n_it += k
