@@ -14,7 +14,6 @@ and extrapolates (reported as such). Both results are compared point by point.
 from __future__ import annotations
 
 import argparse
-import math
 import time
 
 import numpy as np
@@ -79,8 +78,8 @@ def main(argv=None):
     both = ok & m.assembled[idx]
     err = float(np.max(np.abs(Kp[both] - m.K_p[idx][both])) / np.max(np.abs(Kp[both])))
     print(f"five-bar map {args.grid}x{args.grid} = {N} configurations, {int(m.assembled.sum())} assembled")
-    print(f"| path | wall time (s) | per point (µs) |")
-    print(f"|---|---|---|")
+    print("| path | wall time (s) | per point (µs) |")
+    print("|---|---|---|")
     print(f"| stiffness_map, first call (imports scipy.spatial) | {first:.3f} | {first / N * 1e6:.1f} |")
     print(f"| stiffness_map, warm, best of {args.repeat} (median {med:.3f}) | {best:.3f} | {best / N * 1e6:.1f} |")
     tag = "" if idx.size == N else f" (timed on {idx.size} points, extrapolated)"

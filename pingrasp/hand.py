@@ -37,7 +37,6 @@ import re
 import tempfile
 import threading
 from dataclasses import dataclass
-from functools import cached_property
 from importlib import resources
 from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path

@@ -537,7 +537,6 @@ def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = 
         p, J, ok = _pinocchio_jacobians(hand, finger, th)
     if planar:
         J = J[:, _PLANAR_ROWS]
-    N = th.shape[0]
     n = H.shape[0]
     B = np.einsum("ra,nam->nrm", H, J)
     M = B @ np.linalg.solve(K, np.swapaxes(B, 1, 2)) + H @ Cs @ H.T

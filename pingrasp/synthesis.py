@@ -329,14 +329,15 @@ class _Objective:
         r = (self.S @ K_e @ self.S.T)[self.pa, self.pb] * self.w - self.target
         return K_e, r, Ys, ok, P
 
-    def second_order(self, K_theta, ev, p: "_Param"):
-        """Σ_k r_k ∇²r_k over the free entries (n_free × n_free), the non-Gauss–Newton part of ½∇²‖r‖²."""
+    def second_order(self, K_theta, ev, p: "_Param", weights=None):
+        """Σ_k w_k ∇²r_k over the free entries (n_free × n_free): with w = r (default) the non-Gauss–Newton part
+        of ½∇²‖r‖², with Lagrange multipliers w the curvature of the constraint r = 0."""
         P = ev[4]
         if P is None:
             P = np.linalg.inv(self.terms.kkt_matrix(K_theta))[:self.terms.m, :self.terms.m]
         c = np.where(self.pa == self.pb, 1.0, 2.0)
         R = np.zeros((self.d, self.d))
-        v = ev[1] * self.w / c
+        v = (ev[1] if weights is None else weights) * self.w / c
         R[self.pa, self.pb] = v
         R[self.pb, self.pa] = v                      # R̂ = Wsq ⊙ S(K_e − K_d)Sᵀ
         Ys = ev[2]
@@ -662,8 +663,6 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
     E0 = effort(x)
     eye = np.where(p.diag, 1.0, 0.0)
 
-    stats = {"shift": 0.0, "gn": 0, "back": 0}
-
     def project(x1):
         """Back onto the admissible exact fits: the PD margin by eigenvalue clipping restricted to the pattern
         (plus a diagonal shift for what the restriction lost; second order in the step on a curved face), the
@@ -681,7 +680,6 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
                 l2 = np.linalg.eigvalsh(p.unvech(x1))[0]
                 if l2 < qp.eps_c:
                     x1 = x1 + (qp.eps_c - l2) * eye
-                stats["shift"] += qp.eps_c - lmin
             if (np.any(x1[p.dpos] < lb_n[p.dpos] * kappa - 1e-12 * kappa)
                     or np.any(x1[p.dpos] > ub_n[p.dpos] * kappa + 1e-12 * kappa)):
                 return None, None
@@ -697,7 +695,6 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
             at_b[p.dpos] = ((dd <= lb_n[p.dpos] * kappa + 1e-9 * kappa) | (dd >= ub_n[p.dpos] * kappa - 1e-9 * kappa))
             Ar[:, at_b] = 0.0
             x1 = x1 - _min_norm_step(Ar, ev1[1])
-            stats["gn"] += 1
         return None, None
 
     for _ in range(max_iter):
@@ -713,15 +710,13 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
         Hq = np.diag(2.0 * p.fro)
         if not linear_map:
             lam = -(U[:, :rank] @ ((Vt[:rank] @ (2.0 * p.fro * z0)) / sv[:rank]))   # Aᵀλ = −∇E (least squares)
-            H2 = ob.second_order(p.unvech(x), (ev[0], lam, ev[2], ev[3], ev[4]), p) * kappa ** 2
+            H2 = ob.second_order(p.unvech(x), ev, p, weights=lam) * kappa ** 2
             N = Vt[rank:].T
             try:
                 np.linalg.cholesky(N.T @ (Hq + H2) @ N)
                 Hq = Hq + H2
             except np.linalg.LinAlgError:
-                if _DEBUG:
-                    print("  effort: fit curvature dropped (reduced Hessian indefinite)",
-                          np.linalg.eigvalsh(N.T @ (Hq + H2) @ N)[:3])
+                pass
         Hpd = qp.curvature(p.unvech(x))
         if Hpd is not None:
             Hq = Hq + Hpd
@@ -733,8 +728,6 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
             break
         dz = z - z0
         pred = -(2.0 * float(np.sum(p.fro * z0 * dz)) + 0.5 * float(dz @ Hq @ dz)) * kappa ** 2
-        if _DEBUG:
-            print(f"  effort qp: pred={pred:.3g} feasible={feasible}")
         if pred <= 1e-7 * E0 and fit_ok(ev):
             break                                   # converged: the model promises no useful decrease
         accepted = False
@@ -744,12 +737,9 @@ def _minimum_effort(ob: _Objective, p: _Param, qp: _CutQP, x, ev, kappa: float, 
                 accepted = True
                 break
             z = 0.5 * (z + z0)
-            stats["back"] += 1
         if _DEBUG:
-            print(f"  effort it: accepted={accepted} E={effort(x1) if x1 is not None else None} rank={rank}/{p.n} "
-                  f"feas={feasible} cuts={qp.cuts.shape[0]} pred={pred:.3g} act={effort(x) - effort(x1) if x1 is not None else 0:.3g} "
-                  f"{stats} lam/eps={np.linalg.eigvalsh(p.unvech(x1))[:4] / qp.eps if x1 is not None else None}")
-            stats.update(shift=0.0, gn=0, back=0)
+            print(f"  effort it: accepted={accepted} E={effort(x1) if accepted else None} rank={rank}/{p.n} "
+                  f"feas={feasible} cuts={qp.cuts.shape[0]} pred={pred:.3g}")
         if not accepted:
             break
         E_old = effort(x)
@@ -827,7 +817,7 @@ def _mask_blocks(mask: np.ndarray):
 
 
 def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: float, rho: float, deadline: float,
-                     lo: np.ndarray, hi: np.ndarray, max_iter: int = 200, scale: float | None = None):
+                     lo: np.ndarray, hi: np.ndarray, scale: float, max_iter: int = 200):
     """Refine a closest solution: saddle-free Newton (|Hessian| plus a Levenberg–Marquardt damping, ratio test) on
     K_θ = L Lᵀ + ε' I with L block-lower-triangular, which is positive definite with margin ε' > ε by
     construction and keeps a block-diagonal pattern.
@@ -847,7 +837,6 @@ def _face_refinement(ob: "_Objective", p: "_Param", K: np.ndarray, blocks, eps: 
     I, J = p.I, p.J
     eqIa, eqJa = (I[:, None] == ra[None, :]), (J[:, None] == ra[None, :])
     same_col = cb[:, None] == cb[None, :]
-    scale = max(ob.target_norm2, 1e-300) if scale is None else scale     # the caller's F_s: finite for a zero target
     cfac = np.where(p.diag, 1.0, 2.0)
 
     def state(v):
@@ -1173,6 +1162,21 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         qp.max_cut_rounds = rounds
         return out
 
+    def fit_polish(x, ev):
+        """The fit alone from (x, ev), then (with a tie-break) the least-effort SQP, whose equality
+        constraints finish the fit; returns the result if it is exact, else None."""
+        stop = 1e-4 if tie_break else 0.01 * EXACT_TOL
+        x3, ev3, k = gauss_newton(x, ev, 0.0, True, 10, mu0=1e-6, stop_rel=stop)
+        # the SQP's restoration (undamped minimum-norm Gauss–Newton) converges from farther than these
+        # trust-region steps, which alternate on strongly curved fits; worth trying when the fit still
+        # shrinks (an unreachable target's residual stalls)
+        if tie_break and (rel_of(ev3) <= 1e-4 or (rel_of(ev3) <= 3e-3 and rel_of(ev3) <= 0.5 * rel_of(ev))):
+            x4, ev4, k4 = least_effort(x3, ev3)
+            k += k4
+            if rel_of(ev4) <= 0.1 * EXACT_TOL:
+                x3, ev3 = x4, ev4
+        return (x3, ev3, k) if rel_of(ev3) <= EXACT_TOL else (None, None, k)
+
     # with a tie-break the fit stops at 1e-4: the least-effort SQP, whose equality constraints are the
     # linearised fit, finishes it (and the fit resumes if that does not end exact)
     stop1 = 1e-4 if tie_break else 0.01 * EXACT_TOL
@@ -1201,9 +1205,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     # an exact (≤ EXACT_TOL) point so far: ρ in phase 2 must not turn it into a 'closest' result
     best_exact = min([c for c in ((x, ev), (x_start, ev_start)) if rel_of(c[1]) <= EXACT_TOL],
                      key=lambda c: float(np.sum(p.fro * c[0] ** 2)), default=None)
-    if rel_of(ev) <= 0.1 * EXACT_TOL:
-        pass
-    else:
+    if rel_of(ev) > 0.1 * EXACT_TOL:
         # phase 2: not achievable — minimise the full objective fit + ρ‖K_θ‖² (bounded even when the fit's
         # infimum needs an infinite servo stiffness), from the better start in that objective
         F1 = F_of(x, ev, rho, np.zeros(p.n))
@@ -1212,7 +1214,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         if face_refinable:
             # coupled block patterns: Newton in K_θ = L Lᵀ + ε'I from the fit phase's point (PD by construction,
             # smooth on a curved PD face and along the flat valleys of unreachable targets, where the cut-QP
-            # steps crawl), then a few cut-QP steps
+            # steps crawl)
             x2, ev2 = xs, evs
             K_ref = _face_refinement(ob, p, p.unvech(x2), blocks, eps, rho, qp.deadline, lo, hi, scale=F_s)
             refined = False
@@ -1228,21 +1230,6 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         else:
             x2, ev2, k = gauss_newton(xs, evs, rho, False, max_iter)
             n_it += k
-        def fit_polish(x, ev):
-            """The fit alone from (x, ev), then (with a tie-break) the least-effort SQP, whose equality
-            constraints finish the fit; returns the result if it is exact, else None."""
-            stop = 1e-4 if tie_break else 0.01 * EXACT_TOL
-            x3, ev3, k = gauss_newton(x, ev, 0.0, True, 10, mu0=1e-6, stop_rel=stop)
-            # the SQP's restoration (undamped minimum-norm Gauss–Newton) converges from farther than these
-            # trust-region steps, which alternate on strongly curved fits; worth trying when the fit still
-            # shrinks (an unreachable target's residual stalls)
-            if tie_break and (rel_of(ev3) <= 1e-4 or (rel_of(ev3) <= 3e-3 and rel_of(ev3) <= 0.5 * rel_of(ev))):
-                x4, ev4, k4 = least_effort(x3, ev3)
-                k += k4
-                if rel_of(ev4) <= 0.1 * EXACT_TOL:
-                    x3, ev3 = x4, ev4
-            return (x3, ev3, k) if rel_of(ev3) <= EXACT_TOL else (None, None, k)
-
         # near the target (or exact already): a fit polish without ρ, kept only if exact (ρ is only a tie-break;
         # an exact fit found here still gets the least-effort tie-break)
         if rel_of(ev2) < 3e-2:

@@ -54,9 +54,9 @@ import pinocchio as pin
 from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Kinematics
-from .stiffness import StiffnessTerms, joint_geometric_stiffness, stiffness_terms
+from .stiffness import StiffnessTerms, joint_geometric_stiffness
 from .serialization import to_jsonable
-from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
+from .spatial import skew as _skew
 from .validation import check_array
 
 __all__ = ["StiffnessVariation", "stiffness_variation", "corrected_delta_K_p", "jacobian_derivative_cartesian",
@@ -309,7 +309,6 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
         terms = StiffnessTerms(grasp, grasp._constants, J, dJ)
     const = terms.const
     nc, _, m = J.shape
-    n = terms.n
     K_theta = np.asarray(grasp.joint_stiffness)
     C_theta = np.linalg.inv(K_theta)
 
@@ -322,7 +321,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     M = B @ C_theta @ B.T + Ct
     M = 0.5 * (M + M.T)
     try:
-        L = np.linalg.cholesky(M)
+        np.linalg.cholesky(M)                # K_p exists only for M ≻ 0 (else the contacts lock)
     except np.linalg.LinAlgError:
         raise SingularConfigurationError(terms._locking_message()) from None
     Kc = np.linalg.inv(M)

@@ -260,20 +260,15 @@ def test_first_order_derivatives():
         dx = rng.normal(size=6) * 0.05
         ev = prob.evaluate(z, dx)
         h = 1e-6
-        for k in range(prob.nz):
-            zp, zm = z.copy(), z.copy()
-            zp[k] += h
-            zm[k] -= h
-            ep, em = prob.evaluate(zp, dx), prob.evaluate(zm, dx)
-            assert abs((ep.U - em.U) / (2 * h) - ev.gz[k]) < 1e-7 * (1 + abs(ev.gz[k]))
-            assert np.allclose((ep.c - em.c) / (2 * h), ev.Cz[:, k], atol=1e-8)
-        for k in range(6):
-            dp, dm = dx.copy(), dx.copy()
-            dp[k] += h
-            dm[k] -= h
-            ep, em = prob.evaluate(z, dp), prob.evaluate(z, dm)
-            assert abs((ep.U - em.U) / (2 * h) - ev.gx[k]) < 1e-7 * (1 + abs(ev.gx[k]))
-            assert np.allclose((ep.c - em.c) / (2 * h), ev.Cx[:, k], atol=1e-8)
+        # central differences in each coordinate of z (against gz, Cz) and of δx (against gx, Cx)
+        for wrt, g_an, C_an in ((0, ev.gz, ev.Cz), (1, ev.gx, ev.Cx)):
+            for k in range(g_an.size):
+                args_p, args_m = [z.copy(), dx.copy()], [z.copy(), dx.copy()]
+                args_p[wrt][k] += h
+                args_m[wrt][k] -= h
+                ep, em = prob.evaluate(*args_p), prob.evaluate(*args_m)
+                assert abs((ep.U - em.U) / (2 * h) - g_an[k]) < 1e-7 * (1 + abs(g_an[k]))
+                assert np.allclose((ep.c - em.c) / (2 * h), C_an[:, k], atol=1e-8)
 
 
 # ---------------------------------------------------------------------------------------------------------
