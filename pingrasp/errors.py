@@ -11,6 +11,7 @@ __all__ = [
     "SingularConfigurationError",
     "InfeasibleError",
     "GraspFileError",
+    "GraspWarning",
 ]
 
 
@@ -36,3 +37,8 @@ class InfeasibleError(PingraspError):
 
 class GraspFileError(InvalidGraspError):
     """A YAML/JSON grasp file is malformed; the message names the offending field."""
+
+
+class GraspWarning(UserWarning):
+    """A result is computable but physically doubtful (a force outside its friction cone, a near-singular
+    configuration, a contact far from its link, ...)."""

@@ -19,17 +19,13 @@ import pinocchio as pin
 
 from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, contact_axes, selection_matrix
-from .errors import InvalidGraspError
+from .errors import GraspWarning, InvalidGraspError
 from .hand import Hand, Kinematics
 from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
 
 __all__ = ["Grasp", "ContactState", "GraspWarning", "as_se3"]
 
-
-
-class GraspWarning(UserWarning):
-    """A grasp is computable but physically doubtful (e.g. a force outside the friction cone)."""
 
 
 def _frozen(a) -> np.ndarray:

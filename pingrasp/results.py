@@ -1,0 +1,134 @@
+"""One base for every result pingrasp returns: read-only arrays, ``as_dict``, comparison that does not raise.
+
+Results are frozen dataclasses deriving from :class:`Result` (modelled on scipy's ``OptimizeResult`` and
+qpsolvers' ``Solution``: a plain record of named fields, built by the function that computed it).
+
+* Every ndarray field is made read-only at construction (a result describes one computation; editing it in
+  place would make it lie about that computation).
+* ``as_dict()`` gives JSON-ready data: arrays as nested lists, numpy scalars as Python numbers, nested
+  results and dataclasses as dicts. Non-finite floats stay floats here; :func:`to_json_safe` turns them
+  into ``None`` for strict JSON (the CLI's ``--json``).
+* ``a == b`` is True when both are the same type with equal fields (arrays compared entry by entry, NaN equal
+  to NaN); it never raises. Results are not hashable.
+
+Solver results (synthesis, identification, sliding, ...) also carry ``status`` and ``message``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Result", "to_jsonable", "to_json_safe", "freeze"]
+
+
+def freeze(a: Any) -> Any:
+    """Mark an ndarray read-only (in place) and return it; other values are returned as they are."""
+    if isinstance(a, np.ndarray):
+        a.flags.writeable = False
+    return a
+
+
+def to_jsonable(x: Any) -> Any:
+    """Arrays to nested lists, numpy scalars to Python numbers, dataclasses and dicts recursively.
+
+    Examples
+    --------
+    >>> to_jsonable({"K": np.eye(2), "n": np.int64(3), "ok": np.bool_(True)})
+    {'K': [[1.0, 0.0], [0.0, 1.0]], 'n': 3, 'ok': True}
+    """
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, dict):
+        return {str(k): to_jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [to_jsonable(v) for v in x]
+    if isinstance(x, Path):
+        return str(x)
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        if isinstance(x, Result):
+            return x.as_dict()
+        return {f.name: to_jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
+    return x
+
+
+def to_json_safe(x: Any) -> Any:
+    """:func:`to_jsonable`, then NaN and ±inf replaced by ``None`` (strict JSON has no such tokens).
+
+    Examples
+    --------
+    >>> to_json_safe({"a": [1.0, float("nan")], "b": float("inf")})
+    {'a': [1.0, None], 'b': None}
+    """
+    x = to_jsonable(x)
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: to_json_safe(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [to_json_safe(v) for v in x]
+    return x
+
+
+def _equal(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape:
+            return False
+        try:
+            return bool(np.array_equal(a, b, equal_nan=True))
+        except TypeError:  # non-numeric arrays
+            return bool(np.array_equal(a, b))
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    try:
+        return bool(a == b)
+    except Exception:  # noqa: BLE001 - comparison of foreign objects must not raise
+        return a is b
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Result:
+    """Base of pingrasp's result records (see the module docstring).
+
+    Subclasses are ``@dataclass(frozen=True, eq=False)``; fields listed in ``_private_fields`` are left out of
+    ``as_dict`` (bulky intermediate data).
+
+    Examples
+    --------
+    >>> @dataclasses.dataclass(frozen=True, eq=False)
+    ... class R(Result):
+    ...     K: np.ndarray
+    ...     ok: bool
+    >>> r = R(np.eye(2), True)
+    >>> r.K.flags.writeable, r == R(np.eye(2), True), r == R(np.zeros((2, 2)), True), r.as_dict()
+    (False, True, False, {'K': [[1.0, 0.0], [0.0, 1.0]], 'ok': True})
+    """
+
+    _private_fields = ()
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            freeze(getattr(self, f.name))
+
+    def as_dict(self) -> dict:
+        """The fields as JSON-ready data (arrays as nested lists)."""
+        return {f.name: to_jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)
+                if f.name not in self._private_fields}
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(_equal(getattr(self, f.name), getattr(other, f.name)) for f in dataclasses.fields(self))
+
+    __hash__ = None  # type: ignore[assignment]
