@@ -239,7 +239,7 @@ class StiffnessTerms:
             S = self.C + self.B @ WiBt
             Ls = _cholesky(S)
             if Ls is None:
-                raise SingularConfigurationError(self._locking_message())
+                raise SingularConfigurationError(self.locking_message())
             if geometric:
                 WiN1 = Z[:, self.n:]
                 y = _cho_solve(Ls, self.B @ WiN1 + self.D)        # N2 = −D
@@ -257,7 +257,7 @@ class StiffnessTerms:
             N = np.vstack([N1 if geometric else np.zeros((self.m, 6)), -self.D])
             ev = np.linalg.eigvalsh(Kkt)
             if np.abs(ev).min() < 1e-11 * max(np.abs(ev).max(), 1e-300):
-                raise SingularConfigurationError(self._locking_message())
+                raise SingularConfigurationError(self.locking_message())
             well_posed = bool((ev > 0).sum() == self.m and (ev < 0).sum() == self.n)
             X = np.linalg.solve(Kkt, N)
             K = (self.W_xx if geometric else 0.0) - N.T @ X
@@ -292,7 +292,7 @@ class StiffnessTerms:
             return sorted({labels[int(np.argmax(np.abs(u)))] for u in deficient})
         return []
 
-    def _locking_message(self) -> str:
+    def locking_message(self) -> str:
         """Name the contact components that the rigid rows cannot reach (kinematic locking)."""
         worst = self.locked_components()
         if worst:
@@ -432,7 +432,7 @@ def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> n
     try:
         X = np.linalg.solve(Kkt, np.broadcast_to(terms.N, (Ks.shape[0],) + terms.N.shape))
     except np.linalg.LinAlgError:
-        raise SingularConfigurationError(terms._locking_message()) from None
+        raise SingularConfigurationError(terms.locking_message()) from None
     Ke = terms.W_xx - np.einsum("ai,nib->nab", terms.N.T, X)
     Ke = 0.5 * (Ke + Ke.transpose(0, 2, 1))
     return Ke[:, _PLANAR_ROWS][:, :, _PLANAR_ROWS] if terms.planar else Ke

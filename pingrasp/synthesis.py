@@ -1012,7 +1012,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
 
     K0, ev0 = _start_point(grasp, p, mask, lo, hi, eps, ob)
     if K0 is None and ob.terms.locked_components():
-        raise SingularConfigurationError(ob.terms._locking_message())
+        raise SingularConfigurationError(ob.terms.locking_message())
     if K0 is None:
         K = np.diag(np.clip(np.diag(K_g), np.maximum(lo, eps), hi))
         return _result(grasp, ob, p, mask, K, None, "infeasible", 0, None, 0.0, eps, lo, hi, t_start,

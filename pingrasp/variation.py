@@ -323,7 +323,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     try:
         np.linalg.cholesky(M)                # K_p exists only for M ≻ 0 (else the contacts lock)
     except np.linalg.LinAlgError:
-        raise SingularConfigurationError(terms._locking_message()) from None
+        raise SingularConfigurationError(terms.locking_message()) from None
     Kc = np.linalg.inv(M)
     dM = dB @ C_theta @ B.T
     dM = dM + dM.T
@@ -365,7 +365,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
         try:
             X = np.linalg.solve(Kkt, terms.N)
         except np.linalg.LinAlgError:
-            raise SingularConfigurationError(terms._locking_message()) from None
+            raise SingularConfigurationError(terms.locking_message()) from None
         dKe6 = dW_xx - dN.T @ X - X.T @ dN + X.T @ dKkt @ X
         dKe6 = 0.5 * (dKe6 + dKe6.T)
         dK_e = terms._out(dKe6)
