@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .serialization import to_jsonable
+from .results import Result
 from .errors import InvalidGraspError
 from .spatial import skew as _skew
 from .validation import check_symmetric
@@ -102,8 +102,8 @@ def center_of_compliance(K) -> tuple[np.ndarray, float]:
     return c, float(res / base) if base > 0 else 0.0
 
 
-@dataclass(frozen=True)
-class StiffnessAnalysis:
+@dataclass(frozen=True, eq=False)
+class StiffnessAnalysis(Result):
     """Result of :func:`analyze`.
 
     Attributes
@@ -133,9 +133,6 @@ class StiffnessAnalysis:
     center_of_compliance: np.ndarray
     coupling_residual: float
     rank: int
-
-    def as_dict(self) -> dict:
-        return to_jsonable(self.__dict__)
 
 
 def analyze(K, rtol: float = 1e-9) -> StiffnessAnalysis:

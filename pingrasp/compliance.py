@@ -94,7 +94,7 @@ class StructuralCompliance:
         for frame, C_l in self.links:
             fid = hand.frame_id(frame, what="structural compliance link frame")
             C_l = check_positive_semidefinite(C_l, f"link compliance at {frame!r}", 6)
-            C += transform_compliance(C_l, X_OF.inverse() * kin.data.oMf[fid])
+            C += transform_compliance(C_l, X_OF.inverse() * kin.frame_placement(fid))
         if self.tip is not None:
             tip = check_array(self.tip, "fingertip compliance")
             C += np.diag(tip) if tip.shape == (6,) else check_positive_semidefinite(tip, "fingertip compliance", 6)

@@ -17,7 +17,8 @@ import numpy as np
 
 from .errors import InvalidGraspError
 
-__all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "PLANAR_CONTACT_ROWS", "contact_axes"]
+__all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "component_names",
+           "PLANAR_CONTACT_ROWS", "contact_axes"]
 
 CONTACT_KINDS = ("frictionless", "point", "soft", "complete")
 
@@ -31,6 +32,19 @@ PLANAR_CONTACT_ROWS = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 
 
 _COMPONENT_NAMES = ("f_l", "f_m", "f_n", "m_l", "m_m", "m_n")
 _PLANAR_COMPONENT_NAMES = ("f_l", "f_n", "m_z")
+
+
+def transmitted_rows(kind: str, planar: bool = False) -> list[int]:
+    """Indices of the transmitted components among a contact's coordinates (eq. 3.6): of
+    [l, m, n, ω_l, ω_m, ω_n] in space, of [l, n, ω] in the plane.
+
+    Examples
+    --------
+    >>> transmitted_rows("soft"), transmitted_rows("point", planar=True)
+    ([0, 1, 2, 5], [0, 1])
+    """
+    _check_kind(kind)
+    return list((_PLANAR if planar else _SPATIAL)[kind])
 
 
 def selection_matrix(kind: str, planar: bool = False) -> np.ndarray:

@@ -46,10 +46,10 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from .serialization import to_jsonable
 from .errors import InvalidGraspError, SingularConfigurationError
-from .grasp import Grasp
-from .hand import Kinematics
+from .grasp import Grasp, check_grasp
+from .kinematics import Kinematics
+from .results import Result
 from .validation import check_array
 from .variation import configuration_at
 
@@ -58,8 +58,8 @@ __all__ = ["NominalConfiguration", "nominal_configuration", "NOMINAL_METHODS"]
 NOMINAL_METHODS = ("constant_jacobian", "average_jacobian", "integrate", "exact")
 
 
-@dataclass(frozen=True)
-class NominalConfiguration:
+@dataclass(frozen=True, eq=False)
+class NominalConfiguration(Result):
     """Result of :func:`nominal_configuration`.
 
     Attributes
@@ -99,9 +99,6 @@ class NominalConfiguration:
     relative_error: float | None
     iterations: int
 
-    def as_dict(self) -> dict:
-        return to_jsonable(self.__dict__)
-
 
 class _Problem:
     """The equilibrium (*) of the module docstring for one grasp and one set of bias forces."""
@@ -112,26 +109,24 @@ class _Problem:
         self.w = wrenches                                  # (n_c, 6) in P_i axes
         self.K = np.asarray(grasp.joint_stiffness)
         self.C = np.linalg.inv(self.K)
-        values = self.hand._values_from_q(grasp.q)
+        values = self.hand.values_from_configuration(grasp.q)
         self.theta_e = values[grasp.joint_indices_v].copy()
-        self.cols = [self.hand.actuated_joint_names.index(n) for n in grasp.joint_names]
-        self.rot = []
-        for s in grasp.contacts:
-            R = s.X_OP.rotation
-            self.rot.append(np.block([[R.T, np.zeros((3, 3))], [np.zeros((3, 3)), R.T]]))
-        self._p0 = None
+        self.cols = np.array([self.hand.actuated_joint_names.index(n) for n in grasp.joint_names], dtype=int)
+        self.frames = [(s.joint_id, s.placement) for s in grasp.contacts]
+        # world-aligned Jacobians expressed in the fixed P_i axes: blkdiag(R_OPᵀ, R_OPᵀ)
+        Rt = np.array([s.X_OP.rotation.T for s in grasp.contacts])
+        self.rot = np.zeros((len(grasp.contacts), 6, 6))
+        self.rot[:, :3, :3] = self.rot[:, 3:, 3:] = Rt
 
     def kinematics(self, theta: np.ndarray, second_order: bool):
         q = configuration_at(self.grasp, theta - self.theta_e)
         kin = Kinematics(self.hand, q, second_order=second_order)
-        J, dJ, p = [], [], []
-        for s, Rt in zip(self.grasp.contacts, self.rot):
-            J.append(Rt @ kin.frame_jacobian(s.joint_id, s.placement, pin.LOCAL_WORLD_ALIGNED)[:, self.cols])
-            if second_order:
-                d = kin.frame_jacobian_derivative(s.joint_id, s.placement, pin.LOCAL_WORLD_ALIGNED)
-                dJ.append(np.einsum("ab,bjk->ajk", Rt, d[:, self.cols][:, :, self.cols]))
-            p.append(kin.placement(s.joint_id, s.placement).translation.copy())
-        return q, np.array(J), (np.array(dJ) if second_order else None), np.array(p)
+        J, dJ = kin.contact_jacobians(self.frames, self.cols, second_order, pin.LOCAL_WORLD_ALIGNED)
+        J = self.rot @ J
+        if second_order:
+            dJ = np.einsum("iab,ibjk->iajk", self.rot, dJ)
+        p = np.array([kin.placement(jid, pl).translation for jid, pl in self.frames])
+        return q, J, dJ, p
 
     def torque(self, J: np.ndarray) -> np.ndarray:
         """Σ J_iᵀ w_i."""
@@ -268,27 +263,23 @@ def nominal_configuration(grasp: Grasp, bias_forces=None, method: str = "exact",
     >>> r.relative_error < 0.1
     True
     """
-    if not isinstance(grasp, Grasp):
-        raise TypeError(f"nominal_configuration needs a pingrasp.Grasp (with a hand), got {type(grasp).__name__}")
+    check_grasp(grasp, "nominal_configuration", needs_hand=True)
     if method not in NOMINAL_METHODS:
         raise InvalidGraspError(f"method must be one of {', '.join(NOMINAL_METHODS)}; got {method!r}")
     if int(steps) < 1:
         raise InvalidGraspError(f"steps must be a positive integer, got {steps!r}")
     prob = _Problem(grasp, _wrenches(grasp, bias_forces))
-    try:
-        if method == "constant_jacobian":
-            theta, its = prob.constant()
-        elif method == "average_jacobian":
-            theta, its = prob.average()
-        elif method == "integrate":
-            theta, its = prob.integrate(int(steps), geometric)
-        else:
-            theta, its = prob.exact()
-        exact = theta if method == "exact" else (prob.exact()[0] if compare else None)
-        q, J, _, p = prob.kinematics(theta, False)
-        _, _, _, p0 = prob.kinematics(prob.theta_e, False)
-    finally:
-        configuration_at(grasp, np.zeros(grasp.n_joints))   # restore the hand's loop-solver seed
+    if method == "constant_jacobian":
+        theta, its = prob.constant()
+    elif method == "average_jacobian":
+        theta, its = prob.average()
+    elif method == "integrate":
+        theta, its = prob.integrate(int(steps), geometric)
+    else:
+        theta, its = prob.exact()
+    exact = theta if method == "exact" else (prob.exact()[0] if compare else None)
+    q, J, _, p = prob.kinematics(theta, False)
+    _, _, _, p0 = prob.kinematics(prob.theta_e, False)
     res = float(np.linalg.norm(prob.residual(theta, J)))
     err = rel = None
     if exact is not None:

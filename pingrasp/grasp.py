@@ -1,10 +1,16 @@
-"""Grasps: a hand at a configuration, an object pose, contacts and a joint stiffness.
+"""Grasps: a hand at a configuration, an object pose, contacts and a joint stiffness (SPEC §4).
 
-A :class:`Grasp` resolves everything that does not change with the joint stiffness once, at
-construction: the assembled configuration, the contact frames P_i (on the object) and F_i (on
-the fingers, coinciding with P_i at the nominal configuration), the transformations
-^P_B J_i (eq. 1.4), the selection matrices H_i (eq. 3.6), the contact forces and the structural
-compliances. Inputs are copied and frozen; a grasp is not modified after construction.
+A :class:`Grasp` resolves at construction everything that does not change with the joint stiffness: the
+assembled configuration and its :class:`~pingrasp.kinematics.Kinematics` (first and second order, kept), the
+contact frames P_i (on the object) and F_i (on the fingers, coinciding with P_i at the nominal
+configuration), the transformations ^P_BJ_i (eq. 1.4), the selections H_i (eq. 3.6), the contact forces, the
+structural compliances and the contact Jacobians J_θ,i with their derivatives (eq. 3.2, in F_i axes).
+
+A grasp is **read-only**: its attributes are properties, its arrays are read-only, and another joint
+stiffness gives another grasp (:meth:`Grasp.with_joint_stiffness`), so cached quantities can never go stale.
+:meth:`Grasp.from_matrices` builds a thesis-style grasp from matrices; it is a :class:`Grasp` too (a
+:class:`MatrixGrasp`, with no hand), so every function accepts both and rejects anything else the same way
+(:func:`check_grasp`).
 """
 
 from __future__ import annotations
@@ -20,12 +26,13 @@ import pinocchio as pin
 from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, contact_axes, selection_matrix
 from .errors import GraspWarning, InvalidGraspError
-from .hand import Hand, Kinematics
-from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS
+from .grasp_matrices import ContactMatrices, contact_matrices as build_contact_matrices
+from .hand import Hand
+from .kinematics import Kinematics
+from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
 
-__all__ = ["Grasp", "ContactState", "GraspWarning", "as_se3"]
-
+__all__ = ["Grasp", "MatrixGrasp", "ContactState", "as_se3", "check_grasp"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -35,7 +42,13 @@ def _frozen(a) -> np.ndarray:
 
 
 def as_se3(pose, name: str = "object_pose") -> pin.SE3:
-    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated."""
+    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated.
+
+    Examples
+    --------
+    >>> as_se3(np.eye(4)).translation.tolist()
+    [0.0, 0.0, 0.0]
+    """
     if pose is None:
         return pin.SE3.Identity()
     M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
@@ -44,6 +57,17 @@ def as_se3(pose, name: str = "object_pose") -> pin.SE3:
         raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
     U, _, Vt = np.linalg.svd(R)  # re-orthonormalise printed rotations
     return pin.SE3(U @ Vt, M[:3, 3].copy())
+
+
+def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
+    """Return ``grasp`` if it is a :class:`Grasp` (with a hand if ``needs_hand``), else raise
+    :class:`InvalidGraspError` saying what ``caller`` needs."""
+    if not isinstance(grasp, Grasp):
+        raise InvalidGraspError(f"{caller} needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    if needs_hand and grasp.hand is None:
+        raise InvalidGraspError(f"{caller} needs a grasp on a hand (pingrasp.Grasp(hand, ...)); this one was built "
+                                "from matrices (Grasp.from_matrices) and has no kinematics to move")
+    return grasp
 
 
 @dataclass(frozen=True)
@@ -55,11 +79,13 @@ class ContactState:
     contact : Contact
         The user's description.
     joint_id : int
-        Pinocchio joint that carries the fingertip contact frame F_i.
+        Pinocchio joint that carries the fingertip contact frame F_i (−1 for matrix grasps).
     placement : pin.SE3
         F_i relative to that joint's frame.
     X_OP, X_BP : pin.SE3
         Object contact frame P_i in world and in B.
+    J_B : ndarray (6, 6)
+        ^P_BJ_i: object body twist in B → twist of P_i in P_i coordinates (eq. 1.4).
     H : ndarray (n_i, 6)
         Selection of the transmitted components (eq. 3.6) on spatial P_i coordinates.
     force : ndarray (n_i,)
@@ -79,6 +105,7 @@ class ContactState:
     placement: pin.SE3
     X_OP: pin.SE3
     X_BP: pin.SE3
+    J_B: np.ndarray
     H: np.ndarray
     force: np.ndarray
     wrench: np.ndarray
@@ -96,7 +123,7 @@ class ContactState:
 
 
 class Grasp:
-    """A grasp of an object by a hand (SPEC §4).
+    """A grasp of an object by a hand (SPEC §4). Read-only.
 
     Parameters
     ----------
@@ -112,54 +139,61 @@ class Grasp:
 
     Notes
     -----
-    Contacts stick and the object surface is locally flat at each P_i: no rolling of round
-    fingertips and no surface curvature terms enter K_J (curvature changes K_J substantially;
-    notes/exact-stiffness.md §12.4).
+    Contacts stick and the object surface is locally flat at each P_i: no rolling of round fingertips and no
+    surface curvature terms enter K_J (curvature changes K_J substantially; docs/exact-stiffness.md §12.4).
 
-    A contact force outside its friction cone (|f_t| > μ f_n), a pulling contact (f_n < 0) or a
-    soft-finger torsion beyond ``m_max`` raises a :class:`GraspWarning`: the stiffness is still that
-    of a sticking contact, which such a grasp would not keep.
+    A contact force outside its friction cone (|f_t| > μ f_n), a pulling contact (f_n < 0) or a soft-finger
+    torsion beyond ``m_max`` raises a :class:`~pingrasp.errors.GraspWarning`: the stiffness is still that of a
+    sticking contact, which such a grasp would not keep.
+
+    Examples
+    --------
+    >>> import pingrasp as pg
+    >>> hand = pg.Hand.load("five_bar")
+    >>> g = pg.Grasp(hand, {"left_theta1": np.radians(57.0), "left_theta2": 0.0}, None,
+    ...              [pg.Contact(finger="left", kind="point", normal=[0, 1])], np.diag([1.43, 1.51]))
+    >>> g.joint_names
+    ('left_theta1', 'left_theta2')
+    >>> g.joint_stiffness = np.eye(2)
+    Traceback (most recent call last):
+    ...
+    AttributeError: a Grasp is read-only (cannot set 'joint_stiffness'); use grasp.with_joint_stiffness(K) or build a new Grasp
     """
 
     def __init__(self, hand: Hand, q, object_pose, contacts: Sequence[Contact], joint_stiffness):
         if not isinstance(hand, Hand):
             raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
-        if contacts is None or isinstance(contacts, (str, Contact)) or not hasattr(contacts, "__iter__"):
-            raise InvalidGraspError(f"contacts must be a list of pingrasp.Contact objects, got {type(contacts).__name__}")
-        contacts = list(contacts)
-        if not contacts:
-            raise InvalidGraspError("a grasp needs at least one contact")
-        for c in contacts:
-            if not isinstance(c, Contact):
-                raise InvalidGraspError(f"contacts must be pingrasp.Contact objects, got {type(c).__name__}")
-        self.hand = hand
-        self.planar = hand.planar
-        self.q = _frozen(hand.configuration(q))
-        self.object_pose = as_se3(object_pose)
-        if self.planar:
-            R = self.object_pose.rotation
-            if abs(R[2, 2] - 1.0) > 1e-9:
-                raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
-        kin = Kinematics(hand, self.q)
-        states = [self._resolve(c, kin) for c in contacts]
-        seen = {}
-        for s in states:
-            key = (s.joint_id, tuple(np.round(s.X_OP.translation, 9)))
-            if key in seen:
-                raise InvalidGraspError(f"contacts {seen[key]} and {s.label} are the same contact (same link and point); "
-                                        "give each contact once")
-            seen[key] = s.label
-        chain = set().union(*(s.joint_names for s in states))
-        self.joint_names = tuple(n for n in hand.actuated_joint_names if n in chain)
-        self.joint_indices_v = np.array([hand.idx_v(n) for n in self.joint_names], dtype=int)
-        self.contacts = tuple(states)
-        m = len(self.joint_names)
-        self.joint_stiffness = _frozen(self._check_stiffness(joint_stiffness, m))
+        contacts = _contact_list(contacts)
+        s = self.__dict__
+        s["hand"], s["planar"] = hand, bool(hand.planar)
+        s["q"] = _frozen(hand.configuration(q))
+        s["object_pose"] = as_se3(object_pose)
+        if self.planar and abs(self.object_pose.rotation[2, 2] - 1.0) > 1e-9:
+            raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
+        kin = Kinematics(hand, self.q, second_order=True)
+        s["kinematics"] = kin
+        states = tuple(self._resolve(c, kin) for c in contacts)
+        _check_distinct(states)
+        chain = set().union(*(st.joint_names for st in states))
+        s["joint_names"] = tuple(n for n in hand.actuated_joint_names if n in chain)
+        s["contacts"] = states
+        cols = np.array([hand.actuated_joint_names.index(n) for n in self.joint_names], dtype=int)
+        J, dJ = kin.contact_jacobians([(st.joint_id, st.placement) for st in states], cols, second_order=True)
+        s["contact_jacobians"], s["contact_jacobian_derivatives"] = _frozen(J), _frozen(dJ)
+        s["joint_stiffness"] = _frozen(self._check_stiffness(joint_stiffness))
         self._check_friction()
+
+    def __setattr__(self, key, value):
+        raise AttributeError(f"a Grasp is read-only (cannot set {key!r}); use grasp.with_joint_stiffness(K) or "
+                             "build a new Grasp")
+
+    def __delattr__(self, key):
+        raise AttributeError("a Grasp is read-only")
 
     # ---- construction helpers ----------------------------------------------------------
 
-    def _check_stiffness(self, K, m):
+    def _check_stiffness(self, K) -> np.ndarray:
+        m = len(self.joint_names)
         K = check_array(K, "joint_stiffness")
         if K.shape != (m, m):
             raise InvalidGraspError(
@@ -168,53 +202,45 @@ class Grasp:
 
     def _resolve(self, c: Contact, kin: Kinematics) -> ContactState:
         hand, model = self.hand, self.hand.model
-        if c.finger is not None:
-            fid = hand._finger_tip(c.finger)
-        else:
-            fid = hand.frame_id(c.frame, what=f"contact {c.label}")
+        fid = hand.finger_frame_id(c.finger) if c.finger is not None else hand.frame_id(c.frame, what=f"contact {c.label}")
         frame = model.frames[fid]
-        X_frame = kin.data.oMi[frame.parentJoint] * frame.placement
-        dim = 2 if self.planar else 3
-        if c.point is None:
-            point = X_frame.translation.copy()
-        else:
-            p = check_vector(c.point, f"point of contact {c.label}", (dim, 3))
-            point = np.append(p, X_frame.translation[2]) if p.size == 2 else p
-        if self.planar:
-            if c.normal is None:
-                raise InvalidGraspError(f"contact {c.label}: a planar hand needs the contact normal (a 2-vector)")
-            n = check_vector(c.normal, f"normal of contact {c.label}", (2, 3))
-            if n.size == 3 and abs(n[2]) > 1e-9 * np.linalg.norm(n):
-                raise InvalidGraspError(f"contact {c.label}: the normal of a planar contact must lie in the xy plane")
-            n = np.array([n[0], n[1], 0.0])
-            if np.linalg.norm(n) < 1e-12:
-                raise InvalidGraspError(f"contact {c.label}: the normal must be non-zero")
-            n /= np.linalg.norm(n)
-            R_OP = contact_axes(n, np.array([n[1], -n[0], 0.0]))  # l = (n_y, -n_x): l × n = +z
-        else:
-            normal = X_frame.rotation[:, 2] if c.normal is None else check_vector(
-                c.normal, f"normal of contact {c.label}", 3)
-            tangent = None if c.tangent is None else check_vector(c.tangent, f"tangent of contact {c.label}", 3)
-            R_OP = contact_axes(normal, tangent)
+        X_frame = kin.placement(frame.parentJoint, frame.placement)
+        point = self._point(c, X_frame)
+        R_OP = self._axes(c, X_frame)
         X_OP = pin.SE3(R_OP, point)
         X_BP = self.object_pose.inverse() * X_OP
         placement = kin.data.oMi[frame.parentJoint].inverse() * X_OP
         H = selection_matrix(c.kind, self.planar)
-        n_i = H.shape[0]
-        if c.force is None:
-            f = np.zeros(n_i)
-        else:
-            f = check_array(c.force, f"force of contact {c.label}")
-            if f.shape != (n_i,):
-                raise InvalidGraspError(
-                    f"force of contact {c.label} ({c.kind}{', planar' if self.planar else ''}) must have the "
-                    f"{n_i} components {component_names(c.kind, self.planar)}, got shape {f.shape}")
+        f = _contact_force(c, H.shape[0], self.planar)
         joint_names = tuple(hand.chain_joints(frame.parentJoint))
         if not joint_names:
             raise InvalidGraspError(f"contact {c.label} is on a link that no actuated joint moves")
         Cs = self._structural_compliance(c, kin, X_OP, placement, frame.parentJoint, joint_names)
-        return ContactState(c, frame.parentJoint, placement, X_OP, X_BP, _frozen(H), _frozen(f), _frozen(H.T @ f),
-                            _frozen(Cs), _frozen(H @ Cs @ H.T), joint_names)
+        return ContactState(c, frame.parentJoint, placement, X_OP, X_BP, _frozen(X_BP.inverse().action), _frozen(H),
+                            _frozen(f), _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T), joint_names)
+
+    def _point(self, c: Contact, X_frame: pin.SE3) -> np.ndarray:
+        if c.point is None:
+            return X_frame.translation.copy()
+        p = check_vector(c.point, f"point of contact {c.label}", (2, 3) if self.planar else 3)
+        return np.append(p, X_frame.translation[2]) if p.size == 2 else p
+
+    def _axes(self, c: Contact, X_frame: pin.SE3) -> np.ndarray:
+        if not self.planar:
+            normal = X_frame.rotation[:, 2] if c.normal is None else check_vector(
+                c.normal, f"normal of contact {c.label}", 3)
+            tangent = None if c.tangent is None else check_vector(c.tangent, f"tangent of contact {c.label}", 3)
+            return contact_axes(normal, tangent)
+        if c.normal is None:
+            raise InvalidGraspError(f"contact {c.label}: a planar hand needs the contact normal (a 2-vector)")
+        n = check_vector(c.normal, f"normal of contact {c.label}", (2, 3))
+        if n.size == 3 and abs(n[2]) > 1e-9 * np.linalg.norm(n):
+            raise InvalidGraspError(f"contact {c.label}: the normal of a planar contact must lie in the xy plane")
+        n = np.array([n[0], n[1], 0.0])
+        if np.linalg.norm(n) < 1e-12:
+            raise InvalidGraspError(f"contact {c.label}: the normal must be non-zero")
+        n /= np.linalg.norm(n)
+        return contact_axes(n, np.array([n[1], -n[0], 0.0]))  # l = (n_y, -n_x): l × n = +z
 
     def _structural_compliance(self, c, kin, X_OP, placement, joint_id, joint_names) -> np.ndarray:
         C = c.structural_compliance
@@ -233,10 +259,9 @@ class Grasp:
         return check_positive_semidefinite(arr, f"structural_compliance of contact {c.label} (6x6, F_i coordinates)", 6)
 
     def _check_friction(self):
-        for s in self.contacts:
-            c, w = s.contact, s.wrench
-            fn = w[2]
-            ft = np.hypot(w[0], w[1])
+        for st in self.contacts:
+            c, w = st.contact, st.wrench
+            fn, ft = w[2], np.hypot(w[0], w[1])
             if fn < 0:
                 warnings.warn(f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it "
                               "sticks", GraspWarning, stacklevel=3)
@@ -247,41 +272,45 @@ class Grasp:
                 warnings.warn(f"contact {c.label}: torsion {abs(w[5]):.4g} exceeds m_max = {c.m_max:.4g}",
                               GraspWarning, stacklevel=3)
 
-    # ---- derived quantities ------------------------------------------------------------
+    # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
     @cached_property
-    def _constants(self):
-        from .stiffness import contact_constants
-        A = np.array([s.X_BP.inverse().action for s in self.contacts])
-        return contact_constants(self.contacts, A, self.planar)
+    def contact_matrices(self) -> ContactMatrices:
+        """H, D = H ^P_BJ, C̃, Γ(w_i), W_xx of the contacts (:mod:`pingrasp.grasp_matrices`)."""
+        st = self.contacts
+        return build_contact_matrices([s.H for s in st], np.array([s.wrench for s in st]), [s.compliance for s in st],
+                                self.contact_transforms, self.planar)
+
+    @property
+    def contact_transforms(self) -> np.ndarray:
+        """^P_BJ_i of every contact, (n_c, 6, 6) (eq. 1.4)."""
+        return np.array([s.J_B for s in self.contacts])
 
     @cached_property
-    def _compliance_theta(self) -> np.ndarray:
+    def joint_compliance(self) -> np.ndarray:
         """C_θ = K_θ⁻¹ (eq. 3.15)."""
-        return np.linalg.inv(self.joint_stiffness)
+        return _frozen(np.linalg.inv(self.joint_stiffness))
+
+    @property
+    def joint_indices_v(self) -> np.ndarray:
+        """Pinocchio tangent indices of ``joint_names``."""
+        return np.array([self.hand.idx_v(n) for n in self.joint_names], dtype=int)
+
+    @property
+    def transmitted_jacobian(self) -> np.ndarray:
+        """B = H J_θ (n × m), the transmitted rows of the stacked contact Jacobians (eqs. 3.16–3.17)."""
+        J = self.contact_jacobians
+        return self.contact_matrices.transmitted(J.reshape(-1, J.shape[2]))
 
     @cached_property
-    def _restriction(self) -> np.ndarray | None:
-        # the grasp's joints among Pinocchio's tangent coordinates (None: all of them, in order)
-        tv = self.joint_indices_v
-        return None if np.array_equal(tv, np.arange(self.hand.model.nv)) else tv
-
-    @cached_property
-    def _data(self) -> pin.Data:
-        # scratch Pinocchio data reused by the stiffness computations of this grasp (not thread-safe)
-        return self.hand.model.createData()
-
-    @cached_property
-    def jacobian_condition(self) -> dict[str, float]:
-        """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger;
-        K_e grows like 1/σ_min² and its domain of validity shrinks)."""
-        from .stiffness import stiffness_terms
-        terms = stiffness_terms(self, second_order=False)
-        out, r = {}, 0
-        for s in self.contacts:
-            n_i = s.H.shape[0]
-            cols = [self.joint_names.index(j) for j in s.joint_names]
-            out[s.label] = float(np.linalg.cond(terms.B[r:r + n_i, cols]))
+    def jacobian_condition(self) -> dict:
+        """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
+        grows like 1/σ_min² and its domain of validity shrinks)."""
+        B, out, r = self.transmitted_jacobian, {}, 0
+        for st in self.contacts:
+            n_i = st.H.shape[0]
+            cols = [self.joint_names.index(j) for j in st.joint_names]
+            out[st.label] = float(np.linalg.cond(B[r:r + n_i, cols]))
             r += n_i
         return out
 
@@ -290,30 +319,31 @@ class Grasp:
         return len(self.joint_names)
 
     @property
-    def joint_values(self) -> dict[str, float]:
+    def joint_values(self) -> dict:
         """The assembled joint values (actuated and passive) by name."""
-        v = self.hand._values_from_q(self.q)
-        return {n: float(v[self.hand.idx_v(n)]) for n in self.hand._joint_order}
+        v = self.hand.values_from_configuration(self.q)
+        return {n: float(v[self.hand.idx_v(n)]) for n in self.hand.all_joint_names}
 
     @property
     def resultant(self) -> np.ndarray:
-        """Net wrench of the contact forces on the object, in B coordinates (zero for internal preload)."""
-        total = np.zeros(6)
-        for s in self.contacts:
-            # a wrench in P maps to B by the dual of the twist map ^P_B J (eq. 3.12–3.13)
-            total += s.X_BP.inverse().action.T @ s.wrench
-        return total[_PLANAR_ROWS] if self.planar else total
+        """Net wrench of the contact forces on the object, in B coordinates (zero for internal preload).
+
+        A wrench in P_i maps to B by the dual of the twist map ^P_BJ_i (eqs. 3.12–3.13)."""
+        total = np.einsum("iab,ia->b", self.contact_transforms, np.array([s.wrench for s in self.contacts]))
+        return total[PLANAR_TWIST_ROWS] if self.planar else total
 
     def with_joint_stiffness(self, joint_stiffness) -> "Grasp":
-        """A copy of this grasp with another K_θ (same contacts and configuration)."""
-        new = object.__new__(Grasp)
-        new.__dict__.update({k: v for k, v in self.__dict__.items() if k != "_compliance_theta"})
-        new.joint_stiffness = _frozen(self._check_stiffness(joint_stiffness, self.n_joints))
+        """The same grasp (contacts, configuration, kinematics: shared, they are read-only) with another K_θ."""
+        new = object.__new__(type(self))
+        keep = {k: v for k, v in self.__dict__.items() if k not in ("joint_stiffness", "joint_compliance")}
+        new.__dict__.update(keep)
+        new.__dict__["joint_stiffness"] = _frozen(self._check_stiffness(joint_stiffness))
         return new
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{s.label}:{s.kind}" for s in self.contacts)
-        return f"Grasp({self.hand.name!r}, {len(self.contacts)} contacts [{kinds}], {self.n_joints} joints)"
+        name = self.hand.name if self.hand is not None else "matrices"
+        return f"Grasp({name!r}, {len(self.contacts)} contacts [{kinds}], {self.n_joints} joints)"
 
     # ---- thesis-style grasps ------------------------------------------------------------
 
@@ -325,10 +355,10 @@ class Grasp:
         Parameters
         ----------
         J_theta : sequence of (6, m_i) arrays (planar: (3, m_i))
-            Fingertip Jacobians in contact coordinates, one per contact (columns: that finger's joints;
-            the fingers' joints are concatenated in order, eq. 3.15/3.16).
+            Fingertip Jacobians in contact coordinates, one per contact (columns: that finger's joints; the
+            fingers' joints are concatenated in order, eqs. 3.15/3.16).
         J_B : sequence of (6, 6) arrays (planar: (3, 3))
-            ^P_B J_i, object twist in B to contact twist in P_i (eq. 1.4).
+            ^P_BJ_i, object twist in B to contact twist in P_i (eq. 1.4).
         kinds : sequence of str
         joint_stiffness : (m, m) array, m = Σ m_i
         structural_compliance : sequence of (6, 6) arrays or None
@@ -339,76 +369,101 @@ class Grasp:
         return MatrixGrasp(J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives)
 
 
-class MatrixGrasp:
-    """A grasp given by matrices (:meth:`Grasp.from_matrices`); accepted by :func:`grasp_stiffness`."""
+def _contact_list(contacts) -> list:
+    if contacts is None or isinstance(contacts, (str, Contact)) or not hasattr(contacts, "__iter__"):
+        raise InvalidGraspError(f"contacts must be a list of pingrasp.Contact objects, got {type(contacts).__name__}")
+    contacts = list(contacts)
+    if not contacts:
+        raise InvalidGraspError("a grasp needs at least one contact")
+    for c in contacts:
+        if not isinstance(c, Contact):
+            raise InvalidGraspError(f"contacts must be pingrasp.Contact objects, got {type(c).__name__}")
+    return contacts
+
+
+def _contact_force(c: Contact, n_i: int, planar: bool) -> np.ndarray:
+    if c.force is None:
+        return np.zeros(n_i)
+    f = check_array(c.force, f"force of contact {c.label}")
+    if f.shape != (n_i,):
+        raise InvalidGraspError(
+            f"force of contact {c.label} ({c.kind}{', planar' if planar else ''}) must have the {n_i} components "
+            f"{component_names(c.kind, planar)}, got shape {f.shape}")
+    return f
+
+
+def _check_distinct(states) -> None:
+    seen = {}
+    for st in states:
+        key = (st.joint_id, tuple(np.round(st.X_OP.translation, 9)))
+        if key in seen:
+            raise InvalidGraspError(f"contacts {seen[key]} and {st.label} are the same contact (same link and point); "
+                                    "give each contact once")
+        seen[key] = st.label
+
+
+class MatrixGrasp(Grasp):
+    """A grasp given by matrices (:meth:`Grasp.from_matrices`): a :class:`Grasp` with no hand (``hand``,
+    ``q`` and ``kinematics`` are None), whose contact Jacobians and ^P_BJ_i are the given matrices."""
 
     def __init__(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance=None, forces=None,
                  jacobian_derivatives=None):
-        J_theta, J_B, kinds = list(J_theta), list(J_B), list(kinds)
-        if not (len(J_theta) == len(J_B) == len(kinds)) or not J_theta:
-            raise InvalidGraspError(f"J_theta, J_B and kinds need one entry per contact; got {len(J_theta)}, "
-                                    f"{len(J_B)}, {len(kinds)}")
-        for name, seq in (("structural_compliance", structural_compliance), ("forces", forces),
-                          ("jacobian_derivatives", jacobian_derivatives)):
-            if seq is not None and (isinstance(seq, (str, dict)) or not hasattr(seq, "__len__")
-                                    or len(seq) != len(kinds)):
-                raise InvalidGraspError(f"{name} needs one entry per contact ({len(kinds)}), got {seq!r:.80}")
+        J_theta, J_B, kinds = _matrix_lists(J_theta, J_B, kinds, structural_compliance, forces, jacobian_derivatives)
         first = check_array(J_theta[0], "J_theta[0]")
-        self.planar = first.ndim == 2 and first.shape[0] == 3
-        d = 3 if self.planar else 6
-        emb = PLANAR_CONTACT_ROWS.T if self.planar else np.eye(6)  # contact coords -> spatial P rows
-        embB = np.eye(6)[:, _PLANAR_ROWS] if self.planar else np.eye(6)
-        sizes = []
-        for i, J in enumerate(J_theta):
-            sizes.append(check_array(J, f"J_theta[{i}]", (d, None)).shape[1])
-        m = sum(sizes)
-        offsets = np.cumsum([0] + sizes)
-        self.joint_names = tuple(f"theta{k + 1}" for k in range(m))
-        self.joint_stiffness = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))
-        self.J = np.zeros((len(kinds), 6, m))
-        self.dJ = np.zeros((len(kinds), 6, m, m)) if jacobian_derivatives is not None else None
-        self.A = np.zeros((len(kinds), 6, 6))
+        planar = first.ndim == 2 and first.shape[0] == 3
+        d = 3 if planar else 6
+        emb = PLANAR_CONTACT_ROWS.T if planar else np.eye(6)  # contact coords -> spatial P rows
+        embB = np.eye(6)[:, PLANAR_TWIST_ROWS] if planar else np.eye(6)
+        sizes = [check_array(J, f"J_theta[{i}]", (d, None)).shape[1] for i, J in enumerate(J_theta)]
+        m, offsets = sum(sizes), np.cumsum([0] + sizes)
+        names = tuple(f"theta{k + 1}" for k in range(m))
+        nc = len(kinds)
+        J = np.zeros((nc, 6, m))
+        dJ = np.zeros((nc, 6, m, m))
         states = []
         for i, kind in enumerate(kinds):
-            H = selection_matrix(kind, self.planar)
+            H = selection_matrix(kind, planar)
             cols = slice(offsets[i], offsets[i + 1])
-            self.J[i][:, cols] = emb @ check_array(J_theta[i], f"J_theta[{i}]")
-            A = check_array(J_B[i], f"J_B[{i}]", (d, d))
-            # planar ^P_B J maps [x, y, θz] to [l, n, ω]; embed it in the spatial maps
-            self.A[i] = emb @ A @ embB.T
-            if self.dJ is not None:
+            J[i][:, cols] = emb @ check_array(J_theta[i], f"J_theta[{i}]")
+            A = emb @ check_array(J_B[i], f"J_B[{i}]", (d, d)) @ embB.T  # planar [x, y, θz] -> [l, n, ω], embedded
+            if jacobian_derivatives is not None:
                 dJi = check_array(jacobian_derivatives[i], f"jacobian_derivatives[{i}]", (d, sizes[i], sizes[i]))
-                self.dJ[i][:, cols, cols] = np.einsum("ab,bjk->ajk", emb, dJi)
-            n_i = H.shape[0]
-            f = np.zeros(n_i) if forces is None or forces[i] is None else check_array(forces[i], f"forces[{i}]")
-            if f.shape != (n_i,):
-                raise InvalidGraspError(f"forces[{i}] ({kind}) must have {n_i} components "
-                                        f"{component_names(kind, self.planar)}, got shape {f.shape}")
+                dJ[i][:, cols, cols] = np.einsum("ab,bjk->ajk", emb, dJi)
+            f = np.zeros(H.shape[0]) if forces is None or forces[i] is None else check_array(forces[i], f"forces[{i}]")
+            if f.shape != (H.shape[0],):
+                raise InvalidGraspError(f"forces[{i}] ({kind}) must have {H.shape[0]} components "
+                                        f"{component_names(kind, planar)}, got shape {f.shape}")
             Cs = np.zeros((6, 6))
             if structural_compliance is not None and structural_compliance[i] is not None:
-                Ci = check_positive_semidefinite(structural_compliance[i], f"structural_compliance[{i}]", d)
-                Cs = emb @ Ci @ emb.T
+                Cs = emb @ check_positive_semidefinite(structural_compliance[i], f"structural_compliance[{i}]", d) @ emb.T
             states.append(ContactState(Contact(finger=f"finger{i + 1}", kind=kind), -1, pin.SE3.Identity(),
-                                       pin.SE3.Identity(), pin.SE3.Identity(), _frozen(H), _frozen(f),
-                                       _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T),
-                                       self.joint_names[cols]))
-        self.contacts = tuple(states)
-
-    @cached_property
-    def _constants(self):
-        from .stiffness import contact_constants
-        return contact_constants(self.contacts, self.A, self.planar)
-
-    @cached_property
-    def _compliance_theta(self) -> np.ndarray:
-        return np.linalg.inv(self.joint_stiffness)
+                                       pin.SE3.Identity(), pin.SE3.Identity(), _frozen(A), _frozen(H), _frozen(f),
+                                       _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T), names[cols]))
+        s = self.__dict__
+        s.update(hand=None, planar=planar, q=None, object_pose=pin.SE3.Identity(), kinematics=None,
+                 joint_names=names, contacts=tuple(states), contact_jacobians=_frozen(J))
+        s["contact_jacobian_derivatives"] = _frozen(dJ) if jacobian_derivatives is not None else None
+        s["joint_stiffness"] = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))
 
     @property
-    def n_joints(self) -> int:
-        return len(self.joint_names)
+    def joint_indices_v(self) -> np.ndarray:
+        return np.arange(self.n_joints)
 
-    def with_joint_stiffness(self, joint_stiffness) -> "MatrixGrasp":
-        new = object.__new__(MatrixGrasp)
-        new.__dict__.update({k: v for k, v in self.__dict__.items() if k != "_compliance_theta"})
-        new.joint_stiffness = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", self.n_joints))
-        return new
+    @property
+    def joint_values(self) -> dict:
+        raise InvalidGraspError("a grasp built from matrices has no joint values")
+
+
+def _matrix_lists(J_theta, J_B, kinds, structural_compliance, forces, jacobian_derivatives):
+    try:
+        J_theta, J_B, kinds = list(J_theta), list(J_B), list(kinds)
+    except TypeError:
+        raise InvalidGraspError("J_theta, J_B and kinds must be sequences with one entry per contact") from None
+    if not (len(J_theta) == len(J_B) == len(kinds)) or not J_theta:
+        raise InvalidGraspError(f"J_theta, J_B and kinds need one entry per contact; got {len(J_theta)}, "
+                                f"{len(J_B)}, {len(kinds)}")
+    for name, seq in (("structural_compliance", structural_compliance), ("forces", forces),
+                      ("jacobian_derivatives", jacobian_derivatives)):
+        if seq is not None and (isinstance(seq, (str, dict)) or not hasattr(seq, "__len__") or len(seq) != len(kinds)):
+            raise InvalidGraspError(f"{name} needs one entry per contact ({len(kinds)}), got {seq!r:.80}")
+    return J_theta, J_B, kinds

@@ -7,7 +7,7 @@ Forward procedure (eqs. 3.17–3.22), with B = H J_θ, D = H ^P_B J and C̃ = H 
     K_b      = ^P_B Jᵀ K_p ^P_B J = Dᵀ (B C_θ Bᵀ + C̃)⁻¹ D   (eq. 3.22)
 
 The exact effective stiffness K_e is the Hessian of the grasp potential minimised over the
-joints (SPEC §2; derivation in notes/exact-stiffness.md §0): with the joint-space geometric
+joints (SPEC §2; derivation in docs/exact-stiffness.md §0): with the joint-space geometric
 stiffness G, the mixed term W_θx and the object-side term W_xx,
 
     𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]],   N = [[W_θx], [−D]],   K_e = W_xx − Nᵀ 𝒦⁻¹ N,
@@ -23,35 +23,22 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 import scipy.linalg
 
-from .serialization import to_jsonable
-from .contacts import PLANAR_CONTACT_ROWS, component_names
-from .errors import InvalidGraspError, SingularConfigurationError
-from .grasp import Grasp, GraspWarning, MatrixGrasp
-from .hand import Kinematics, frame_jacobian, kinematic_hessian
-from .spatial import PLANAR_TWIST_ROWS as _PLANAR_ROWS, skew as _skew
+from .contacts import component_names
+from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
+from .grasp import check_grasp
+from .grasp_matrices import ContactMatrices
+from .results import Result
+from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite
 
 __all__ = ["GraspStiffness", "StiffnessTerms", "grasp_stiffness", "stiffness_terms", "batch_grasp_stiffness",
-           "geometric_wrench_matrix"]
+           "joint_geometric_stiffness", "contact_compliance", "embed_contact_stiffness"]
 
 
-
-def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
-    """Γ(w) = [[0, f̂], [0, ½ m̂]] for a wrench w = [f; m] (notes/exact-stiffness.md §0).
-
-    ``bᵀ Γ(w) a = f·(ω_a × v_b) + ½ m·(ω_a × ω_b)``: the second-order terms of the contact error
-    in R³ × SO(3) coordinates contracted with the contact wrench."""
-    G = np.zeros((6, 6))
-    G[:3, 3:] = _skew(w[:3])
-    G[3:, 3:] = 0.5 * _skew(w[3:])
-    return G
-
-
-@dataclass(frozen=True)
-class GraspStiffness:
+@dataclass(frozen=True, eq=False)
+class GraspStiffness(Result):
     """Result of :func:`grasp_stiffness`.
 
     Attributes
@@ -76,62 +63,38 @@ class GraspStiffness:
     joint_motion: np.ndarray
     well_posed: bool
 
-    def as_dict(self) -> dict:
-        return to_jsonable(self.__dict__)
-
-
-@dataclass(frozen=True)
-class ContactConstants:
-    """K_θ- and configuration-independent data of a grasp's contacts (built once per grasp)."""
-
-    rows: np.ndarray        # transmitted rows of the stacked 6n_c contact vector
-    signs: np.ndarray       # ±1 per row (planar ω is −ω_m)
-    H: np.ndarray           # (n, 6 n_c) stacked selection
-    A: np.ndarray           # (n_c, 6, 6) ^P_B J_i
-    D: np.ndarray           # (n, 6) = H ^P_B J
-    C: np.ndarray           # (n, n) blkdiag(H_i C_s,i H_iᵀ)
-    W: np.ndarray           # (6 n_c,) stacked contact wrenches
-    Gam: np.ndarray         # (n_c, 6, 6) Γ(w_i)
-    Gbig: np.ndarray        # (6 n_c, 6 n_c) blkdiag Γ(w_i)
-    negGamA: np.ndarray     # (6 n_c, 6) stacked −Γ(w_i) A_i
-    positive: bool          # all selection signs are +1 (spatial contacts)
-    W_xx: np.ndarray        # (6, 6) Σ A_iᵀ sym Γ(w_i) A_i
-    P: np.ndarray | None    # planar: (3 n_c, 6 n_c) spatial -> [l, n, ω] per contact
-
-
-def contact_constants(contacts, A: np.ndarray, planar: bool) -> ContactConstants:
-    """Assemble the constant contact data (H, D, C̃, Γ(w_i), W_xx) of notes/exact-stiffness.md §0."""
-    nc = len(contacts)
-    rows, signs = [], []
-    for i, s in enumerate(contacts):
-        for h in s.H:
-            k = int(np.argmax(np.abs(h)))
-            rows.append(6 * i + k)
-            signs.append(h[k])
-    rows, signs = np.array(rows, dtype=int), np.array(signs)
-    H = np.zeros((len(rows), 6 * nc))
-    H[np.arange(len(rows)), rows] = signs
-    Af = A.reshape(6 * nc, 6)
-    W = np.concatenate([s.wrench for s in contacts])
-    Gam = np.array([geometric_wrench_matrix(s.wrench) for s in contacts])
-    symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
-    P = scipy.linalg.block_diag(*[PLANAR_CONTACT_ROWS] * nc) if planar else None
-    return ContactConstants(rows, signs, H, A, signs[:, None] * Af[rows],
-                            scipy.linalg.block_diag(*[s.compliance for s in contacts]), W, Gam, scipy.linalg.block_diag(*Gam),
-                            -(Gam @ A).reshape(6 * nc, 6), bool(np.all(signs > 0)),
-                            np.einsum("iba,ibc,icd->ad", A, symG, A), P)
-
 
 _potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
 
 
-def joint_geometric_stiffness(const: ContactConstants, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
-    """G = Σ_i ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i (notes/exact-stiffness.md §0; with total derivatives ∂J_i/∂θ
+def joint_geometric_stiffness(const: ContactMatrices, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
+    """G = Σ_i ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i (docs/exact-stiffness.md §0; with total derivatives ∂J_i/∂θ
     through loop closures it includes the loop forces, eq. 9.3). J (n_c, 6, k), dJ (n_c, 6, k, k); symmetric
     up to round-off."""
     nc, _, k = J.shape
     Jf = J.reshape(6 * nc, k)
-    return (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ (const.Gbig @ Jf)
+    GJ = np.einsum("iab,ibk->iak", const.Gam, J).reshape(6 * nc, k)   # blkdiag Γ(w_i) J, without the zeros
+    return (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ GJ
+
+
+def contact_compliance(B: np.ndarray, K_theta: np.ndarray, C_tilde: np.ndarray) -> np.ndarray:
+    """H C_f Hᵀ = B C_θ Bᵀ + C̃ (eqs. 3.18, 3.20), for one grasp (n × m) or a stack (..., n × m) of them."""
+    BT = np.swapaxes(B, -1, -2)
+    M = B @ np.linalg.solve(K_theta, BT) + C_tilde
+    return 0.5 * (M + np.swapaxes(M, -1, -2))
+
+
+def embed_contact_stiffness(K_c: np.ndarray, H: np.ndarray, P: np.ndarray | None = None) -> np.ndarray:
+    """K_p = Hᵀ (H C_f Hᵀ)⁻¹ H (eq. 3.21) from K_c = (H C_f Hᵀ)⁻¹ (n × n, or a stack (..., n, n)): zero rows and
+    columns for the non-transmitted components. ``P`` (planar grasps) maps the spatial rows to [l, n, ω].
+
+    Examples
+    --------
+    >>> embed_contact_stiffness(np.array([[2.0]]), np.array([[0, 0, 1.0]])).tolist()
+    [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 2.0]]
+    """
+    Kp = H.T @ K_c @ H
+    return P @ Kp @ P.T if P is not None else Kp
 
 
 def _kkt(A: np.ndarray, B: np.ndarray, D: np.ndarray) -> np.ndarray:
@@ -167,28 +130,22 @@ class StiffnessTerms:
     many joint stiffnesses (synthesis, sampling).
     """
 
-    def __init__(self, grasp, const: ContactConstants, J: np.ndarray, dJ: np.ndarray | None,
-                 cols: np.ndarray | None = None):
-        # J (n_c, 6, k) and dJ (n_c, 6, k, k) are contact Jacobians and their derivatives in contact
-        # axes over k joint coordinates; ``cols`` picks the grasp's m joints among them (None: all).
-        # Open chains pass Pinocchio's full tangent space and restrict once, after the contractions.
+    def __init__(self, grasp, const: ContactMatrices, J: np.ndarray, dJ: np.ndarray | None):
+        # J (n_c, 6, m) and dJ (n_c, 6, m, m): contact Jacobians over the grasp's joints and their derivatives,
+        # in contact axes
         self.grasp = grasp
         self.const = const
         self.planar = bool(grasp.planar)
         self.second_order = dJ is not None
-        nc, k = J.shape[0], J.shape[2]
-        Jf = J.reshape(6 * nc, k)
-        B = Jf[const.rows] if const.positive else const.signs[:, None] * Jf[const.rows]
-        self.B = B if cols is None else B[:, cols]
-        self.m, self.n = self.B.shape[1], const.D.shape[0]
+        nc, m = J.shape[0], J.shape[2]
+        Jf = J.reshape(6 * nc, m)
+        self.B = const.transmitted(Jf)
+        self.m, self.n = m, const.D.shape[0]
         self.D, self.C = const.D, const.C
         if self.second_order:
-            G = joint_geometric_stiffness(const, J, dJ)
-            W_tx = Jf.T @ const.negGamA
-            if cols is not None:
-                G, W_tx = G[cols[:, None], cols], W_tx[cols]
             # G is symmetric up to round-off (the structure equation); the factorisations read one triangle
-            self.G = G
+            self.G = joint_geometric_stiffness(const, J, dJ)
+            W_tx = Jf.T @ const.negGamA
             self.W_tx = W_tx
             self.W_xx = const.W_xx
         else:
@@ -203,15 +160,16 @@ class StiffnessTerms:
 
     # ---- evaluation --------------------------------------------------------------------
 
-    def _out(self, K: np.ndarray) -> np.ndarray:
-        return K[np.ix_(_PLANAR_ROWS, _PLANAR_ROWS)] if self.planar else K
+    def object_coordinates(self, K: np.ndarray) -> np.ndarray:
+        """A 6×6 object-space matrix in the grasp's output coordinates (planar: the [x, y, θz] block)."""
+        return K[np.ix_(PLANAR_TWIST_ROWS, PLANAR_TWIST_ROWS)] if self.planar else K
 
     def contact_compliance(self, K_theta: np.ndarray) -> np.ndarray:
         """H C_f Hᵀ = B C_θ Bᵀ + C̃ (eqs. 3.18, 3.20), n × n."""
-        return self.B @ np.linalg.solve(K_theta, self.B.T) + self.C
+        return contact_compliance(self.B, K_theta, self.C)
 
     def kkt_matrix(self, K_theta: np.ndarray) -> np.ndarray:
-        """𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]] (notes/exact-stiffness.md §6)."""
+        """𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]] (docs/exact-stiffness.md §6)."""
         return _kkt(K_theta + self.G, self.B, -self.C)
 
     def solve(self, K_theta: np.ndarray, geometric: bool = True, C_theta: np.ndarray | None = None):
@@ -264,7 +222,7 @@ class StiffnessTerms:
             x = X[:self.m]
             Kc = None
         # 𝒦 [θ'; λ'] = −N, so the joint motion is −x
-        return self._out(0.5 * (K + K.T)), -x, Kc, well_posed
+        return self.object_coordinates(0.5 * (K + K.T)), -x, Kc, well_posed
 
     def K_e(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """(K_e, Y = [𝒦⁻¹N]_θ (m×6), well_posed). Y gives dK_e = Yᵀ ΔK_θ Y (eq. 6.1 of the notes)."""
@@ -304,52 +262,14 @@ class StiffnessTerms:
 
     def K_p(self, Kc: np.ndarray) -> np.ndarray:
         """K_p = Hᵀ (H C_f Hᵀ)⁻¹ H (eq. 3.21), concatenated contact coordinates."""
-        H = self.const.H
-        Kp = H.T @ Kc @ H
-        if self.planar:
-            Kp = self.const.P @ Kp @ self.const.P.T
-        return Kp
-
-
-def _hand_kinematics(grasp: Grasp, second_order: bool):
-    """Contact Jacobians (and derivatives) in contact axes: (J, dJ, cols) for :class:`StiffnessTerms`."""
-    hand = grasp.hand
-    model, data = hand.model, grasp._data
-    nc = len(grasp.contacts)
-    if hand.loops:  # through the loop closures, over the grasp's actuated joints (eqs. 9.1–9.2 of the notes)
-        kin = Kinematics(hand, grasp.q, second_order=second_order, data=data)
-        cols = [hand.actuated_joint_names.index(n) for n in grasp.joint_names]
-        Sg = kin.S[:, cols]
-        m = len(cols)
-        J = np.empty((nc, 6, m))
-        dJ = np.empty((nc, 6, m, m)) if second_order else None
-        for i, s in enumerate(grasp.contacts):
-            J[i] = frame_jacobian(model, data, s.joint_id, s.placement, pin.LOCAL) @ Sg
-            if second_order:
-                dJ[i] = kin.frame_jacobian_derivative(s.joint_id, s.placement, pin.LOCAL)[:, cols][:, :, cols]
-        return J, dJ, None
-    # open chains: Pinocchio's tangent space; the Hessian is the derivative of the LOCAL Jacobian
-    pin.computeJointJacobians(model, data, grasp.q)
-    nv = model.nv
-    J = np.empty((nc, 6, nv))
-    for i, s in enumerate(grasp.contacts):
-        J[i] = frame_jacobian(model, data, s.joint_id, s.placement, pin.LOCAL)
-    dJ = None
-    if second_order:
-        pin.computeJointKinematicHessians(model, data)
-        dJ = np.empty((nc, 6, nv, nv))
-        for i, s in enumerate(grasp.contacts):
-            dJ[i] = kinematic_hessian(model, data, s.joint_id, s.placement, pin.LOCAL)
-    return J, dJ, grasp._restriction
+        return embed_contact_stiffness(Kc, self.const.H, self.const.P)
 
 
 def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
-    """The K_θ-independent terms of a grasp's stiffness (kinematics computed once)."""
-    if isinstance(grasp, MatrixGrasp):
-        dJ = grasp.dJ if second_order else None
-        return StiffnessTerms(grasp, grasp._constants, grasp.J, dJ)
-    J, dJ, cols = _hand_kinematics(grasp, second_order)
-    return StiffnessTerms(grasp, grasp._constants, J, dJ, cols)
+    """The K_θ-independent terms of a grasp's stiffness (from the grasp's kinematics, computed once)."""
+    check_grasp(grasp, "stiffness_terms")
+    dJ = grasp.contact_jacobian_derivatives if second_order else None
+    return StiffnessTerms(grasp, grasp.contact_matrices, grasp.contact_jacobians, dJ)
 
 
 def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> GraspStiffness:
@@ -385,8 +305,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     >>> pg.grasp_stiffness(g).K_b.round(6).diagonal().tolist()      # eq. 3.39: 2(kb+kc), 2kc, 2ka, 0, 2r²ka, 2r²kc
     [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
     """
-    if not isinstance(grasp, (Grasp, MatrixGrasp)):
-        raise InvalidGraspError(f"grasp_stiffness needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    check_grasp(grasp, "grasp_stiffness")
     if joint_stiffness is None:
         K_theta = grasp.joint_stiffness
     else:
@@ -394,7 +313,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
                                           "joint_stiffness")
     terms = stiffness_terms(grasp, second_order=geometric)
     K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False,
-                                     C_theta=grasp._compliance_theta if joint_stiffness is None else None)
+                                     C_theta=grasp.joint_compliance if joint_stiffness is None else None)
     if terms.second_order:
         K_e, motion, _, well_posed = terms.solve(K_theta, geometric=True)
         if not well_posed:
@@ -403,7 +322,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     else:
         K_e, well_posed = K_b, True
     if terms.planar:
-        motion = motion[:, _PLANAR_ROWS]
+        motion = motion[:, PLANAR_TWIST_ROWS]
     return GraspStiffness(K_p=terms.K_p(Kc), K_b=K_b, K_J=K_e - K_b, K_e=K_e, joint_motion=motion,
                           well_posed=well_posed)
 
@@ -412,8 +331,7 @@ def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> n
     """K_e for a stack of joint stiffnesses (N, m, m) -> (N, 6, 6) (planar: (N, 3, 3)), one batched solve.
 
     The kinematics are computed once; use it to sample or scan joint stiffnesses."""
-    if not isinstance(grasp, (Grasp, MatrixGrasp)):
-        raise InvalidGraspError(f"batch_grasp_stiffness needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    check_grasp(grasp, "batch_grasp_stiffness")
     Ks = check_array(joint_stiffnesses, "joint_stiffnesses", (None, grasp.n_joints, grasp.n_joints))
     if np.abs(Ks - Ks.transpose(0, 2, 1)).max() > 1e-8 * max(np.abs(Ks).max(), 1e-300):
         raise InvalidGraspError("joint_stiffnesses must be symmetric matrices")
@@ -435,4 +353,4 @@ def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> n
         raise SingularConfigurationError(terms.locking_message()) from None
     Ke = terms.W_xx - np.einsum("ai,nib->nab", terms.N.T, X)
     Ke = 0.5 * (Ke + Ke.transpose(0, 2, 1))
-    return Ke[:, _PLANAR_ROWS][:, :, _PLANAR_ROWS] if terms.planar else Ke
+    return Ke[:, PLANAR_TWIST_ROWS][:, :, PLANAR_TWIST_ROWS] if terms.planar else Ke

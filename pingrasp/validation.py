@@ -56,7 +56,7 @@ def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-
     if asym > rtol * scale:
         i, j = np.unravel_index(np.argmax(np.abs(arr - arr.T)), arr.shape)
         raise InvalidGraspError(
-            f"{name} must be symmetric: entry [{i},{j}] = {arr[i, j]:.6g} but [{j},{i}] = {arr[j, i]:.6g}")
+            f"{name} must be symmetric: entry [{i}][{j}] = {arr[i, j]:.6g} but [{j}][{i}] = {arr[j, i]:.6g}")
     return 0.5 * (arr + arr.T)
 
 

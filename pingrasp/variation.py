@@ -29,7 +29,7 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
     ``d(^P_BJ_i) = −ad(ξ_i) ^P_BJ_i``, ξ_i = J_θ,i dθ the fingertip twist in F_i coordinates.
 ``dK_e``
     ``d/dt K_e(t)``, the directional derivative of the exact K_e (SPEC §2) of the moved grasp.
-    By differentiating ``K_e = W_xx − Nᵀ 𝒦⁻¹ N`` (notes/exact-stiffness.md §0)::
+    By differentiating ``K_e = W_xx − Nᵀ 𝒦⁻¹ N`` (docs/exact-stiffness.md §0)::
 
         dK_e = dW_xx − dNᵀ X − Xᵀ dN + Xᵀ d𝒦 X,   X = 𝒦⁻¹ N
 
@@ -51,27 +51,16 @@ from typing import Mapping
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidGraspError, SingularConfigurationError
-from .grasp import Grasp, GraspWarning, MatrixGrasp
-from .hand import Kinematics
-from .stiffness import StiffnessTerms, joint_geometric_stiffness
-from .serialization import to_jsonable
-from .spatial import skew as _skew
+from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
+from .grasp import Grasp, MatrixGrasp, check_grasp
+from .kinematics import Kinematics
+from .results import Result
+from .spatial import twist_cross_matrix
+from .stiffness import StiffnessTerms, contact_compliance, embed_contact_stiffness, joint_geometric_stiffness
 from .validation import check_array
 
 __all__ = ["StiffnessVariation", "stiffness_variation", "corrected_delta_K_p", "jacobian_derivative_cartesian",
-           "jacobian_change"]
-
-
-
-def _ad(xi: np.ndarray) -> np.ndarray:
-    """ad(ξ) = [[ω̂, v̂], [0, ω̂]] for a twist ξ = [v; ω] (Pinocchio ``Motion.action`` of the cross product)."""
-    out = np.zeros((6, 6))
-    w, v = _skew(xi[3:]), _skew(xi[:3])
-    out[:3, :3] = w
-    out[:3, 3:] = v
-    out[3:, 3:] = w
-    return out
+           "jacobian_change", "configuration_at", "contact_kinematics"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -166,8 +155,8 @@ def corrected_delta_K_p(B: np.ndarray, dB: np.ndarray, K_theta: np.ndarray,
 # grasp-level variation
 # --------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class StiffnessVariation:
+@dataclass(frozen=True, eq=False)
+class StiffnessVariation(Result):
     """Result of :func:`stiffness_variation` (definitions in the module docstring).
 
     Attributes
@@ -207,8 +196,7 @@ class StiffnessVariation:
         :func:`jacobian_derivative_cartesian` (raises for over-constrained fingers by default)."""
         return jacobian_derivative_cartesian(self.dB_dtheta[contact], self.B_blocks[contact], overconstrained)
 
-    def as_dict(self) -> dict:
-        return to_jsonable({k: v for k, v in self.__dict__.items() if k not in ("B_blocks", "dB_dtheta")})
+    _private_fields = ("B_blocks", "dB_dtheta")
 
 
 def _parse_dtheta(grasp, dtheta) -> np.ndarray:
@@ -225,29 +213,22 @@ def _parse_dtheta(grasp, dtheta) -> np.ndarray:
 
 
 def configuration_at(grasp: Grasp, theta_offset: np.ndarray) -> np.ndarray:
-    """Full Pinocchio configuration of the grasp's hand at ``θ₀ + theta_offset`` (grasp joints only),
-    the other joints as in the grasp, loops re-closed from the grasp's passive values."""
+    """Full Pinocchio configuration of the grasp's hand at ``θ₀ + theta_offset`` (grasp joints only), the other
+    joints as in the grasp, loops re-closed starting from the grasp's passive values."""
     hand = grasp.hand
-    values = hand._values_from_q(grasp.q)
+    values = hand.values_from_configuration(grasp.q)
     values[grasp.joint_indices_v] += theta_offset
-    q = {n: float(values[hand.idx_v(n)]) for n in hand._joint_order}
-    return hand.configuration(q)
+    q = {n: float(values[hand.idx_v(n)]) for n in hand.actuated_joint_names}
+    return hand.configuration(q, seed=grasp.q)
 
 
-def contact_kinematics(grasp: Grasp, q: np.ndarray, second_order: bool = True):
-    """LOCAL Jacobians (n_c, 6, m) and their total derivatives (n_c, 6, m, m) of the grasp's contact
-    frames F_i (fixed placements on their joints) at the configuration q, columns ``grasp.joint_names``."""
+def contact_kinematics(grasp: Grasp, q: np.ndarray, second_order: bool = True, rf=pin.LOCAL):
+    """Jacobians (n_c, 6, m) and their total derivatives (n_c, 6, m, m) of the grasp's contact frames F_i
+    (fixed placements on their joints) at the configuration q, columns ``grasp.joint_names`` (eq. 3.2)."""
     hand = grasp.hand
     kin = Kinematics(hand, q, second_order=second_order)
-    cols = [hand.actuated_joint_names.index(n) for n in grasp.joint_names]
-    nc, m = len(grasp.contacts), grasp.n_joints
-    J = np.empty((nc, 6, m))
-    dJ = np.empty((nc, 6, m, m)) if second_order else None
-    for i, s in enumerate(grasp.contacts):
-        J[i] = kin.frame_jacobian(s.joint_id, s.placement, pin.LOCAL)[:, cols]
-        if second_order:
-            dJ[i] = kin.frame_jacobian_derivative(s.joint_id, s.placement, pin.LOCAL)[:, cols][:, :, cols]
-    return J, dJ
+    cols = np.array([hand.actuated_joint_names.index(n) for n in grasp.joint_names], dtype=int)
+    return kin.contact_jacobians([(s.joint_id, s.placement) for s in grasp.contacts], cols, second_order, rf)
 
 
 def _geometric_G(const, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
@@ -294,19 +275,14 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     >>> bool(np.allclose(v.dK_p, v.dK_p.T))
     True
     """
-    if not isinstance(grasp, (Grasp, MatrixGrasp)):
-        raise TypeError(f"stiffness_variation needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    check_grasp(grasp, "stiffness_variation")
     dth = _parse_dtheta(grasp, dtheta)
     is_matrix = isinstance(grasp, MatrixGrasp)
-    if is_matrix:
-        if grasp.dJ is None:
-            raise InvalidGraspError("stiffness_variation on Grasp.from_matrices needs jacobian_derivatives "
-                                    "(∂J_θ,i/∂θ in contact axes)")
-        J, dJ = grasp.J, grasp.dJ
-        terms = StiffnessTerms(grasp, grasp._constants, J, dJ)
-    else:
-        J, dJ = contact_kinematics(grasp, grasp.q, second_order=True)
-        terms = StiffnessTerms(grasp, grasp._constants, J, dJ)
+    if grasp.contact_jacobian_derivatives is None:
+        raise InvalidGraspError("stiffness_variation on Grasp.from_matrices needs jacobian_derivatives "
+                                "(∂J_θ,i/∂θ in contact axes)")
+    J, dJ = grasp.contact_jacobians, grasp.contact_jacobian_derivatives
+    terms = StiffnessTerms(grasp, grasp.contact_matrices, J, dJ)
     const = terms.const
     nc, _, m = J.shape
     K_theta = np.asarray(grasp.joint_stiffness)
@@ -318,8 +294,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     B, D, Ct = terms.B, terms.D, terms.C
 
     # general K_p form (eq. 3.21) and its first-order change (corrected eq. 3.61)
-    M = B @ C_theta @ B.T + Ct
-    M = 0.5 * (M + M.T)
+    M = contact_compliance(B, K_theta, Ct)
     try:
         np.linalg.cholesky(M)                # K_p exists only for M ≻ 0 (else the contacts lock)
     except np.linalg.LinAlgError:
@@ -329,7 +304,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     dM = dM + dM.T
     dKc = -Kc @ dM @ Kc
     dKc = 0.5 * (dKc + dKc.T)
-    dK_p = terms.K_p(dKc)
+    dK_p = embed_contact_stiffness(dKc, const.H, const.P)
     dK_b6 = D.T @ dKc @ D                                            # eq. 3.62, ^P_B J fixed
 
     # moving contact frames: d(^P_B J_i) = −ad(ξ_i) ^P_B J_i, ξ_i = J_i dθ
@@ -337,7 +312,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     if is_matrix:
         dA = np.zeros_like(A)
     else:
-        dA = np.array([-_ad(J[i] @ dth) @ A[i] for i in range(nc)])
+        dA = -twist_cross_matrix(J @ dth) @ A
     dD = const.signs[:, None] * dA.reshape(6 * nc, 6)[const.rows]
     Kb_y = Kc @ D
     dK_b_moving6 = dK_b6 + dD.T @ Kb_y + Kb_y.T @ dD
@@ -368,8 +343,8 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
             raise SingularConfigurationError(terms.locking_message()) from None
         dKe6 = dW_xx - dN.T @ X - X.T @ dN + X.T @ dKkt @ X
         dKe6 = 0.5 * (dKe6 + dKe6.T)
-        dK_e = terms._out(dKe6)
-        dK_J = dK_e - terms._out(dK_b_moving6)
+        dK_e = terms.object_coordinates(dKe6)
+        dK_J = dK_e - terms.object_coordinates(dK_b_moving6)
     else:
         shape = (3, 3) if terms.planar else (6, 6)
         dK_e = dK_J = np.full(shape, np.nan)
@@ -395,8 +370,8 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
                       "K and ΔK grow like 1/σ_min² and the first-order ΔK holds only for very small dθ",
                       GraspWarning, stacklevel=2)
 
-    return StiffnessVariation(dtheta=dth, dJ_theta=dJ_dir, dB=dB, dK_p=dK_p, dK_b=terms._out(dK_b6),
-                              dK_b_moving=terms._out(dK_b_moving6), dK_e=dK_e, dK_J=dK_J, dJ_B=dA,
+    return StiffnessVariation(dtheta=dth, dJ_theta=dJ_dir, dB=dB, dK_p=dK_p, dK_b=terms.object_coordinates(dK_b6),
+                              dK_b_moving=terms.object_coordinates(dK_b_moving6), dK_e=dK_e, dK_J=dK_J, dJ_B=dA,
                               condition=cond, B_blocks=B_blocks, dB_dtheta=dB_dth)
 
 
@@ -416,6 +391,4 @@ def _dG(grasp: Grasp, terms: StiffnessTerms, dth: np.ndarray, step: float) -> np
     h = step / nrm
     d1 = (G_at(h) - G_at(-h)) / (2 * h)
     d2 = (G_at(h / 2) - G_at(-h / 2)) / h
-    # restore the hand's loop-solver seed to the nominal configuration
-    configuration_at(grasp, np.zeros_like(dth))
     return (4 * d2 - d1) / 3

@@ -15,7 +15,7 @@ import yaml
 
 import pingrasp as pg
 from pingrasp import cli
-from pingrasp.gfile import load_grasp
+from pingrasp.io import load_grasp
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -49,11 +49,13 @@ def fake_synthesize(monkeypatch):
     def synthesize(grasp, K_desired, coupling="full", r_c=None, **kw):
         calls.append(dict(K_desired=np.array(K_desired), coupling=coupling, r_c=r_c))
         K_e = pg.grasp_stiffness(grasp).K_e
-        return types.SimpleNamespace(K_theta=np.array(grasp.joint_stiffness), K_e=K_e, K_desired=np.array(K_desired),
-                                     status="closest", residual=K_e - K_desired, relative_residual=0.5,
-                                     min_eigenvalue=1.0, iterations=3, message="fake: could not meet [y,y]",
-                                     uncontrollable_directions=np.zeros((1, 6, 6)), uncontrollable_fraction=0.1,
-                                     fixed_motions=np.eye(6)[:, :1])
+        r = types.SimpleNamespace(K_theta=np.array(grasp.joint_stiffness), K_e=K_e, K_desired=np.array(K_desired),
+                                  status="closest", residual=K_e - K_desired, relative_residual=0.5,
+                                  min_eigenvalue=1.0, iterations=3, message="fake: could not meet [y,y]",
+                                  uncontrollable_directions=np.zeros((1, 6, 6)), uncontrollable_fraction=0.1,
+                                  fixed_motions=np.eye(6)[:, :1])
+        r.as_dict = lambda: {k: v for k, v in vars(r).items() if k != "as_dict"}   # as a Result has
+        return r
 
     monkeypatch.setattr(pg, "synthesize", synthesize, raising=False)
     return calls
@@ -105,13 +107,16 @@ def test_hands(capsys):
     assert {"jpl", "five_bar"} <= names
 
 
-def test_demo_without_synthesis(capsys, monkeypatch):
-    monkeypatch.delattr(pg, "synthesize", raising=False)
+def test_demo_runs_end_to_end(capsys):
     code, out, err = run(capsys, "demo")
     assert code == 0, err
     assert "rivet" in out and "K_e" in out and "center of compliance" in out and "stable: yes" in out
-    assert "synthesis: skipped" in out
-    assert len(out.splitlines()) <= 70
+    assert "status exact" in out
+    assert len(out.splitlines()) <= 75
+    code, out, err = run(capsys, "demo", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["synthesis"]["status"] == "exact" and len(d["stiffness"]["K_e"]) == 6
 
 
 def test_demo_with_synthesis(capsys, fake_synthesize):
@@ -151,12 +156,6 @@ def test_synthesize_real_five_bar(capsys, tmp_path):
 
 # ----------------------------------------------------------------------------------------- errors
 
-def test_synthesize_missing_function(capsys, monkeypatch):
-    monkeypatch.delattr(pg, "synthesize", raising=False)
-    code, _, err = run(capsys, "synthesize", JPL)
-    assert code == 2 and "synthesize" in _one_error_line(err)
-
-
 def test_synthesize_without_target(capsys, fake_synthesize):
     code, _, err = run(capsys, "synthesize", FIVE_BAR)
     assert code == 2 and "no target" in _one_error_line(err)
@@ -189,8 +188,8 @@ def test_usage_errors(capsys):
         code, _, err = run(capsys, *argv)
         assert code == 2, argv
         _one_error_line(err)
-    code, _, err = run(capsys)
-    assert code == 2 and "usage" in err
+    code, _, err = run(capsys)   # no command: one line naming the commands (not the whole help on stderr)
+    assert code == 2 and "stiffness" in _one_error_line(err)
 
 
 def test_help_and_version(capsys):

@@ -1,4 +1,4 @@
-"""Grasp files (pingrasp.gfile, SPEC §5): the examples load, equal the Python API, and every bad field is named."""
+"""Grasp files (pingrasp.io, SPEC §5): the examples load, equal the Python API, and every bad field is named."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import yaml
 
 import pingrasp as pg
 from grasps import jpl_rivet_grasp
-from pingrasp.gfile import Target, grasp_from_dict, load_grasp, parse_target, read_grasp_file
+from pingrasp.io import Target, grasp_from_dict, load_grasp, parse_target, read_grasp_file
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -98,7 +98,7 @@ def test_serial_chain_hessian_form():
     """LOCAL Hessian of a serial chain: T[:, a, d] = [J_a, J_d] for d after a, else 0 (notes §3.1)."""
     h = hand("allegro_right_hand")
     q = h.configuration({n: 0.4 for n in h.actuated_joint_names})
-    kin = pg.hand.Kinematics(h, q)
+    kin = pg.Kinematics(h, q)
     fr = h.model.frames[h.model.getFrameId("link_3.0_tip")]
     J = kin.frame_jacobian_q(fr.parentJoint, fr.placement, pin.LOCAL)
     T = kin.frame_hessian_q(fr.parentJoint, fr.placement, pin.LOCAL)

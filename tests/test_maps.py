@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from pingrasp.maps import add_map_parser, stiffness_map, write_map
+from pingrasp.cli.map import run_map, setup_map
+from pingrasp.maps import stiffness_map, write_map
 
 import grasps
 
@@ -136,12 +137,12 @@ def test_write_map_and_command(tmp_path):
     assert np.array_equal(z["assembled"], m.assembled) and np.allclose(z["K_p"], m.K_p, equal_nan=True)
     rows = list(csv.reader(open(tmp_path / "m.csv")))
     assert len(rows) == 121 and rows[0][:3] == ["left_theta1", "left_theta2", "assembled"]
-    parser = argparse.ArgumentParser(prog="pingrasp")
-    add_map_parser(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["map", "--grid", "15", "--stiffness", "1.43,1.51", "--png", str(tmp_path / "c.png"),
+    parser = argparse.ArgumentParser(prog="pingrasp map")
+    setup_map(parser)
+    args = parser.parse_args(["--grid", "15", "--stiffness", "1.43,1.51", "--png", str(tmp_path / "c.png"),
                               "--measure", "condition"])
-    assert args.func(args) == 0
+    assert run_map(args) == 0
     assert (tmp_path / "c.png").is_file() and (tmp_path / "c.npz").is_file()
-    bad = parser.parse_args(["map", "--range", "0:10", "--png", str(tmp_path / "d.png")])
+    bad = parser.parse_args(["--range", "0:10", "--png", str(tmp_path / "d.png")])
     with pytest.raises(pg.PingraspError, match="--range once per joint"):
-        bad.func(bad)
+        run_map(bad)

@@ -33,7 +33,6 @@ read that as a string; it is accepted here).
 from __future__ import annotations
 
 import difflib
-import math
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,11 +40,13 @@ from typing import Mapping
 
 import numpy as np
 
-from .compliance import StructuralCompliance, beam_compliance
-from .contacts import CONTACT_KINDS, Contact, component_names
-from .errors import GraspFileError, PingraspError
-from .grasp import Grasp
-from .hand import Hand
+from ..compliance import StructuralCompliance, beam_compliance
+from ..contacts import CONTACT_KINDS, Contact, component_names
+from ..errors import GraspFileError, PingraspError
+from ..grasp import Grasp
+from ..hand import Hand
+from .fields import FieldReader, describe
+from .yaml_lines import parse_yaml
 
 __all__ = ["GraspFile", "Target", "load_grasp", "read_grasp_file", "grasp_from_dict", "parse_target",
            "COUPLINGS"]
@@ -95,7 +96,7 @@ class Target:
         """The desired K_e unscaled, in B coordinates (what :func:`pingrasp.synthesize` takes)."""
         if not self.scaled:
             return np.array(self.K_e)
-        from .analysis import unscaled
+        from ..analysis import unscaled
         return unscaled(self.K_e, self.r_c)
 
 
@@ -115,209 +116,12 @@ class GraspFile:
 # YAML with line numbers
 # --------------------------------------------------------------------------------------------
 
-class _LineDict(dict):
-    """A mapping that remembers the line (1-based) of each key."""
-    lines: dict
-
-
-class _LineList(list):
-    """A sequence that remembers the line (1-based) of each item."""
-    lines: list
-
-
-def _loader():
-    import yaml
-
-    class Loader(yaml.SafeLoader):
-        pass
-
-    def construct_mapping(loader, node, deep=False):
-        loader.flatten_mapping(node)
-        out = _LineDict()
-        out.lines = {}
-        for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
-            try:
-                hash(key)
-            except TypeError:
-                raise yaml.constructor.ConstructorError(
-                    "while constructing a mapping", node.start_mark, "found an unhashable key",
-                    key_node.start_mark) from None
-            if key in out:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r}", key_node.start_mark)
-            out[key] = loader.construct_object(value_node, deep=True)
-            out.lines[key] = key_node.start_mark.line + 1
-        return out
-
-    def construct_sequence(loader, node, deep=False):
-        out = _LineList(loader.construct_object(child, deep=True) for child in node.value)
-        out.lines = [child.start_mark.line + 1 for child in node.value]
-        return out
-
-    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, construct_mapping)
-    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, construct_sequence)
-    return Loader
-
-
-def _parse_yaml(text: str, source: str):
-    import yaml
-    try:
-        return yaml.load(text, Loader=_loader())  # noqa: S506 (a SafeLoader subclass)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f", line {mark.line + 1} column {mark.column + 1}" if mark is not None else ""
-        what = " ".join(str(p) for p in (exc.context, exc.problem) if p)
-        raise GraspFileError(f"{source}{where}: YAML syntax error: {what}") from None
-    except yaml.YAMLError as exc:
-        raise GraspFileError(f"{source}: YAML error: {exc}") from None
-
-
 # --------------------------------------------------------------------------------------------
 # the parser
 # --------------------------------------------------------------------------------------------
 
-def _fmt_path(path: tuple) -> str:
-    out = ""
-    for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out
-
-
-class _Parser:
-    def __init__(self, source: str, root, base_dir: Path):
-        self.source = source
-        self.root = root
-        self.base_dir = base_dir
-
-    # ---- errors ------------------------------------------------------------------------
-
-    def _line(self, path: tuple) -> int | None:
-        node, line = self.root, None
-        for p in path:
-            lines = getattr(node, "lines", None)
-            try:
-                if isinstance(node, dict) and p in node:
-                    line = lines.get(p, line) if lines else line
-                    node = node[p]
-                elif isinstance(node, list) and isinstance(p, int) and 0 <= p < len(node):
-                    line = lines[p] if lines else line
-                    node = node[p]
-                else:
-                    break
-            except (TypeError, IndexError):
-                break
-        return line
-
-    def error(self, path: tuple, msg: str) -> GraspFileError:
-        line = self._line(path)
-        where = f", line {line}" if line is not None else ""
-        field = f" {_fmt_path(path)}:" if path else ""
-        return GraspFileError(f"{self.source}{where}:{field} {msg}")
-
-    # ---- generic checks ----------------------------------------------------------------
-
-    def mapping(self, value, path, keys, required=()):
-        if not isinstance(value, Mapping):
-            raise self.error(path, f"must be a mapping with keys {', '.join(keys)}, got {_describe(value)}")
-        for k in value:
-            if k not in keys:
-                close = difflib.get_close_matches(str(k), keys, n=1, cutoff=0.6)
-                hint = f" (did you mean {close[0]!r}?)" if close else f"; allowed keys: {', '.join(keys)}"
-                raise self.error(path + (k,), f"unknown key {k!r}{hint}")
-        for k in required:
-            if k not in value or value[k] is None:
-                raise self.error(path, f"missing required key {k!r}")
-        return value
-
-    def number(self, value, path, positive=False, nonnegative=False) -> float:
-        if isinstance(value, bool) or value is None:
-            raise self.error(path, f"must be a number, got {_describe(value)}")
-        if isinstance(value, str):
-            text = value.strip().lower()
-            text = {".nan": "nan", ".inf": "inf", "+.inf": "inf", "-.inf": "-inf"}.get(text, text)
-            try:
-                value = float(text)
-            except ValueError:
-                raise self.error(path, f"must be a number, got {value!r}") from None
-        if not isinstance(value, (int, float)):
-            raise self.error(path, f"must be a number, got {_describe(value)}")
-        x = float(value)
-        if not math.isfinite(x):
-            raise self.error(path, f"must be finite, got {x}")
-        if positive and x <= 0:
-            raise self.error(path, f"must be positive, got {x:g}")
-        if nonnegative and x < 0:
-            raise self.error(path, f"must be non-negative, got {x:g}")
-        return x
-
-    def string(self, value, path) -> str:
-        if not isinstance(value, str) or not value:
-            raise self.error(path, f"must be a non-empty string, got {_describe(value)}")
-        return value
-
-    def vector(self, value, path, sizes, what="") -> np.ndarray:
-        sizes = (sizes,) if isinstance(sizes, int) else tuple(sizes)
-        want = " or ".join(map(str, sizes))
-        if not isinstance(value, list):
-            raise self.error(path, f"must be a list of {want} numbers{what}, got {_describe(value)}")
-        if len(value) not in sizes:
-            raise self.error(path, f"must have {want} entries{what}, got {len(value)}")
-        return np.array([self.number(v, path + (i,)) for i, v in enumerate(value)])
-
-    def matrix(self, value, path, n) -> np.ndarray:
-        if not isinstance(value, list) or not value or not all(isinstance(r, list) for r in value):
-            raise self.error(path, f"must be a {n}x{n} matrix (a list of {n} rows), got {_describe(value)}")
-        if len(value) != n:
-            raise self.error(path, f"must be {n}x{n}, got {len(value)} rows")
-        for i, row in enumerate(value):
-            if len(row) != n:
-                raise self.error(path + (i,), f"row {i} must have {n} entries, got {len(row)}")
-        return np.array([[self.number(v, path + (i, j)) for j, v in enumerate(row)] for i, row in enumerate(value)])
-
-    def symmetric(self, M, path, definite: str | None = None) -> np.ndarray:
-        scale = max(np.abs(M).max(), 1e-300)
-        asym = np.abs(M - M.T)
-        if asym.max() > 1e-8 * scale:
-            i, j = np.unravel_index(np.argmax(asym), M.shape)
-            raise self.error(path, f"must be symmetric: entry [{i}][{j}] = {M[i, j]:.6g} but [{j}][{i}] = "
-                                   f"{M[j, i]:.6g}")
-        M = 0.5 * (M + M.T)
-        if definite is not None and np.abs(M).max() > 0:
-            ev = np.linalg.eigvalsh(M)
-            if definite == "pd" and ev[0] <= 1e-12 * max(abs(ev[-1]), 1e-300):
-                raise self.error(path, f"must be positive definite; its smallest eigenvalue is {ev[0]:.6g} "
-                                       f"(largest {ev[-1]:.6g})")
-            if definite == "psd" and ev[0] < -1e-10 * max(abs(ev[-1]), 1e-300):
-                raise self.error(path, f"must be positive semi-definite; its smallest eigenvalue is {ev[0]:.6g}")
-        elif definite == "pd":
-            raise self.error(path, "must be positive definite, got all zeros")
-        return M
-
-    def square(self, value, path, n, definite, allow_diag=True, allow_matrix=True, what="") -> np.ndarray:
-        """``{diag: [n]}`` or ``{matrix: n×n}`` (or a bare n×n list of rows)."""
-        keys = tuple(k for k, ok in (("diag", allow_diag), ("matrix", allow_matrix)) if ok)
-        if isinstance(value, list) and allow_diag and not any(isinstance(v, list) for v in value):
-            return self.square({"diag": value}, path, n, definite, what=what)
-        if isinstance(value, list) and allow_matrix:
-            M = self.matrix(value, path, n)
-            return self.symmetric(M, path, definite)
-        self.mapping(value, path, keys)
-        given = [k for k in keys if k in value]
-        if len(given) != 1:
-            raise self.error(path, f"give exactly one of {' or '.join(keys)}{what}")
-        k = given[0]
-        if k == "diag":
-            d = self.vector(value[k], path + (k,), n, what)
-            M = np.diag(d)
-            if definite == "pd" and np.any(d <= 0):
-                i = int(np.argmin(d))
-                raise self.error(path + (k, i), f"must be positive, got {d[i]:g}")
-            if definite == "psd" and np.any(d < 0):
-                i = int(np.argmin(d))
-                raise self.error(path + (k, i), f"must be non-negative, got {d[i]:g}")
-            return M
-        return self.symmetric(self.matrix(value[k], path + (k,), n), path + (k,), definite)
+class _Parser(FieldReader):
+    """The sections of a grasp file."""
 
     def _resolve(self, p) -> Path:
         p = Path(p).expanduser()
@@ -339,7 +143,7 @@ class _Parser:
         if tips is not None:
             if not isinstance(tips, Mapping):
                 raise self.error(path + ("fingertips",), f"must be a mapping finger name -> frame name, "
-                                                         f"got {_describe(tips)}")
+                                                         f"got {describe(tips)}")
             tips = {str(k): self.string(v, path + ("fingertips", k)) for k, v in tips.items()}
             if not tips:
                 raise self.error(path + ("fingertips",), "must name at least one finger")
@@ -348,7 +152,7 @@ class _Parser:
             if isinstance(dirs, str):
                 dirs = [dirs]
             if not isinstance(dirs, list):
-                raise self.error(path + ("package_dirs",), f"must be a list of folders, got {_describe(dirs)}")
+                raise self.error(path + ("package_dirs",), f"must be a list of folders, got {describe(dirs)}")
             dirs = [str(self._resolve(self.string(d, path + ("package_dirs", i)))) for i, d in enumerate(dirs)]
         name = value.get("name")
         if name is not None:
@@ -366,7 +170,7 @@ class _Parser:
             vals = self.vector(value, path, len(names), f" (the actuated joints {', '.join(names)})")
             return dict(zip(names, vals))
         if not isinstance(value, Mapping):
-            raise self.error(path, f"must be a mapping joint name -> value (rad), got {_describe(value)}")
+            raise self.error(path, f"must be a mapping joint name -> value (rad), got {describe(value)}")
         joints = [n for n in hand.model.names[1:]]
         out = {}
         for k, v in value.items():
@@ -407,7 +211,7 @@ class _Parser:
 
     def contacts(self, value, hand: Hand, path=("contacts",)) -> list[Contact]:
         if not isinstance(value, list) or not value:
-            raise self.error(path, f"must be a non-empty list of contacts, got {_describe(value)}")
+            raise self.error(path, f"must be a non-empty list of contacts, got {describe(value)}")
         return [self.contact(c, hand, path + (i,)) for i, c in enumerate(value)]
 
     def contact(self, value, hand: Hand, path) -> Contact:
@@ -467,7 +271,7 @@ class _Parser:
             f = value["force"]
             if not isinstance(f, list):
                 raise self.error(path + ("force",), f"must be a list of the {len(names)} components "
-                                                    f"({', '.join(names)}), got {_describe(f)}")
+                                                    f"({', '.join(names)}), got {describe(f)}")
             if len(f) != len(names):
                 comp = "component" if len(names) == 1 else "components"
                 raise self.error(path + ("force",),
@@ -504,7 +308,7 @@ class _Parser:
                 jv = value["joints"]
                 if not isinstance(jv, Mapping):
                     raise self.error(path + ("joints",), f"must be a mapping joint name -> compliance, "
-                                                         f"got {_describe(jv)}")
+                                                         f"got {describe(jv)}")
                 for k, c in jv.items():
                     if k not in chain:
                         raise self.error(path + ("joints", k), f"joint {k!r} does not move this contact "
@@ -515,7 +319,7 @@ class _Parser:
                 lv = value["links"]
                 if not isinstance(lv, list):
                     raise self.error(path + ("links",), f"must be a list of {{frame, matrix|diag|beam}}, "
-                                                        f"got {_describe(lv)}")
+                                                        f"got {describe(lv)}")
                 for i, link in enumerate(lv):
                     p = path + ("links", i)
                     self.mapping(link, p, _LINK_KEYS, required=("frame",))
@@ -553,7 +357,7 @@ class _Parser:
             bj = value["by_joint"]
             p = path + ("by_joint",)
             if not isinstance(bj, Mapping):
-                raise self.error(p, f"must be a mapping joint name -> stiffness, got {_describe(bj)}")
+                raise self.error(p, f"must be a mapping joint name -> stiffness, got {describe(bj)}")
             for k in bj:
                 if k not in joint_names:
                     close = difflib.get_close_matches(str(k), joint_names, n=1, cutoff=0.6)
@@ -572,7 +376,7 @@ class _Parser:
         self.mapping(value, path, _TARGET_KEYS, required=("K_e",))
         scaled = value.get("scaled", False)
         if not isinstance(scaled, bool):
-            raise self.error(path + ("scaled",), f"must be true or false, got {_describe(scaled)}")
+            raise self.error(path + ("scaled",), f"must be true or false, got {describe(scaled)}")
         if scaled and r_c is None:
             raise self.error(path + ("scaled",), "a scaled target needs characteristic_length (r_c)")
         coupling = value.get("coupling")
@@ -582,36 +386,21 @@ class _Parser:
         return Target(K_e=K, scaled=scaled, coupling=coupling, r_c=r_c)
 
 
-def _describe(value) -> str:
-    if value is None:
-        return "nothing"
-    if isinstance(value, bool):
-        return f"{str(value).lower()}"
-    if isinstance(value, (int, float)):
-        return f"the number {value!r}"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list):
-        return f"a list of {len(value)}"
-    return type(value).__name__
-
-
 _HAND_CACHE: dict[str, Hand] = {}
 
 
 def _load_hand_by_name(name: str) -> Hand:
-    # hands are immutable: share one per name
-    if name not in _HAND_CACHE:
-        _HAND_CACHE[name] = Hand.load(name)
-    return _HAND_CACHE[name]
+    # hands are immutable (no hidden state): one per name can be shared between grasp files and threads
+    hand = _HAND_CACHE.get(name)
+    if hand is None:
+        hand = _HAND_CACHE.setdefault(name, Hand.load(name))
+    return hand
 
 
 def _grasp_joint_names(hand: Hand, contacts) -> list[str]:
     chain = set()
     for c in contacts:
-        fid = hand.model.getFrameId(hand.fingers[c.finger] if c.finger is not None else c.frame)
+        fid = hand.finger_frame_id(c.finger) if c.finger is not None else hand.frame_id(c.frame)
         chain.update(hand.chain_joints(hand.model.frames[fid].parentJoint))
     return [n for n in hand.actuated_joint_names if n in chain]
 
@@ -637,8 +426,8 @@ def _build(data, base_dir: Path, source: str, path: Path | None = None) -> Grasp
     target = None
     if data.get("target") is not None:
         target = P.target(data["target"], r_c, 3 if hand.planar else 6)
-    name = data.get("name")
-    desc = data.get("description")
+    name = None if data.get("name") is None else P.string(data["name"], ("name",))
+    desc = None if data.get("description") is None else P.string(data["description"], ("description",))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -648,7 +437,7 @@ def _build(data, base_dir: Path, source: str, path: Path | None = None) -> Grasp
     for w in caught:  # re-issue with the file name, once each
         warnings.warn(f"{source}: {w.message}", w.category, stacklevel=3)
     return GraspFile(grasp=grasp, characteristic_length=r_c, target=target, path=path,
-                     name=None if name is None else str(name), description=None if desc is None else str(desc))
+                     name=name, description=desc)
 
 
 def grasp_from_dict(data, base_dir=".", source: str = "<grasp>") -> Grasp:
@@ -680,7 +469,7 @@ def read_grasp_file(path) -> GraspFile:
     """Read a grasp file: the grasp plus ``characteristic_length`` and ``target`` (for synthesis)."""
     path = Path(path)
     text = _read_text(path)
-    data = _parse_yaml(text, path.name)
+    data = parse_yaml(text, path.name)
     return _build(data, path.resolve().parent, path.name, path)
 
 
@@ -701,7 +490,7 @@ def parse_target(path, n: int, r_c: float | None = None) -> Target:
     ``n`` is the stiffness size (6, planar 3); ``r_c`` the grasp's characteristic length, used
     unless the file gives its own ``characteristic_length``."""
     path = Path(path)
-    data = _parse_yaml(_read_text(path), path.name)
+    data = parse_yaml(_read_text(path), path.name)
     P = _Parser(path.name, data, path.resolve().parent)
     if data is None:
         raise GraspFileError(f"{path.name}: the file is empty; it needs a target: {{K_e: ..}} block")

@@ -1,0 +1,150 @@
+"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map`` (SPEC §5).
+
+Bad input exits with code 2 and one line on stderr (``pingrasp: error: <message>``); an unexpected failure
+exits with 1 and one line suggesting ``--debug`` (which shows the traceback); Ctrl-C exits with 130. Grasp
+warnings (:class:`pingrasp.GraspWarning`) print as one ``pingrasp: warning: ...`` line each. Every command
+takes ``--json`` (one strict JSON object on stdout, API field names, NaN/inf as null).
+
+Adding a command: ``add_command(name, help, setup, run)`` where ``setup(parser)`` adds the arguments to the
+sub-parser and ``run(args) -> int`` executes it (raise a PingraspError for bad input). Commands are kept in
+:data:`COMMANDS`, in display order.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Callable
+
+__all__ = ["main", "add_command", "COMMANDS", "Command", "UsageError", "build_parser"]
+
+PROG = "pingrasp"
+
+
+@dataclass(frozen=True)
+class Command:
+    help: str
+    setup: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+#: name -> Command, in the order ``pingrasp --help`` lists them.
+COMMANDS: dict[str, Command] = {}
+
+
+def add_command(name: str, help: str, setup: Callable, run: Callable) -> None:
+    """Register a sub-command (``setup(parser)`` adds its arguments, ``run(args)`` returns the exit code)."""
+    COMMANDS[name] = Command(help, setup, run)
+
+
+class UsageError(Exception):
+    """Bad command-line input (exit code 2)."""
+
+
+def _register_commands() -> None:
+    from . import commands, map as map_command
+
+    add_command("demo", "run the bundled rivet grasp: stiffness, analysis and a synthesis", commands.setup_demo,
+                commands.run_demo)
+    add_command("stiffness", "forward stiffness K_b, K_J, K_e of a grasp file, with its analysis",
+                commands.setup_stiffness, commands.run_stiffness)
+    add_command("synthesize", "joint stiffness K_θ for a desired K_e (thesis eqs. 3.42-3.56)",
+                commands.setup_synthesize, commands.run_synthesize)
+    add_command("hands", "list the bundled and example-robot-data hands", commands.setup_hands, commands.run_hands)
+    add_command("map", map_command.MAP_HELP, map_command.setup_map, map_command.run_map)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse's default also prints the usage)
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of every registered command."""
+    from .. import __version__
+    if not COMMANDS:
+        _register_commands()
+    p = _Parser(prog=PROG, description="Grasp stiffness with compliance and friction (Kao 1990) on URDF hands.")
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, cmd in COMMANDS.items():
+        sp = sub.add_parser(name, help=cmd.help, description=cmd.help)
+        sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
+        cmd.setup(sp)
+        sp.set_defaults(_run=cmd.run)
+    return p
+
+
+def _error(msg: str) -> None:
+    msg = " ".join(str(msg).split())  # one line
+    try:
+        print(f"{PROG}: error: {msg}", file=sys.stderr)
+    except (OSError, ValueError):  # stderr closed too: nothing left to tell
+        pass
+
+
+@contextmanager
+def _one_line_warnings(debug: bool = False):
+    from ..errors import GraspWarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        print(f"{PROG}: warning: {text}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.simplefilter("always", GraspWarning)
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+        if not debug:  # numerical noise from numpy (nan/inf arithmetic) is not the user's business
+            warnings.filterwarnings("ignore", category=RuntimeWarning)
+        warnings.showwarning = show
+        yield
+
+
+def _run(argv: list, debug: bool) -> int:
+    parser = build_parser()
+    with _one_line_warnings(debug):
+        args = parser.parse_args(argv)
+        if args.command is None:
+            raise UsageError(f"no command given; commands: {', '.join(COMMANDS)} (see '{PROG} --help')")
+        code = int(args._run(args) or 0)
+    sys.stdout.flush()  # a closed stdout must fail here, inside the error handling, not at exit
+    return code
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``pingrasp`` console script; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    try:
+        from ..errors import PingraspError
+        try:
+            return _run(argv, debug)
+        except SystemExit as exc:  # --help / --version
+            return exc.code if isinstance(exc.code, int) else 0
+        except BrokenPipeError:
+            _error("the output was closed before everything was written")
+            return 1
+        except (UsageError, PingraspError, OSError) as exc:
+            if debug:
+                traceback.print_exc()
+            _error(exc)
+            return 2
+        except Exception as exc:  # noqa: BLE001
+            if debug:
+                traceback.print_exc()
+            _error(f"unexpected {type(exc).__name__}: {exc} (run with --debug for the traceback)")
+            return 1
+    except KeyboardInterrupt:  # also during start-up (imports)
+        _error("interrupted")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,439 @@
+"""The :class:`Hand`: an immutable Pinocchio model plus fingers, joint order, defaults and loop closures.
+
+Pinocchio's model/data discipline: a ``Hand`` holds the model and what never changes (names, orders, loops,
+the loop solver); every computation creates its own ``pin.Data`` (:class:`pingrasp.kinematics.Kinematics`),
+so one hand can be used from several threads at once. Nothing in a hand changes after construction; the loop
+solver's starting guesses are arguments (``seed=``), not hidden state.
+
+Joint order is always by name: Pinocchio reorders URDF joints (the Allegro hand comes out 0–3, 12–15, 4–7,
+8–11). ``Hand.actuated_joint_names`` follows the order of the ``<joint>`` elements in the URDF file.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from types import MappingProxyType
+from typing import Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InvalidGraspError, SingularConfigurationError, URDFError
+from ..pinocchio_compat import frame_jacobian, joint_jacobian
+from ..spatial import PLANAR_TWIST_ROWS
+from .loops import LoopClosure, LoopSolver, singular_value_ratio
+from .registry import bundled_hands, ERD_HANDS, locate_hand
+from .urdf import build_model, read_urdf
+
+__all__ = ["Hand"]
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a)
+    a.flags.writeable = False
+    return a
+
+
+class Hand:
+    """A hand: a Pinocchio model plus fingers (chains to fingertip frames) and loop closures.
+
+    Build it with :meth:`Hand.load` (bundled or example-robot-data hands by name) or :meth:`Hand.from_urdf`.
+    A hand is immutable; kinematic queries take the configuration as an argument.
+
+    Attributes
+    ----------
+    name : str
+    model : pinocchio.Model
+        Kinematic model (shared; do not modify it).
+    fingers : mapping
+        Finger name -> fingertip frame name (read-only).
+    planar : bool
+        True if every joint moves in the world xy plane (revolute axes ∥ z, prismatic axes ⊥ z); planar hands
+        report Jacobians and stiffnesses on ``[x, y, θz]``.
+    actuated_joint_names, passive_joint_names : tuple of str
+        The sprung (servoed) joints, in URDF file order, and the loops' passive joints.
+    loops : tuple of LoopClosure
+    """
+
+    def __init__(self, model: pin.Model, name: str, fingers: Mapping[str, str], *,
+                 joint_order: Sequence[str] | None = None, loops: Sequence[Mapping] = (),
+                 defaults: Mapping[str, float] | None = None, urdf_path: Path | None = None,
+                 package_dirs: Sequence[str] | None = None):
+        s = self.__dict__  # attributes are written once, here; __setattr__ refuses afterwards
+        s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
+        s["package_dirs"] = tuple(package_dirs or ())
+        names = list(model.names)[1:]
+        for jid in range(1, model.njoints):
+            if model.joints[jid].nv != 1:
+                raise URDFError(
+                    f"joint {model.names[jid]!r} has {model.joints[jid].nv} degrees of freedom "
+                    f"({model.joints[jid].shortname()}); pingrasp models fixed-base hands with revolute, "
+                    "continuous and prismatic joints only")
+        order = [n for n in (joint_order or names) if n in names]
+        order += [n for n in names if n not in order]
+        s["all_joint_names"] = tuple(order)
+        for j, val in (defaults or {}).items():
+            if j not in names:
+                raise URDFError(f"{name}: default value given for unknown joint {j!r}")
+            if not np.isfinite(val):
+                raise URDFError(f"{name}: the default value of joint {j!r} must be finite, got {val!r}")
+        s["_defaults"] = MappingProxyType(dict(defaults or {}))
+        loops = tuple(self._make_loop(spec, i) for i, spec in enumerate(loops))
+        passive = [n for lp in loops for n in lp.passive]
+        if len(set(passive)) != len(passive):
+            raise URDFError(f"{name}: a passive joint belongs to two loop closures")
+        s["passive_joint_names"] = tuple(n for n in order if n in passive)
+        s["actuated_joint_names"] = tuple(n for n in order if n not in passive)
+        s["actuated_v"] = _frozen([self.idx_v(n) for n in self.actuated_joint_names]).astype(int)
+        s["passive_v"] = _frozen([self.idx_v(n) for n in self.passive_joint_names]).astype(int)
+        fingers = dict(fingers)
+        for finger, tip in fingers.items():
+            if not isinstance(finger, str) or not finger:
+                raise URDFError(f"{name}: finger names must be non-empty strings, got {finger!r}")
+            self.frame_id(tip, what=f"fingertip of finger {finger!r}")
+        s["fingers"] = MappingProxyType(fingers)
+        s["loops"], s["reference_values"], s["loop_solver"] = self._init_loops(loops)
+        s["planar"] = self._detect_planar()
+
+    def __setattr__(self, key, value):
+        raise AttributeError(f"a Hand is immutable (cannot set {key!r}); build a new one")
+
+    def __delattr__(self, key):
+        raise AttributeError("a Hand is immutable")
+
+    # ---- construction ------------------------------------------------------------------
+
+    @classmethod
+    def load(cls, name: str) -> "Hand":
+        """Load a hand by name: a bundled one (:func:`bundled_hands`) or an example-robot-data hand
+        (``"allegro_right_hand"``, ``"allegro_left_hand"``, ``"finger_edu"``).
+
+        Examples
+        --------
+        >>> Hand.load("jpl").finger_names
+        ['f1', 'thumb', 'f2']
+        """
+        if not isinstance(name, str):
+            raise URDFError(f"a hand name must be a string, got {name!r}")
+        found = locate_hand(name)
+        if found is None:
+            known = ", ".join(bundled_hands() + list(ERD_HANDS))
+            raise URDFError(f"unknown hand {name!r}; known hands: {known}; or give a URDF path")
+        path, tips, dirs = found
+        return cls.from_urdf(path, fingertips=tips, package_dirs=dirs, name=name)
+
+    @classmethod
+    def from_urdf(cls, path, fingertips: Mapping[str, str] | None = None,
+                  package_dirs: Sequence[str] | None = None, name: str | None = None) -> "Hand":
+        """Build a hand from a URDF file.
+
+        Parameters
+        ----------
+        path : path-like
+            The URDF file (closed loops: :mod:`pingrasp.hand.loops`, extension elements:
+            :mod:`pingrasp.hand.urdf`).
+        fingertips : dict, optional
+            Finger name -> fingertip frame. Default: the file's ``<pingrasp:finger>`` elements, else every leaf
+            link that follows a movable joint, named after the link.
+        package_dirs : list of str, optional
+            Folders that resolve ``package://`` mesh URIs (visualisation only; the kinematics never loads meshes).
+        """
+        desc = read_urdf(path)
+        if desc.mimic:
+            raise URDFError(
+                f"{desc.path.name}: mimic joints are not supported ({', '.join(desc.mimic)}); model the coupling "
+                "in the joint stiffness matrix or as a <pingrasp:loop_closure>")
+        model = build_model(desc.path)
+        if fingertips is None:
+            fingertips = desc.fingers or cls._detect_fingertips(model)
+        if not fingertips:
+            raise URDFError(f"{desc.path.name}: no fingertips given and none detected; pass fingertips={{name: frame}}")
+        return cls(model, name or model.name or desc.path.stem, fingertips, joint_order=desc.joint_order,
+                   loops=desc.loops, defaults=desc.defaults, urdf_path=desc.path, package_dirs=package_dirs)
+
+    @staticmethod
+    def _detect_fingertips(model: pin.Model) -> dict[str, str]:
+        """Leaf BODY frames (links with no child link) below at least one movable joint."""
+        parents = {model.frames[f.parentFrame].name for f in model.frames if f.parentFrame < len(model.frames)}
+        tips = {}
+        for f in model.frames:
+            if f.type == pin.FrameType.BODY and f.parentJoint > 0:
+                has_child = any(g.parentFrame == model.getFrameId(f.name) and g.type == pin.FrameType.BODY
+                                for g in model.frames if g.name != f.name)
+                if not has_child and f.name not in parents - {f.name}:
+                    tips[f.name] = f.name
+        return tips
+
+    def _make_loop(self, spec: Mapping, index: int) -> LoopClosure:
+        name = spec.get("name") or f"loop{index}"
+        for key in ("frame_a", "frame_b", "actuated", "passive"):
+            if not spec.get(key):
+                raise URDFError(f"{self.name}: <pingrasp:loop_closure name={name!r}> lacks the attribute {key!r}")
+        passive = tuple(spec["passive"].split())
+        actuated = tuple(spec["actuated"].split())
+        for j in passive + actuated:
+            if not self.model.existJointName(j):
+                raise URDFError(f"{self.name}: loop {name!r} names unknown joint {j!r}")
+        ref = spec.get("reference")
+        try:
+            reference = np.array([float(v) for v in ref.split()]) if ref else np.zeros(len(passive))
+        except ValueError:
+            raise URDFError(f"{self.name}: loop {name!r} reference must be numbers, got {ref!r}") from None
+        if reference.size != len(passive) or not np.all(np.isfinite(reference)):
+            raise URDFError(f"{self.name}: loop {name!r} needs {len(passive)} finite reference values (one per "
+                            f"passive joint), got {ref!r}")
+        return LoopClosure(name, self.frame_id(spec["frame_a"], what=f"frame_a of loop {name!r}"),
+                           self.frame_id(spec["frame_b"], what=f"frame_b of loop {name!r}"), actuated, passive,
+                           _frozen([self.idx_v(j) for j in passive]).astype(int), _frozen(reference), np.eye(3))
+
+    def _init_loops(self, loops):
+        """Fix each loop's constraint directions at its reference configuration; build the loop solver."""
+        if not loops:
+            return (), None, None
+        values = self.default_values()
+        for lp in loops:
+            values[lp.passive_v] = lp.reference
+        model, data = self.model, self.model.createData()
+        pin.computeJointJacobians(model, data, self.configuration_from_values(values))
+        out = []
+        for lp in loops:
+            fa, fb = model.frames[lp.frame_a], model.frames[lp.frame_b]
+            R = (frame_jacobian(model, data, fa.parentJoint, fa.placement, pin.LOCAL_WORLD_ALIGNED)
+                 - frame_jacobian(model, data, fb.parentJoint, fb.placement, pin.LOCAL_WORLD_ALIGNED))[:3, lp.passive_v]
+            U, sv, _ = np.linalg.svd(R)
+            k = len(lp.passive)
+            if sv.size < k or sv[k - 1] < 1e-9 * max(sv[0], 1e-300):
+                raise URDFError(f"{self.name}: loop {lp.name!r} is singular at its reference configuration; "
+                                "its passive joints cannot be solved there (check the reference values)")
+            out.append(LoopClosure(lp.name, lp.frame_a, lp.frame_b, lp.actuated, lp.passive, lp.passive_v,
+                                   lp.reference, _frozen(U[:, :k].T)))
+        out = tuple(out)
+        return out, _frozen(values), LoopSolver(model, out, values)
+
+    def _detect_planar(self) -> bool:
+        model, data = self.model, self.model.createData()
+        pin.computeJointJacobians(model, data, self.configuration_from_values(self.default_values()))
+        z = np.array([0.0, 0.0, 1.0])
+        for jid in range(1, model.njoints):
+            J = joint_jacobian(model, data, jid, pin.WORLD)[:, model.joints[jid].idx_v]
+            ang, lin = J[3:], J[:3]
+            if np.linalg.norm(ang) > 1e-12:
+                if np.linalg.norm(np.cross(ang, z)) > 1e-9:
+                    return False
+            elif abs(lin @ z) > 1e-9:
+                return False
+        return True
+
+    # ---- names and indices -------------------------------------------------------------
+
+    @property
+    def finger_names(self) -> list[str]:
+        """Finger names, in the order they were declared."""
+        return list(self.fingers)
+
+    def idx_v(self, joint: str) -> int:
+        """Tangent-space index of a joint, by name."""
+        if not isinstance(joint, str) or not self.model.existJointName(joint):
+            raise InvalidGraspError(f"unknown joint {joint!r} of hand {self.name!r}; joints: "
+                                    f"{', '.join(self.all_joint_names)}")
+        return self.model.joints[self.model.getJointId(joint)].idx_v
+
+    def frame_id(self, frame: str, what: str = "frame") -> int:
+        """Pinocchio frame index of a frame name, with a readable error."""
+        if not isinstance(frame, str) or not self.model.existFrame(frame):
+            close = difflib.get_close_matches(str(frame), [f.name for f in self.model.frames], n=5, cutoff=0.6)
+            hint = f" (did you mean {', '.join(close[:5])}?)" if close else ""
+            raise InvalidGraspError(f"{what}: unknown frame {frame!r} in hand {self.name!r}{hint}")
+        return self.model.getFrameId(frame)
+
+    def finger_frame_id(self, finger: str) -> int:
+        """Pinocchio frame index of a finger's fingertip frame."""
+        if finger not in self.fingers:
+            raise InvalidGraspError(f"unknown finger {finger!r} of hand {self.name!r}; fingers: "
+                                    f"{', '.join(self.fingers)}")
+        return self.model.getFrameId(self.fingers[finger])
+
+    def chain_joints(self, joint_id: int) -> list[str]:
+        """Actuated joints that move a frame on joint ``joint_id``, in actuated-joint order.
+
+        The joints from the root to ``joint_id``; a passive joint of a loop on that chain brings in all the
+        loop's actuated joints (the frame follows the whole loop)."""
+        model = self.model
+        names = set()
+        pending = [model.names[j] for j in model.supports[joint_id] if j > 0]
+        seen = set()
+        while pending:
+            j = pending.pop()
+            if j in seen:
+                continue
+            seen.add(j)
+            for lp in self.loops:
+                if j in lp.passive:
+                    for fid in (lp.frame_a, lp.frame_b):
+                        pending += [model.names[k] for k in model.supports[model.frames[fid].parentJoint] if k > 0]
+                    pending += list(lp.actuated)
+            if j not in self.passive_joint_names:
+                names.add(j)
+        return [n for n in self.actuated_joint_names if n in names]
+
+    def joint_names(self, finger: str) -> list[str]:
+        """Actuated joints of a finger's chain (the columns of its Jacobian), in actuated-joint order."""
+        return self.chain_joints(self.model.frames[self.finger_frame_id(finger)].parentJoint)
+
+    # ---- configurations ----------------------------------------------------------------
+
+    def default_values(self) -> np.ndarray:
+        """Default joint values (tangent coordinates, length nv): the URDF's ``<pingrasp:default>``, else 0
+        clipped into the joint limits (loops not closed)."""
+        model = self.model
+        v = np.zeros(model.nv)
+        lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+        for jid in range(1, model.njoints):
+            jm = model.joints[jid]
+            if jm.nq == 1 and np.isfinite(lo[jm.idx_q]) and np.isfinite(hi[jm.idx_q]) and lo[jm.idx_q] < hi[jm.idx_q]:
+                v[jm.idx_v] = np.clip(0.0, lo[jm.idx_q], hi[jm.idx_q])
+        for j, val in self._defaults.items():
+            v[self.idx_v(j)] = val
+        return v
+
+    def configuration_from_values(self, values: np.ndarray) -> np.ndarray:
+        """Tangent values (nv) -> Pinocchio configuration (nq; continuous joints are (cos, sin) pairs)."""
+        return pin.integrate(self.model, pin.neutral(self.model), np.asarray(values, dtype=float))
+
+    def values_from_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration (nq) -> tangent values (nv)."""
+        return pin.difference(self.model, pin.neutral(self.model), np.asarray(q, dtype=float))
+
+    def joint_values(self, q) -> dict[str, float]:
+        """Assembled joint values by name (actuated and passive) for a configuration ``q``."""
+        v = self.values_from_configuration(self.configuration(q))
+        return {n: float(v[self.idx_v(n)]) for n in self.all_joint_names}
+
+    def _values_of(self, q) -> tuple[np.ndarray, bool]:
+        """Tangent values for a user's ``q`` (dict by name, array over the actuated joints, or None), and
+        whether passive values were given (they seed the loop solver)."""
+        values = self.default_values()
+        if q is None:
+            return values, False
+        if isinstance(q, Mapping):
+            seeded = False
+            for name, val in q.items():
+                if not isinstance(name, str):
+                    raise InvalidGraspError(f"q must map joint names (str) to values, got key {name!r}")
+                try:
+                    val = float(val)
+                except (TypeError, ValueError):
+                    raise InvalidGraspError(f"joint value of {name!r} must be a number, got {val!r:.60}") from None
+                if not np.isfinite(val):
+                    raise InvalidGraspError(f"joint value of {name!r} is {val}")
+                values[self.idx_v(name)] = val
+                seeded |= name in self.passive_joint_names
+            return values, seeded
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidGraspError(f"q must be a dict name->value or an array of numbers, got {q!r:.80}") from None
+        n = len(self.actuated_joint_names)
+        if arr.shape != (n,):
+            hint = (" (a full Pinocchio configuration? pass grasp.joint_values, a dict by name)" if arr.shape == (self.model.nq,) else "")
+            raise InvalidGraspError(f"q must be a dict name->value or an array of the {n} actuated joints "
+                                    f"{list(self.actuated_joint_names)}, got shape {arr.shape}{hint}")
+        if not np.all(np.isfinite(arr)):
+            raise InvalidGraspError("q contains NaN or infinite values")
+        values[self.actuated_v] = arr
+        return values, False
+
+    def configuration(self, q=None, *, seed=None) -> np.ndarray:
+        """Full Pinocchio configuration (nq) for ``q``, with every loop closed.
+
+        ``q`` is a dict joint name -> value (rad or m; omitted joints take their default; passive values, if
+        given, seed the loop solver), an array of ``actuated_joint_names`` values, or ``None`` for the default
+        configuration. ``seed`` (a configuration, nq) starts the loop solver there instead of at the loops'
+        reference values; the solution must still lie on the reference branch.
+
+        Examples
+        --------
+        >>> hand = Hand.load("five_bar")
+        >>> v = hand.joint_values({"left_theta1": np.pi / 2, "left_theta2": np.pi / 4})
+        >>> round(np.degrees(v["left_theta1"] + v["left_psi1"]), 3)    # thesis A.8: φ1 = 9.724°
+        9.724
+        """
+        values, seeded = self._values_of(q)
+        if self.loops:
+            if seed is not None:
+                start = self.values_from_configuration(seed)
+                values[self.passive_v] = start[self.passive_v]
+                seeded = True
+            elif not seeded:
+                values[self.passive_v] = self.reference_values[self.passive_v]
+            values = self._close_loops(values)
+        return self.configuration_from_values(values)
+
+    def _close_loops(self, values: np.ndarray) -> np.ndarray:
+        out, ok = self.loop_solver.close(values[None], seeded=True)
+        if not ok[0]:
+            r, Rp = self.loop_solver.residual(out[:, self.loop_solver.kin.v_index])
+            act = {n: round(float(values[self.idx_v(n)]), 6) for lp in self.loops for n in lp.actuated}
+            if np.abs(r).max() < 1e-10 and singular_value_ratio(Rp)[0] < 1e-8:
+                raise SingularConfigurationError(
+                    f"hand {self.name!r}: the loop closure is singular at {act}; the passive joints are not "
+                    "determined by the actuated ones")
+            raise SingularConfigurationError(
+                f"hand {self.name!r}: the loop closures cannot be assembled on their reference branch at {act} "
+                "(the actuated joints are outside the loop's workspace or at a singular configuration)")
+        return out[0]
+
+    # ---- kinematics --------------------------------------------------------------------
+
+    def kinematics(self, q, second_order: bool = True):
+        """:class:`pingrasp.kinematics.Kinematics` at ``q`` (Jacobians and Hessians computed once)."""
+        from ..kinematics import Kinematics
+
+        return Kinematics(self, self.configuration(q), second_order=second_order)
+
+    def fingertip_jacobian(self, q, finger: str, frame: str = "world_aligned") -> np.ndarray:
+        """Fingertip Jacobian J_θ (eq. 3.2), 6×m_i (planar hands: 3×m_i on [x, y, θz]).
+
+        Columns are ``joint_names(finger)``; the point is the fingertip frame origin; axes are the hand base's
+        (``"world_aligned"``, Pinocchio LOCAL_WORLD_ALIGNED) or the fingertip frame's (``"local"``). For
+        closed-loop fingers the passive joints follow the loop closure (docs/exact-stiffness.md eq. 9.1:
+        J_θ = J_q S).
+
+        Examples
+        --------
+        >>> hand = Hand.load("five_bar")
+        >>> import math
+        >>> J = hand.fingertip_jacobian({"left_theta1": math.pi / 2, "left_theta2": math.pi / 4}, "left")
+        >>> J[:2].round(4).tolist()   # thesis A.8 (rows x, y)
+        [[-0.0843, -0.0167], [-0.0644, 0.0976]]
+        """
+        rf = _reference_frame(frame)
+        frame_ = self.model.frames[self.finger_frame_id(finger)]
+        cols = [self.actuated_joint_names.index(n) for n in self.joint_names(finger)]
+        kin = self.kinematics(q, second_order=False)
+        J = kin.frame_jacobian(frame_.parentJoint, frame_.placement, rf)[:, cols]
+        return J[PLANAR_TWIST_ROWS] if self.planar else J
+
+    def fingertip_jacobian_derivative(self, q, finger: str, frame: str = "world_aligned") -> np.ndarray:
+        """∂J_θ/∂θ of :meth:`fingertip_jacobian`: array (6, m_i, m_i) (planar: (3, m_i, m_i)) with
+        ``[:, j, k] = ∂J[:, j]/∂θ_k``, the total derivative through loop closures (docs/exact-stiffness.md
+        eq. 9.2; thesis eq. 3.57 uses it for ΔJ_θ)."""
+        rf = _reference_frame(frame)
+        frame_ = self.model.frames[self.finger_frame_id(finger)]
+        cols = [self.actuated_joint_names.index(n) for n in self.joint_names(finger)]
+        kin = self.kinematics(q, second_order=True)
+        dJ = kin.frame_jacobian_derivative(frame_.parentJoint, frame_.placement, rf)[:, cols][:, :, cols]
+        return dJ[PLANAR_TWIST_ROWS] if self.planar else dJ
+
+    def __repr__(self) -> str:
+        loops = f", {len(self.loops)} loop closures" if self.loops else ""
+        return (f"Hand({self.name!r}, fingers={self.finger_names}, {len(self.actuated_joint_names)} actuated "
+                f"joints{loops}{', planar' if self.planar else ''})")
+
+
+def _reference_frame(frame: str):
+    try:
+        return {"world_aligned": pin.LOCAL_WORLD_ALIGNED, "local": pin.LOCAL}[frame]
+    except (KeyError, TypeError):
+        raise InvalidGraspError(f"frame must be 'world_aligned' or 'local', got {frame!r}") from None

@@ -1,0 +1,170 @@
+"""Kinematics of a hand at one configuration: the only path from a configuration to J, ∂J/∂θ and placements.
+
+:class:`Kinematics` runs Pinocchio's ``computeJointJacobians`` (and ``computeJointKinematicHessians`` when
+second-order terms are needed) once, on a ``pin.Data`` of its own, and maps joint-space quantities to the
+actuated joints through the loop closures: ``S = ∂q/∂θ`` (nv × n_a) and ``∂S/∂θ`` (docs/exact-stiffness.md
+eqs. 9.1–9.2). Every quantity of a frame rigidly attached to a joint (fingertips, contact frames F_i, loop
+frames) comes from here; :meth:`Kinematics.contact_jacobians` stacks them for a set of contacts (eq. 3.2).
+
+A ``Kinematics`` object is not changed after construction (its arrays are read-only), so it can be shared.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from .pinocchio_compat import frame_jacobian, kinematic_hessian
+
+__all__ = ["Kinematics"]
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+class Kinematics:
+    """First- and second-order kinematics of a hand at one assembled configuration ``q`` (nq).
+
+    Parameters
+    ----------
+    hand : Hand
+    q : (nq,) array
+        An assembled configuration (``hand.configuration(...)``).
+    second_order : bool
+        Also compute Pinocchio's kinematic Hessians (needed for ∂J/∂θ and K_J). Loops always need them.
+
+    Attributes
+    ----------
+    q : (nq,) array
+    S : (nv, n_a) array
+        ∂q/∂θ: tangent velocities per actuated joint velocity (identity rows for actuated joints).
+    dS : (nv, n_a, n_a) array or None
+        ∂S/∂θ (loops only; None for open chains, where S is constant).
+
+    Examples
+    --------
+    >>> import pingrasp as pg
+    >>> hand = pg.Hand.load("five_bar")
+    >>> kin = Kinematics(hand, hand.configuration({"left_theta1": np.pi / 2, "left_theta2": np.pi / 4}))
+    >>> f = hand.model.frames[hand.finger_frame_id("left")]
+    >>> kin.placement(f.parentJoint, f.placement).translation[:2].round(4).tolist()    # thesis A.8
+    [0.2119, 0.1316]
+    """
+
+    def __init__(self, hand, q: np.ndarray, second_order: bool = True):
+        self.hand = hand
+        self.second_order = bool(second_order or hand.loops)
+        self.q = _readonly(np.array(q, dtype=float))
+        model = hand.model
+        self.data = data = model.createData()
+        pin.computeJointJacobians(model, data, self.q)
+        pin.updateFramePlacements(model, data)
+        if self.second_order:
+            pin.computeJointKinematicHessians(model, data)
+        nv, na = model.nv, len(hand.actuated_v)
+        S = np.zeros((nv, na))
+        S[hand.actuated_v, np.arange(na)] = 1.0
+        self.dS = None
+        if hand.loops:
+            S, self.dS = self._loop_maps(S)
+        self.S = _readonly(S)
+
+    def _loop_maps(self, S: np.ndarray):
+        """S and ∂S/∂θ through the loops: ψ̇ = −R_ψ⁻¹ R_θ θ̇ and ∂²ψ/∂θ_j∂θ_k = −R_ψ⁻¹ S_jᵀ ∇²r S_k (eq. 9.1)."""
+        hand, model, data = self.hand, self.hand.model, self.data
+        R, hess = [], []
+        for lp in hand.loops:
+            fa, fb = model.frames[lp.frame_a], model.frames[lp.frame_b]
+            Ja = frame_jacobian(model, data, fa.parentJoint, fa.placement, pin.LOCAL_WORLD_ALIGNED)
+            Jb = frame_jacobian(model, data, fb.parentJoint, fb.placement, pin.LOCAL_WORLD_ALIGNED)
+            Ta = kinematic_hessian(model, data, fa.parentJoint, fa.placement, pin.LOCAL_WORLD_ALIGNED)
+            Tb = kinematic_hessian(model, data, fb.parentJoint, fb.placement, pin.LOCAL_WORLD_ALIGNED)
+            R.append(lp.projection @ (Ja - Jb)[:3])
+            hess.append(np.einsum("ca,ajk->cjk", lp.projection, (Ta - Tb)[:3]))
+        R = np.vstack(R)
+        constraint_hessian = np.concatenate(hess)  # ∇²r, (n_c, nv, nv), symmetric in (j, k)
+        Rp_inv = np.linalg.inv(R[:, hand.passive_v])
+        S[hand.passive_v] = -Rp_inv @ R[:, hand.actuated_v]
+        dS = np.zeros((model.nv,) + (S.shape[1],) * 2)
+        dS[hand.passive_v] = -np.einsum("pc,cab,aj,bk->pjk", Rp_inv, constraint_hessian, S, S)
+        return S, _readonly(dS)
+
+    # ---- one frame -----------------------------------------------------------------------
+
+    def placement(self, joint_id: int, placement: pin.SE3) -> pin.SE3:
+        """World pose of a frame rigidly attached to a joint."""
+        return self.data.oMi[joint_id] * placement
+
+    def frame_placement(self, frame_id: int) -> pin.SE3:
+        """World pose of a Pinocchio frame (a copy)."""
+        return pin.SE3(self.data.oMf[frame_id])
+
+    def frame_jacobian_q(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
+        """6 × nv Jacobian over all joints (no loop closure)."""
+        return frame_jacobian(self.hand.model, self.data, joint_id, placement, rf)
+
+    def frame_hessian_q(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
+        """(6, nv, nv) kinematic Hessian over all joints, ``T[:, j, k] = ∂J[:, j]/∂q_k``."""
+        if not self.second_order:
+            raise RuntimeError("this Kinematics was built with second_order=False")
+        return kinematic_hessian(self.hand.model, self.data, joint_id, placement, rf)
+
+    def frame_jacobian(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
+        """6 × n_a Jacobian over the actuated joints, through the loop closures (J_q S; eq. 3.2)."""
+        J = self.frame_jacobian_q(joint_id, placement, rf)
+        return J @ self.S if self.hand.loops else J[:, self.hand.actuated_v]
+
+    def frame_jacobian_derivative(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
+        """(6, n_a, n_a): ∂(J_q S)[:, j]/∂θ_k = Σ_b T[:, :, b] S_bk S + J_q ∂S/∂θ_k (eq. 9.2)."""
+        T = self.frame_hessian_q(joint_id, placement, rf)
+        if not self.hand.loops:
+            a = self.hand.actuated_v
+            return T[:, a][:, :, a]
+        S = self.S
+        dJ = np.einsum("acb,cj,bk->ajk", T, S, S, optimize=True)
+        dJ += np.einsum("ac,cjk->ajk", self.frame_jacobian_q(joint_id, placement, rf), self.dS)
+        return dJ
+
+    # ---- several frames ------------------------------------------------------------------
+
+    def contact_jacobians(self, frames: Sequence[tuple[int, pin.SE3]], columns: np.ndarray,
+                          second_order: bool = True, rf=pin.LOCAL):
+        """Stacked Jacobians of frames rigidly attached to joints (eq. 3.2), over some actuated joints.
+
+        Parameters
+        ----------
+        frames : sequence of (joint_id, placement)
+            e.g. the contact frames F_i of a grasp.
+        columns : (m,) int array
+            Indices into ``hand.actuated_joint_names`` of the joints to keep (a grasp's joints).
+        second_order : bool
+            Also return the total derivatives ∂J/∂θ (through the loops).
+        rf : Pinocchio reference frame (default LOCAL: the frames' own axes)
+
+        Returns
+        -------
+        J : (n, 6, m) array
+        dJ : (n, 6, m, m) array or None
+            ``dJ[i, :, j, k] = ∂J_i[:, j]/∂θ_k``.
+        """
+        columns = np.asarray(columns, dtype=int)
+        n, m = len(frames), columns.size
+        J = np.empty((n, 6, m))
+        dJ = np.empty((n, 6, m, m)) if second_order else None
+        if self.hand.loops:
+            S = self.S[:, columns]
+            for i, (jid, placement) in enumerate(frames):
+                J[i] = self.frame_jacobian_q(jid, placement, rf) @ S
+                if second_order:
+                    dJ[i] = self.frame_jacobian_derivative(jid, placement, rf)[:, columns][:, :, columns]
+            return J, dJ
+        tv = self.hand.actuated_v[columns]   # open chains: S is a column selection
+        for i, (jid, placement) in enumerate(frames):
+            J[i] = self.frame_jacobian_q(jid, placement, rf)[:, tv]
+            if second_order:
+                dJ[i] = self.frame_hessian_q(jid, placement, rf)[:, tv][:, :, tv]
+        return J, dJ
