@@ -1,6 +1,6 @@
 # The JPL-like hand pinching a rivet (thesis Example 3.1 / Appendix A.4.1; urdf/README.md "Placement").
 # f1 and the thumb touch the rim of the rivet head at z = 0.1 m; the object frame B is the rivet tip,
-# 0.03 m below the contacts. Contact axes follow SPEC §1 (n into the rivet): the thesis's outward-normal
+# 0.03 m below the contacts. Contact axes follow docs/conventions.md (n into the rivet): the thesis's outward-normal
 # axes (l, m, n_out) are (l, -m, -n) here, so A.4.1's C_s has the signs of its (m, n) couplings flipped.
 name: jpl_rivet
 description: JPL-like hand, f1 + thumb pinching a rivet (Example 3.1 style), complete contacts, 1 N preload
@@ -16,7 +16,7 @@ contacts:
     tangent: [0, 0, 1]
     force: [0, 0, 1.0, 0, 0, 0]          # (f_l, f_m, f_n, m_l, m_m, m_n): 1 N squeeze
     mu: 0.7
-    structural_compliance:               # A.4.1's C_s1 in SPEC contact axes (m/N, rad/(N m), ...)
+    structural_compliance:               # A.4.1's C_s1 in pingrasp contact axes (m/N, rad/(N m), ...)
       matrix:
         - [1.02e-4,  0.0,      0.14e-4,  0.0,      11.1e-4,  0.0     ]
         - [0.0,      1.71e-4,  0.0,     -9.21e-4,  0.0,      5.32e-4 ]

@@ -47,7 +47,7 @@ def _square(K, name="stiffness matrix") -> np.ndarray:
 
 
 def scaled(K, r_c: float) -> np.ndarray:
-    """K† = S K Sᵀ (SPEC §1; eq. 3.37 is printed the other way round, the A.4.1/A.4.4 numbers follow this).
+    """K† = S K Sᵀ (docs/conventions.md; eq. 3.37 is printed the other way round, the A.4.1/A.4.4 numbers follow this).
 
     Rotational entries are divided by r_c², couplings by r_c, so all entries are in N/m.
 

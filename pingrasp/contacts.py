@@ -1,7 +1,7 @@
 """Contacts: the four contact types of thesis eq. 3.6, their H matrices, and contact frames.
 
 Contact coordinates are those of the contact frame P_i = (l, m, n), **n the surface normal
-pointing into the object** (SPEC §1). Spatial twists and wrenches in P_i are
+pointing into the object** (docs/conventions.md). Spatial twists and wrenches in P_i are
 ``[v_l, v_m, v_n, ω_l, ω_m, ω_n]`` and ``[f_l, f_m, f_n, m_l, m_m, m_n]``.
 
 Planar hands use the coordinates ``[l, n, ω]`` with ``l = (n_y, −n_x)`` so that ``l × n = +z``;
@@ -22,7 +22,7 @@ __all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "
 
 CONTACT_KINDS = ("frictionless", "point", "soft", "complete")
 
-# Transmitted components (thesis eq. 3.6, SPEC §1 table), as rows of the 6-vector in P_i coordinates.
+# Transmitted components (thesis eq. 3.6, docs/conventions.md), as rows of the 6-vector in P_i coordinates.
 _SPATIAL = {"frictionless": [2], "point": [0, 1, 2], "soft": [0, 1, 2, 5], "complete": [0, 1, 2, 3, 4, 5]}
 # Planar: rows of [l, n, ω].
 _PLANAR = {"frictionless": [1], "point": [0, 1], "soft": [0, 1, 2], "complete": [0, 1, 2]}
@@ -99,7 +99,7 @@ def contact_axes(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.nd
 
 @dataclass(frozen=True)
 class Contact:
-    """One contact between a finger (or any link) and the object (SPEC §4).
+    """One contact between a finger (or any link) and the object.
 
     Parameters
     ----------

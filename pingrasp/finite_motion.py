@@ -3,7 +3,7 @@
 Setting (the definitions used by every method). The grasp's configuration ``grasp.q`` is the
 **undeflected** (equilibrium, "x_e") configuration θ_e: the joint servos' rest position. Each contact
 i receives a bias force: ``bias_forces[i]`` is the transmitted force **by the finger on the object**
-(SPEC sign, compression positive), in the contact axes P_i of the grasp, which stay **fixed in space**
+(compression positive), in the contact axes P_i of the grasp, which stay **fixed in space**
 (a dead load on the fingertip point F_i, which moves with the finger). The finger receives the opposite
 wrench, so the nominal configuration θ₀ solves the joint-space equilibrium
 
@@ -11,7 +11,7 @@ wrench, so the nominal configuration θ₀ solves the joint-space equilibrium
 
 with J_i(θ) the Jacobian of the fingertip contact point F_i(θ) in the fixed P_i axes (loops closed).
 In the thesis's notation the bias force on the finger is f₀ = −f and τ₀ = J_θᵀ f₀, Δθ = C_θ τ₀; this is
-the relation θ_r = θ₀ + C_θ J_θᵀ f of SPEC §2 read the other way. Structural compliance does not move
+the relation θ_r = θ₀ + C_θ J_θᵀ f of docs/exact-stiffness.md read the other way. Structural compliance does not move
 the joints and is ignored here.
 
 Methods (``method=``):
@@ -233,7 +233,7 @@ def nominal_configuration(grasp: Grasp, bias_forces=None, method: str = "exact",
         ``grasp.q`` is the undeflected configuration θ_e; its contact frames P_i give the (fixed) axes
         of the bias forces; ``grasp.joint_stiffness`` is K_θ.
     bias_forces : sequence of per-contact arrays, a concatenated (n,) array, or None
-        Transmitted force by each finger on the object, components as ``Contact.force`` (SPEC signs).
+        Transmitted force by each finger on the object, components as ``Contact.force`` (compression positive).
         None: the grasp's contact forces.
     method : {"constant_jacobian", "average_jacobian", "integrate", "exact"}
         See the module docstring.

@@ -1,4 +1,4 @@
-"""Grasps: a hand at a configuration, an object pose, contacts and a joint stiffness (SPEC §4).
+"""Grasps: a hand at a configuration, an object pose, contacts and a joint stiffness.
 
 A :class:`Grasp` resolves at construction everything that does not change with the joint stiffness: the
 assembled configuration and its :class:`~pingrasp.kinematics.Kinematics` (first and second order, kept), the
@@ -123,7 +123,7 @@ class ContactState:
 
 
 class Grasp:
-    """A grasp of an object by a hand (SPEC §4). Read-only.
+    """A grasp of an object by a hand. Read-only.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The K_θ-independent matrices of a grasp's contacts, built once per grasp (thesis §3.3–3.4, SPEC §2).
+"""The K_θ-independent matrices of a grasp's contacts, built once per grasp (thesis §3.3–3.4, docs/exact-stiffness.md).
 
 With n_c contacts, the stacked 6n_c contact vector (each contact's [v; ω] or [f; m] in its own P_i axes) and
 the n transmitted rows selected by H = blkdiag(H_i) (eq. 3.6):

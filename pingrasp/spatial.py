@@ -6,7 +6,7 @@ import numpy as np
 
 __all__ = ["skew", "twist_cross_matrix", "PLANAR_TWIST_ROWS"]
 
-#: [v_x, v_y, ω_z]: the rows of a spatial 6-vector that a planar grasp keeps (SPEC §1).
+#: [v_x, v_y, ω_z]: the rows of a spatial 6-vector that a planar grasp keeps (docs/conventions.md).
 PLANAR_TWIST_ROWS = np.array([0, 1, 5])
 
 

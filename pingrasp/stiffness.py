@@ -1,4 +1,4 @@
-"""Forward grasp stiffness: K_p, K_b, K_J and the exact K_e (thesis §3.4, SPEC §2).
+"""Forward grasp stiffness: K_p, K_b, K_J and the exact K_e (thesis §3.4, docs/exact-stiffness.md).
 
 Forward procedure (eqs. 3.17–3.22), with B = H J_θ, D = H ^P_B J and C̃ = H C_s Hᵀ:
 
@@ -7,7 +7,7 @@ Forward procedure (eqs. 3.17–3.22), with B = H J_θ, D = H ^P_B J and C̃ = H 
     K_b      = ^P_B Jᵀ K_p ^P_B J = Dᵀ (B C_θ Bᵀ + C̃)⁻¹ D   (eq. 3.22)
 
 The exact effective stiffness K_e is the Hessian of the grasp potential minimised over the
-joints (SPEC §2; derivation in docs/exact-stiffness.md §0): with the joint-space geometric
+joints (derivation in docs/exact-stiffness.md §0): with the joint-space geometric
 stiffness G, the mixed term W_θx and the object-side term W_xx,
 
     𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]],   N = [[W_θx], [−D]],   K_e = W_xx − Nᵀ 𝒦⁻¹ N,
@@ -182,7 +182,7 @@ class StiffnessTerms:
 
         Block elimination: with W = K_θ + G ≻ 0 (Cholesky) and S = C̃ + B W⁻¹ Bᵀ ≻ 0, 𝒦 has
         inertia (m, n, 0) and 𝒦⁻¹N follows from the two factors; otherwise an eigenvalue count and
-        a dense solve of 𝒦 decide (notes §6, §11).
+        a dense solve of 𝒦 decide (docs/exact-stiffness.md §6, §11).
         """
         geometric = geometric and self.second_order
         Wtt = K_theta + self.G if geometric else K_theta
@@ -225,7 +225,7 @@ class StiffnessTerms:
         return self.object_coordinates(0.5 * (K + K.T)), -x, Kc, well_posed
 
     def K_e(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-        """(K_e, Y = [𝒦⁻¹N]_θ (m×6), well_posed). Y gives dK_e = Yᵀ ΔK_θ Y (eq. 6.1 of the notes)."""
+        """(K_e, Y = [𝒦⁻¹N]_θ (m×6), well_posed). Y gives dK_e = Yᵀ ΔK_θ Y (docs/exact-stiffness.md eq. 6.1)."""
         K, motion, _, ok = self.solve(K_theta, geometric=True)
         return K, -motion, ok
 
@@ -273,7 +273,7 @@ def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
 
 
 def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> GraspStiffness:
-    """K_p, K_b, K_J and K_e of a grasp (SPEC §2; thesis eqs. 3.14–3.35).
+    """K_p, K_b, K_J and K_e of a grasp (docs/exact-stiffness.md; thesis eqs. 3.14–3.35).
 
     Parameters
     ----------

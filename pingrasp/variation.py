@@ -1,6 +1,6 @@
 """First-order variation of the grasp stiffness with the joints: ΔJ_θ, ∂J_θ/∂x, ΔK_p, ΔK_b, dK_e (thesis §3.6, A.7).
 
-Definition (SPEC §4, ``stiffness_variation``). The grasp is moved along the joint path
+Definition (``stiffness_variation``). The grasp is moved along the joint path
 ``θ(t) = θ₀ + t·dθ`` (loops re-closed on their branch) with
 
 * the **contact frames F_i attached to their links** (same placement on the parent joint), and the
@@ -9,7 +9,7 @@ Definition (SPEC §4, ``stiffness_variation``). The grasp is moved along the joi
 * the **object pose** X_b, the **contact forces** f_i (numbers in the turning P_i axes), the
   structural compliances C_s,i (in F_i axes) and the joint stiffness K_θ **held fixed**.
 
-Then, with the forward quantities of SPEC §2 evaluated on that path,
+Then, with the forward quantities of docs/exact-stiffness.md evaluated on that path,
 
 ``dK_p``
     ``d/dt K_p(t)`` in the turning contact coordinates (concatenated, as ``grasp_stiffness().K_p``).
@@ -19,7 +19,7 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
         dK_c = −K_c (dB C_θ Bᵀ + B C_θ dBᵀ) K_c = −(K_c dB B* + B*ᵀ dBᵀ K_c),  B* = C_θ Bᵀ K_c
 
     ``B*`` is the C_θ-weighted right inverse of B (B⁻¹ for square B and C_s = 0, where it reduces
-    to thesis-notes' corrected eq. 3.61 ``−(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``); redundant fingers need
+    to the corrected eq. 3.61 of docs/thesis-errata.md E8 ``−(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``); redundant fingers need
     no other generalized inverse.
 ``dK_b``
     Eq. 3.62/A.14: ``Σ ^P_BJ_iᵀ dK_p ^P_BJ_i`` with ^P_B J_i **fixed**, as the thesis assumes
@@ -28,7 +28,7 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
     ``d/dt K_b(t)`` with ^P_B J_i(t) following the re-placed P_i(t):
     ``d(^P_BJ_i) = −ad(ξ_i) ^P_BJ_i``, ξ_i = J_θ,i dθ the fingertip twist in F_i coordinates.
 ``dK_e``
-    ``d/dt K_e(t)``, the directional derivative of the exact K_e (SPEC §2) of the moved grasp.
+    ``d/dt K_e(t)``, the directional derivative of the exact K_e (docs/exact-stiffness.md §0) of the moved grasp.
     By differentiating ``K_e = W_xx − Nᵀ 𝒦⁻¹ N`` (docs/exact-stiffness.md §0)::
 
         dK_e = dW_xx − dNᵀ X − Xᵀ dN + Xᵀ d𝒦 X,   X = 𝒦⁻¹ N
@@ -39,7 +39,7 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
     Richardson-extrapolated central difference of the analytic G along dθ (error ~1e-10 relative).
 ``dK_J`` = ``dK_e − dK_b_moving``.
 
-The model is that of SPEC §2: sticking contacts, locally flat object surfaces, no rolling.
+The model is that of docs/exact-stiffness.md: sticking contacts, locally flat object surfaces, no rolling.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def corrected_delta_K_p(B: np.ndarray, dB: np.ndarray, K_theta: np.ndarray,
     """ΔK_c, the first-order change of (B C_θ Bᵀ + C̃)⁻¹ for B → B + dB (eq. 3.61/A.12, corrected).
 
     ``−(K_c dB B* + B*ᵀ dBᵀ K_c)`` with ``K_c = (B C_θ Bᵀ + C̃)⁻¹`` and ``B* = C_θ Bᵀ K_c``. For square
-    B and C̃ = 0 this is thesis-notes' ``ΔK_p = −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``: the printed eq. 3.61 is
+    B and C̃ = 0 this is the corrected (docs/thesis-errata.md E8) ``ΔK_p = −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``: the printed eq. 3.61 is
     not symmetric. Transmitted coordinates (n × n); ``K_p = Hᵀ K_c H``.
     """
     B = check_array(B, "B")

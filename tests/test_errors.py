@@ -153,7 +153,7 @@ def test_unassemblable_five_bar_configuration():
 
 
 def test_rigid_contacts_that_lock_the_fingers():
-    # a rigid complete contact on a 4-joint finger: 6 rigid rows, 4 joints (notes §11)
+    # a rigid complete contact on a 4-joint finger: 6 rigid rows, 4 joints (docs/exact-stiffness.md §11)
     g0 = allegro_grasp(0, kinds=("point",) * 4, compliance="none")
     contacts = [pg.Contact(finger="index", kind="complete", normal=g0.contacts[0].X_OP.rotation[:, 2])]
     g = pg.Grasp(g0.hand, g0.joint_values, g0.object_pose, contacts + [s.contact for s in g0.contacts[1:]],
@@ -177,7 +177,7 @@ def test_friction_cone_and_pulling_warnings():
 
 
 def test_buckling_is_flagged():
-    # a soft hand under a large preload: the stationary point of the potential is a saddle (notes §11)
+    # a soft hand under a large preload: the stationary point of the potential is a saddle (docs/exact-stiffness.md §11)
     g = allegro_grasp(1, kinds=("point", "point", "point", "point"), compliance="none", preload=60.0, coupling="none")
     with pytest.warns(pg.GraspWarning, match="buckling"):
         s = pg.grasp_stiffness(g.with_joint_stiffness(0.3 * np.eye(16)))

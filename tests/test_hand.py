@@ -38,7 +38,7 @@ def test_fingertip_position_at_zero():
     h = hand("allegro_right_hand")
     kin = h.kinematics({n: 0.0 for n in h.actuated_joint_names})
     tip = kin.data.oMf[h.model.getFrameId("link_3.0_tip")].translation
-    assert tip == pytest.approx([0, 0.0553, 0.1334], abs=1e-4)  # notes: index tip at q = 0
+    assert tip == pytest.approx([0, 0.0553, 0.1334], abs=1e-4)  # Allegro index tip at q = 0, measured with Pinocchio
 
 
 @pytest.mark.parametrize("frame", ["world_aligned", "local"])
@@ -95,7 +95,7 @@ def test_five_bar_right_finger_mirrors_left():
 
 
 def test_serial_chain_hessian_form():
-    """LOCAL Hessian of a serial chain: T[:, a, d] = [J_a, J_d] for d after a, else 0 (notes §3.1)."""
+    """LOCAL Hessian of a serial chain: T[:, a, d] = [J_a, J_d] for d after a, else 0 (docs/exact-stiffness.md §3.1)."""
     h = hand("allegro_right_hand")
     q = h.configuration({n: 0.4 for n in h.actuated_joint_names})
     kin = pg.Kinematics(h, q)

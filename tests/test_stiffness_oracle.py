@@ -67,7 +67,7 @@ def test_jpl_rivet(kind, preload):
 
 
 def test_jpl_rigid_point_contacts_square_case():
-    # 3 joints, 3 rigid rows per finger: K_J independent of K_θ and linear in the force (notes §4.2)
+    # 3 joints, 3 rigid rows per finger: K_J independent of K_θ and linear in the force (docs/exact-stiffness.md eq. 4.2)
     g = jpl_rivet_grasp(kind="point", preload=1.0, compliance=False)
     s = _check(g)
     s2 = pg.grasp_stiffness(g.with_joint_stiffness(3 * np.asarray(g.joint_stiffness)))

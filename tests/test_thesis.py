@@ -1,6 +1,6 @@
 """Worked examples of the thesis, checked to the precision their printed numbers allow.
 
-Values and misprints: ../shared/reference/thesis-notes.md (recomputed independently).
+Values and misprints: docs/thesis-errata.md (recomputed independently).
 """
 
 import math
@@ -24,18 +24,18 @@ def test_a8_passive_angles_and_tip():
     v = h.joint_values(A8_Q)
     phi1 = math.degrees(v["left_theta1"] + v["left_psi1"])
     phi2 = math.degrees(v["left_theta2"] + v["left_psi2"])
-    # printed 9.7°, 114.3°; recomputed 9.724°, 114.296° (thesis-notes)
+    # printed 9.7°, 114.3°; recomputed 9.724°, 114.296° (docs/thesis-errata.md §3)
     assert phi1 == pytest.approx(9.724, abs=5e-4)
     assert phi2 == pytest.approx(114.296, abs=5e-4)
     kin = h.kinematics(A8_Q)
     tip = kin.data.oMf[h.model.getFrameId("left_fingertip")].translation
-    # printed "x = 0.212 cm, y = 0.132 cm": the unit is m (misprint, thesis-notes)
+    # printed "x = 0.212 cm, y = 0.132 cm": the unit is m (misprint, docs/thesis-errata.md E2)
     assert tip[:2] == pytest.approx([0.2119, 0.1316], abs=5e-5)
 
 
 def test_a8_jacobian():
     J = hand("five_bar").fingertip_jacobian(A8_Q, "left")
-    # eq. A.15 is typeset as J_θᵀ; its numbers are J_θ (rows x, y; columns θ1, θ2) — thesis-notes
+    # eq. A.15 is typeset as J_θᵀ; its numbers are J_θ (rows x, y; columns θ1, θ2) — docs/thesis-errata.md E1
     assert J[:2] == pytest.approx(np.array([[-0.08426, -0.01672], [-0.06441, 0.09757]]), abs=5e-6)
     # the thesis's 4-digit print agrees to its last digit
     assert J[:2] == pytest.approx(np.array([[-0.0842, -0.0167], [-0.0644, 0.0976]]), abs=1e-4)
@@ -67,11 +67,11 @@ def test_table_3_4_and_section_3_8_kp():
     h = hand("five_bar")
     q = {"left_theta1": math.radians(57.0), "left_theta2": 0.0}
     v = h.joint_values(q)
-    # Table 3.4 prints φ2 = 83°; the recomputed value is 88.35° (misprint, thesis-notes)
+    # Table 3.4 prints φ2 = 83°; the recomputed value is 88.35° (misprint, docs/thesis-errata.md E3)
     assert math.degrees(v["left_theta1"] + v["left_psi1"]) == pytest.approx(0.018, abs=5e-4)
     assert math.degrees(v["left_theta2"] + v["left_psi2"]) == pytest.approx(88.35, abs=5e-3)
     J = h.fingertip_jacobian(q, "left")[:2]
-    # Table 3.4 prints J[0,0] = +0.08: the sign is a misprint (thesis-notes)
+    # Table 3.4 prints J[0,0] = +0.08: the sign is a misprint (docs/thesis-errata.md E4)
     assert J == pytest.approx(np.array([[-0.0799, 0.0], [-0.0281, 0.1024]]), abs=5e-5)
     # §3.8: K_p = J⁻ᵀ K_θ J⁻¹ with K_θ = diag(1.43, 1.51) (eq. 3.65) -> printed [[242, -50], [-50, 144]].
     # Through the API: a rigid point contact at the tip with normal +y, so that (l, n) = (x, y).
@@ -97,7 +97,7 @@ def test_five_bar_other_assembly_mode_is_rejected_or_kept_off_branch():
 
 def _ex32_matrices(r):
     J1 = np.array([[0, -1, -1], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 1, 1], [-1, 0, 0]], float)
-    # A.4.2 prints row 1 of both Aᵀ copies in ^P_B J_1 as [0 -1 1]; it is [0 -1 0] (thesis-notes)
+    # A.4.2 prints row 1 of both Aᵀ copies in ^P_B J_1 as [0 -1 1]; it is [0 -1 0] (docs/thesis-errata.md E6)
     JB1 = np.array([[0, -1, 0, 0, 0, r], [0, 0, 1, 0, r, 0], [-1, 0, 0, 0, 0, 0],
                     [0, 0, 0, 0, -1, 0], [0, 0, 0, 0, 0, 1], [0, 0, 0, -1, 0, 0]], float)
     return J1, JB1
@@ -149,7 +149,7 @@ def test_ex32_matrix_level_per_finger_and_total_kb(seed):
 def _eq341(ka, kb, kc, r, fn, L=1.0):
     Kb = 2 * np.array([[kb + kc, 0, 0, 0, 0, -r * kc], [0, kc, 0, 0, 0, 0], [0, 0, ka, 0, 0, 0], [0, 0, 0, 0, 0, 0],
                        [0, 0, 0, 0, r * r * ka, 0], [-r * kc, 0, 0, 0, 0, r * r * kc]])
-    # eq. 3.40 for L = 1; thesis-notes give the general distal length L
+    # eq. 3.40 for L = 1; the general distal length L: docs/thesis-errata.md §2
     KJ = 2 * np.diag([0, -fn / L, 0, 0, -r * fn, -r * fn * (1 + r / L)])
     return Kb, KJ
 

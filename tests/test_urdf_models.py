@@ -240,9 +240,9 @@ def test_five_bar_link_lengths(five_bar):
 @pytest.mark.parametrize(
     "theta_deg, phi_deg, tip, J, atol_J",
     [
-        # Appendix A.8 (thesis-notes recomputed values)
+        # Appendix A.8 (recomputed values, docs/thesis-errata.md §3)
         ((90, 45), (9.724, 114.296), (0.2119, 0.1316), [[-0.08426, -0.01672], [-0.06441, 0.09757]], 5e-6),
-        # Table 3.4 / §3.8 (phi2 = 88.35 deg, J[0,0] = -0.08: misprints fixed per thesis-notes)
+        # Table 3.4 / §3.8 (phi2 = 88.35 deg, J[0,0] = -0.08: misprints fixed: docs/thesis-errata.md E3, E4)
         ((57, 0), (0.018, 88.35), (0.2669, 0.0800), [[-0.0799, 0.0], [-0.0281, 0.1024]], 1e-4),
     ],
 )

@@ -149,7 +149,7 @@ def test_dtheta_by_name_and_errors():
 
 def test_corrected_eq_361_is_the_general_form():
     rng = np.random.default_rng(0)
-    # square, C_s = 0: thesis-notes' −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)
+    # square, C_s = 0: the corrected eq. 3.61 (docs/thesis-errata.md E8) −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)
     B, dB = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
     Kt = np.diag([2.0, 3.0, 1.5])
     Kp = np.linalg.inv(B).T @ Kt @ np.linalg.inv(B)

@@ -1,4 +1,4 @@
-"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map`` (SPEC §5).
+"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map``.
 
 Bad input exits with code 2 and one line on stderr (``pingrasp: error: <message>``); an unexpected failure
 exits with 1 and one line suggesting ``--debug`` (which shows the traceback); Ctrl-C exits with 130. Grasp

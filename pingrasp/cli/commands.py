@@ -1,4 +1,4 @@
-"""The core sub-commands: ``demo``, ``stiffness``, ``synthesize``, ``hands`` (SPEC §5)."""
+"""The core sub-commands: ``demo``, ``stiffness``, ``synthesize``, ``hands``."""
 
 from __future__ import annotations
 

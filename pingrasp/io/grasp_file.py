@@ -1,4 +1,4 @@
-"""Grasp files: a grasp described in YAML (JSON is valid YAML), SPEC §5.
+"""Grasp files: a grasp described in YAML (JSON is valid YAML).
 
 ```yaml
 hand: jpl                      # bundled or example-robot-data name, or
@@ -79,7 +79,7 @@ class Target:
     K_e : ndarray
         The matrix as written in the file (scaled by r_c when ``scaled``).
     scaled : bool
-        ``K_e`` is K† = S K Sᵀ (SPEC §1), all entries in N/m.
+        ``K_e`` is K† = S K Sᵀ (docs/conventions.md), all entries in N/m.
     coupling : str or None
         ``"none"``, ``"intra"``, ``"full"`` or None (not given).
     r_c : float or None
@@ -474,7 +474,7 @@ def read_grasp_file(path) -> GraspFile:
 
 
 def load_grasp(path) -> Grasp:
-    """A YAML (or JSON) grasp file -> :class:`~pingrasp.grasp.Grasp` (SPEC §5).
+    """A YAML (or JSON) grasp file -> :class:`~pingrasp.grasp.Grasp`.
 
     Raises
     ------

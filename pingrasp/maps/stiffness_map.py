@@ -8,7 +8,7 @@ computes the five-bar's Jacobian over θ1 ∈ [35°, 125°], θ2 ∈ [−20°, 1
     K_p = Hᵀ (H (J C_θ Jᵀ + C_s) Hᵀ)⁻¹ H          (eq. 3.21, general form)
 
 with the contact axes of ``kind`` taken along the world axes: (l, m, n) = (x, y, z) in space, and
-(l, n) = (x, y) for planar hands (SPEC's planar coordinates [l, n, ω] = [x, y, θz]). ``structural_compliance``
+(l, n) = (x, y) for planar hands (the planar coordinates [l, n, ω] = [x, y, θz]). ``structural_compliance``
 is given in the same world-aligned fingertip axes and is constant over the map.
 
 The default ``backend="numpy"`` evaluates all configurations at once (:mod:`pingrasp.maps.batch`): the
@@ -100,7 +100,7 @@ class StiffnessMap(Result):
 
 def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = "point",
                   structural_compliance=None, *, backend: str = "auto") -> StiffnessMap:
-    """K_p, its eigenvalues and condition number over an array of joint configurations (SPEC §4).
+    """K_p, its eigenvalues and condition number over an array of joint configurations.
 
     Parameters
     ----------
