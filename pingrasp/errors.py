@@ -16,7 +16,17 @@ __all__ = [
 
 
 class PingraspError(Exception):
-    """Base class of all errors raised by pingrasp."""
+    """Base class of all errors raised by pingrasp.
+
+    Examples
+    --------
+    >>> import pingrasp as pg
+    >>> try:
+    ...     pg.Hand.load("no_such_hand")
+    ... except pg.PingraspError as exc:
+    ...     print(type(exc).__name__, str(exc)[:27])
+    URDFError unknown hand 'no_such_hand'
+    """
 
 
 class URDFError(PingraspError):

@@ -32,7 +32,7 @@ def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
 
     Examples
     --------
-    >>> geometric_wrench_matrix(np.array([0, 0, 1.0, 0, 0, 0]))[:3, 3:].tolist()
+    >>> (geometric_wrench_matrix(np.array([0, 0, 1.0, 0, 0, 0]))[:3, 3:] + 0.0).tolist()
     [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
     """
     G = np.zeros((6, 6))

@@ -20,7 +20,17 @@ __all__ = [
 
 
 def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
-    """Return ``value`` as a finite float array, checking its shape (``None`` entries match any size)."""
+    """Return ``value`` as a finite float array, checking its shape (``None`` entries match any size).
+
+    Examples
+    --------
+    >>> check_array([[1, 2]], "J", (None, 2)).shape
+    (1, 2)
+    >>> check_array([1, float("nan")], "force")
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: force contains NaN or infinite entries
+    """
     if value is None or isinstance(value, (str, bytes)):
         raise InvalidGraspError(f"{name} must be numeric, got {value!r}")
     try:

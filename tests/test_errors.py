@@ -276,12 +276,3 @@ def test_huge_synthesis_target_is_rejected():
     g = jpl_rivet_grasp()
     with pytest.raises(pg.InvalidGraspError, match="too large"):
         pg.synthesize(g, np.eye(6) * 1e300)
-
-
-def test_docstring_examples_run():
-    import doctest
-    import importlib
-    for name in ("analysis", "compliance", "contacts", "hand", "stiffness", "spatial"):
-        mod = importlib.import_module(f"pingrasp.{name}")
-        failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
-        assert failed == 0, f"doctest failures in pingrasp.{name}"

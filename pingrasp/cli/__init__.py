@@ -119,7 +119,17 @@ def _run(argv: list, debug: bool) -> int:
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``pingrasp`` console script; returns the exit code."""
+    """Entry point of the ``pingrasp`` console script; returns the exit code.
+
+    Examples
+    --------
+    >>> import contextlib, io
+    >>> err = io.StringIO()
+    >>> with contextlib.redirect_stderr(err):
+    ...     code = main(["stiffness", "/no/such/grasp.yaml"])
+    >>> code, err.getvalue().strip()
+    (2, 'pingrasp: error: grasp file not found: /no/such/grasp.yaml')
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     try:

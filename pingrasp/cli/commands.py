@@ -104,6 +104,17 @@ def setup_hands(p) -> None:
 
 
 def run_hands(args) -> int:
+    """``pingrasp hands``: the bundled and example-robot-data hands with their fingers.
+
+    Examples
+    --------
+    >>> import argparse, contextlib, io
+    >>> out = io.StringIO()
+    >>> with contextlib.redirect_stdout(out):
+    ...     code = run_hands(argparse.Namespace(json=False))
+    >>> out.getvalue().splitlines()[0].split()[:2]
+    ['five_bar', 'bundled']
+    """
     from ..errors import PingraspError
     from ..hand import Hand, bundled_hands, example_robot_data_hands
     rows = []

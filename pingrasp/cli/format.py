@@ -13,7 +13,17 @@ __all__ = ["axis_labels", "format_number", "format_matrix", "side_by_side", "for
 
 
 def axis_labels(n: int) -> list[str]:
-    """Row/column labels of an object stiffness: x y z θx θy θz (planar: x y θz)."""
+    r"""Row/column labels of an object stiffness: x y z θx θy θz (planar: x y θz).
+
+    Examples
+    --------
+    >>> axis_labels(3)
+    ['x', 'y', 'θz']
+    >>> print("\n".join(format_matrix([[1.0, 2e-12], [2e-12, 3.0]], ["a", "b"], ["a", "b"])))
+          a    b
+      a   1    0
+      b   0    3
+    """
     return ["x", "y", "z", "θx", "θy", "θz"] if n == 6 else ["x", "y", "θz"] if n == 3 else [str(i) for i in range(n)]
 
 

@@ -17,6 +17,13 @@ __all__ = ["setup_map", "run_map", "MAP_HELP"]
 
 
 def _range(text: str) -> tuple[float, float, int]:
+    """``START:STOP[:COUNT]`` in degrees (COUNT 0: the --grid default).
+
+    Examples
+    --------
+    >>> _range("35:125:10"), _range("0:90")
+    ((35.0, 125.0, 10), (0.0, 90.0, 0))
+    """
     try:
         parts = [float(x) for x in text.split(":")]
     except ValueError:

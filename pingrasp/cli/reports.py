@@ -34,6 +34,13 @@ def contact_lines(grasp) -> list[str]:
 
 
 def units_note(r_c, planar) -> str:
+    """How a report's stiffness matrices are scaled.
+
+    Examples
+    --------
+    >>> units_note(0.1, False)
+    'scaled by r_c = 0.1 m (K† = S K Sᵀ: θ rows/cols divided by r_c, all N/m)'
+    """
     if r_c:
         rot = "θz" if planar else "θ"
         return f"scaled by r_c = {r_c:g} m (K† = S K Sᵀ: {rot} rows/cols divided by r_c, all N/m)"

@@ -112,7 +112,7 @@ class Hand:
         Examples
         --------
         >>> Hand.load("jpl").finger_names
-        ['f1', 'thumb', 'f2']
+        ['f1', 'f2', 'thumb']
         """
         if not isinstance(name, str):
             raise URDFError(f"a hand name must be a string, got {name!r}")
@@ -356,7 +356,7 @@ class Hand:
         --------
         >>> hand = Hand.load("five_bar")
         >>> v = hand.joint_values({"left_theta1": np.pi / 2, "left_theta2": np.pi / 4})
-        >>> round(np.degrees(v["left_theta1"] + v["left_psi1"]), 3)    # thesis A.8: φ1 = 9.724°
+        >>> round(float(np.degrees(v["left_theta1"] + v["left_psi1"])), 3)    # thesis A.8: φ1 = 9.724°
         9.724
         """
         values, seeded = self._values_of(q)

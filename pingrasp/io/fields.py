@@ -27,7 +27,7 @@ def field_path(path: tuple) -> str:
 
 
 class FieldReader:
-    """Reads typed fields of a parsed YAML document; every error names the source, the line and the field path.
+    r"""Reads typed fields of a parsed YAML document; every error names the source, the line and the field path.
 
     Examples
     --------

@@ -474,7 +474,18 @@ def read_grasp_file(path) -> GraspFile:
 
 
 def load_grasp(path) -> Grasp:
-    """A YAML (or JSON) grasp file -> :class:`~pingrasp.grasp.Grasp`.
+    r"""A YAML (or JSON) grasp file -> :class:`~pingrasp.grasp.Grasp`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> text = ("hand: five_bar\ncontacts: [{finger: left, kind: point, normal: [0, 1]}]\n"
+    ...         "joint_stiffness: {diag: [1.43, 1.51]}\n")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     (pathlib.Path(d) / "g.yaml").write_text(text)
+    ...     load_grasp(pathlib.Path(d) / "g.yaml").joint_names
+    109
+    ('left_theta1', 'left_theta2')
 
     Raises
     ------

@@ -99,7 +99,7 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _sequen
 
 
 def parse_yaml(text: str, source: str):
-    """Parse YAML text into LineDict/LineList/scalars; every problem is a :class:`GraspFileError` naming
+    r"""Parse YAML text into LineDict/LineList/scalars; every problem is a :class:`GraspFileError` naming
     ``source`` (and the line, for syntax errors).
 
     Examples

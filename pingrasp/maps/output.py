@@ -19,6 +19,15 @@ def write_map(result: StiffnessMap, path_png=None, path_npz=None, measure: str =
 
     The PNG has two panels: the joint space (first two joints; a pcolormesh when ``thetas`` was a grid)
     and the fingertip workspace (x, y of the assembled points). Unassembled points are grey crosses.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, pingrasp as pg
+    >>> m = pg.stiffness_map(pg.Hand.load("five_bar"), "left", np.radians([[57.0, 0.0], [90.0, 45.0]]), [1.43, 1.51])
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     write_map(m, None, pathlib.Path(d) / "m.csv")
+    ...     len((pathlib.Path(d) / "m.csv").read_text().splitlines())
+    3
     """
     values = result.measure(measure)
     if path_png is not None:
