@@ -319,51 +319,13 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
 
     # dK_e by differentiating K_e = W_xx − Nᵀ 𝒦⁻¹ N
     if geometric:
-        Gam = const.Gam
-        symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
-        dW_xx = np.einsum("iba,ibc,icd->ad", dA, symG, A) + np.einsum("iba,ibc,icd->ad", A, symG, dA)
-        Jf = J.reshape(6 * nc, m)
-        dJf = dJ_dir.reshape(6 * nc, m)
-        dW_tx = dJf.T @ const.negGamA - Jf.T @ (Gam @ dA).reshape(6 * nc, 6)
-        dN = np.vstack([dW_tx, -dD])
-        if is_matrix:
-            # matrices carry no third-order data: keep the terms first and second derivatives give
-            X1 = dJf.T @ (Gam @ J).reshape(6 * nc, m) + Jf.T @ (Gam @ dJ_dir).reshape(6 * nc, m)
-            dG = 0.5 * (X1 + X1.T)
-        else:
-            dG = _dG(grasp, terms, dth, third_order_step)
-        Kkt = terms.kkt_matrix(K_theta)
-        dKkt = np.zeros_like(Kkt)
-        dKkt[:m, :m] = dG
-        dKkt[:m, m:] = dB.T
-        dKkt[m:, :m] = dB
-        try:
-            X = np.linalg.solve(Kkt, terms.N)
-        except np.linalg.LinAlgError:
-            raise SingularConfigurationError(terms.locking_message()) from None
-        dKe6 = dW_xx - dN.T @ X - X.T @ dN + X.T @ dKkt @ X
-        dKe6 = 0.5 * (dKe6 + dKe6.T)
-        dK_e = terms.object_coordinates(dKe6)
+        dG = _dG_matrix(J, dJ_dir, const) if is_matrix else _dG(grasp, terms, dth, third_order_step)
+        dK_e = terms.object_coordinates(_dK_e(terms, K_theta, J, dJ_dir, dA, dB, dD, dG))
         dK_J = dK_e - terms.object_coordinates(dK_b_moving6)
     else:
         shape = (3, 3) if terms.planar else (6, 6)
         dK_e = dK_J = np.full(shape, np.nan)
-
-    # per-contact blocks for eq. 3.60 and the condition numbers
-    B_blocks, dB_dth, cond = [], [], {}
-    r = 0
-    for i, s in enumerate(grasp.contacts):
-        n_i = s.H.shape[0]
-        cols = [grasp.joint_names.index(j) for j in s.joint_names]
-        rows = const.rows[r:r + n_i] - 6 * i
-        sg = const.signs[r:r + n_i]
-        Bi = B[r:r + n_i][:, cols]
-        dBi = sg[:, None, None] * dJ[i][rows][:, cols][:, :, cols]
-        B_blocks.append(Bi)
-        dB_dth.append(dBi)
-        sv = np.linalg.svd(Bi, compute_uv=False)
-        cond[s.label] = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-        r += n_i
+    B_blocks, dB_dth, cond = _contact_blocks(grasp, const, B, dJ)
     worst = max(cond, key=cond.get)
     if cond[worst] > cond_warn:
         warnings.warn(f"contact {worst} is near a singular configuration (cond(B) = {cond[worst]:.3g} > {cond_warn:g}): "
@@ -392,3 +354,56 @@ def _dG(grasp: Grasp, terms: StiffnessTerms, dth: np.ndarray, step: float) -> np
     d1 = (G_at(h) - G_at(-h)) / (2 * h)
     d2 = (G_at(h / 2) - G_at(-h / 2)) / h
     return (4 * d2 - d1) / 3
+
+
+def _dK_e(terms: StiffnessTerms, K_theta, J, dJ_dir, dA, dB, dD, dG) -> np.ndarray:
+    """dK_e = dW_xx − dNᵀ X − Xᵀ dN + Xᵀ d𝒦 X with X = 𝒦⁻¹ N (6×6; module docstring and docs/exact-stiffness.md
+    eq. 9.4)."""
+    const = terms.const
+    nc, _, m = J.shape
+    A, Gam = const.A, const.Gam
+    symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
+    dW_xx = np.einsum("iba,ibc,icd->ad", dA, symG, A) + np.einsum("iba,ibc,icd->ad", A, symG, dA)
+    Jf = J.reshape(6 * nc, m)
+    dJf = dJ_dir.reshape(6 * nc, m)
+    dW_tx = dJf.T @ const.negGamA - Jf.T @ (Gam @ dA).reshape(6 * nc, 6)
+    dN = np.vstack([dW_tx, -dD])
+    Kkt = terms.kkt_matrix(K_theta)
+    dKkt = np.zeros_like(Kkt)
+    dKkt[:m, :m] = dG
+    dKkt[:m, m:] = dB.T
+    dKkt[m:, :m] = dB
+    try:
+        X = np.linalg.solve(Kkt, terms.N)
+    except np.linalg.LinAlgError:
+        raise SingularConfigurationError(terms.locking_message()) from None
+    dKe6 = dW_xx - dN.T @ X - X.T @ dN + X.T @ dKkt @ X
+    return 0.5 * (dKe6 + dKe6.T)
+
+
+def _dG_matrix(J, dJ_dir, const) -> np.ndarray:
+    """dG of a matrix grasp: matrices carry no third-order data, so only the terms that first and second
+    derivatives give."""
+    nc, _, m = J.shape
+    Gam = const.Gam
+    Jf, dJf = J.reshape(6 * nc, m), dJ_dir.reshape(6 * nc, m)
+    X1 = dJf.T @ (Gam @ J).reshape(6 * nc, m) + Jf.T @ (Gam @ dJ_dir).reshape(6 * nc, m)
+    return 0.5 * (X1 + X1.T)
+
+
+def _contact_blocks(grasp, const, B, dJ):
+    """Per contact: B_i = H_i J_θ,i on its own joints, ∂B_i/∂θ (the inputs of eq. 3.60) and cond(B_i)."""
+    B_blocks, dB_dth, cond = [], [], {}
+    r = 0
+    for i, s in enumerate(grasp.contacts):
+        n_i = s.H.shape[0]
+        cols = [grasp.joint_names.index(j) for j in s.joint_names]
+        rows = const.rows[r:r + n_i] - 6 * i
+        sg = const.signs[r:r + n_i]
+        Bi = B[r:r + n_i][:, cols]
+        B_blocks.append(Bi)
+        dB_dth.append(sg[:, None, None] * dJ[i][rows][:, cols][:, :, cols])
+        sv = np.linalg.svd(Bi, compute_uv=False)
+        cond[s.label] = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+        r += n_i
+    return B_blocks, dB_dth, cond

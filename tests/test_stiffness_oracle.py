@@ -81,7 +81,7 @@ def test_jpl_rigid_point_contacts_square_case():
 def test_five_bar_closed_loops(kind, compliance):
     if kind in ("soft", "complete") and not compliance:
         pytest.skip("3 rigid planar rows on a 2-joint finger lock it (tested in test_errors)")
-    g = five_bar_grasp(kind=kind, compliance=compliance, seed=hash(kind) % 7)
+    g = five_bar_grasp(kind=kind, compliance=compliance, seed=KINDS.index(kind))
     assert g.planar
     s = _check(g)
     assert s.K_e.shape == (3, 3) and s.K_p.shape == (6, 6)

@@ -104,7 +104,7 @@ CASES = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_variation_matches_finite_differences(case):
     g = CASES[case]()
-    rng = np.random.default_rng(abs(hash(case)) % 2**32)
+    rng = np.random.default_rng(list(CASES).index(case))
     dth = rng.normal(size=g.n_joints)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", pg.GraspWarning)

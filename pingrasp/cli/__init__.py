@@ -76,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=cmd.help, description=cmd.help)
         sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
         cmd.setup(sp)
-        sp.set_defaults(_run=cmd.run)
+        sp.set_defaults(run_command=cmd.run)
     return p
 
 
@@ -113,7 +113,7 @@ def _run(argv: list, debug: bool) -> int:
         args = parser.parse_args(argv)
         if args.command is None:
             raise UsageError(f"no command given; commands: {', '.join(COMMANDS)} (see '{PROG} --help')")
-        code = int(args._run(args) or 0)
+        code = int(args.run_command(args) or 0)
     sys.stdout.flush()  # a closed stdout must fail here, inside the error handling, not at exit
     return code
 
