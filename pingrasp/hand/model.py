@@ -85,8 +85,8 @@ class Hand:
             raise URDFError(f"{name}: a passive joint belongs to two loop closures")
         s["passive_joint_names"] = tuple(n for n in order if n in passive)
         s["actuated_joint_names"] = tuple(n for n in order if n not in passive)
-        s["actuated_v"] = _frozen([self.idx_v(n) for n in self.actuated_joint_names]).astype(int)
-        s["passive_v"] = _frozen([self.idx_v(n) for n in self.passive_joint_names]).astype(int)
+        s["actuated_v"] = _frozen(np.array([self.idx_v(n) for n in self.actuated_joint_names], dtype=int))
+        s["passive_v"] = _frozen(np.array([self.idx_v(n) for n in self.passive_joint_names], dtype=int))
         fingers = dict(fingers)
         for finger, tip in fingers.items():
             if not isinstance(finger, str) or not finger:
