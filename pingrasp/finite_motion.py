@@ -51,7 +51,6 @@ from .grasp import Grasp, check_grasp
 from .kinematics import Kinematics
 from .results import Result
 from .validation import check_array
-from .variation import configuration_at
 
 __all__ = ["NominalConfiguration", "nominal_configuration", "NOMINAL_METHODS"]
 
@@ -119,7 +118,7 @@ class _Problem:
         self.rot[:, :3, :3] = self.rot[:, 3:, 3:] = Rt
 
     def kinematics(self, theta: np.ndarray, second_order: bool):
-        q = configuration_at(self.grasp, theta - self.theta_e)
+        q = self.grasp.configuration_at(theta - self.theta_e)
         kin = Kinematics(self.hand, q, second_order=second_order)
         J, dJ = kin.contact_jacobians(self.frames, self.cols, second_order, pin.LOCAL_WORLD_ALIGNED)
         J = self.rot @ J

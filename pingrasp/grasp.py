@@ -332,6 +332,22 @@ class Grasp:
         total = np.einsum("iab,ia->b", self.contact_transforms, np.array([s.wrench for s in self.contacts]))
         return total[PLANAR_TWIST_ROWS] if self.planar else total
 
+    def configuration_at(self, theta_offset) -> np.ndarray:
+        """Full Pinocchio configuration of the hand at θ₀ + ``theta_offset`` (over ``joint_names``), the other joints
+        as in the grasp, loops re-closed starting from the grasp's passive values."""
+        hand = check_grasp(self, "configuration_at", needs_hand=True).hand
+        values = hand.values_from_configuration(self.q)
+        values[self.joint_indices_v] += check_vector(theta_offset, "theta_offset", self.n_joints)
+        return hand.configuration(dict(zip(hand.actuated_joint_names, values[hand.actuated_v])), seed=self.q)
+
+    def contact_jacobians_at(self, q, second_order: bool = True, rf=pin.LOCAL):
+        """Jacobians (n_c, 6, m) and derivatives (n_c, 6, m, m) of this grasp's contact frames F_i (riding their links)
+        at another configuration ``q`` (nq) of the hand, over ``joint_names`` (eq. 3.2)."""
+        hand = check_grasp(self, "contact_jacobians_at", needs_hand=True).hand
+        kin = Kinematics(hand, q, second_order=second_order)
+        cols = np.array([hand.actuated_joint_names.index(n) for n in self.joint_names], dtype=int)
+        return kin.contact_jacobians([(s.joint_id, s.placement) for s in self.contacts], cols, second_order, rf)
+
     def with_joint_stiffness(self, joint_stiffness) -> "Grasp":
         """The same grasp (contacts, configuration, kinematics: shared, they are read-only) with another K_θ."""
         new = object.__new__(type(self))

@@ -49,18 +49,16 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
-import pinocchio as pin
 
 from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, MatrixGrasp, check_grasp
-from .kinematics import Kinematics
 from .results import Result
 from .spatial import twist_cross_matrix
 from .stiffness import StiffnessTerms, contact_compliance, embed_contact_stiffness, joint_geometric_stiffness
 from .validation import check_array
 
 __all__ = ["StiffnessVariation", "stiffness_variation", "corrected_delta_K_p", "jacobian_derivative_cartesian",
-           "jacobian_change", "configuration_at", "contact_kinematics"]
+           "jacobian_change"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -140,7 +138,7 @@ def corrected_delta_K_p(B: np.ndarray, dB: np.ndarray, K_theta: np.ndarray,
     dB = check_array(dB, "dB", (n, m))
     K_theta = check_array(K_theta, "K_theta", (m, m))
     C_t = np.zeros((n, n)) if C_tilde is None else check_array(C_tilde, "C_tilde", (n, n))
-    M = B @ np.linalg.solve(K_theta, B.T) + C_t
+    M = contact_compliance(B, K_theta, C_t)
     try:
         Kc = np.linalg.inv(M)
     except np.linalg.LinAlgError:
@@ -210,30 +208,6 @@ def _parse_dtheta(grasp, dtheta) -> np.ndarray:
             out[grasp.joint_names.index(name)] = float(val)
         return out
     return check_array(dtheta, f"dtheta (over grasp.joint_names {list(grasp.joint_names)})", (m,))
-
-
-def configuration_at(grasp: Grasp, theta_offset: np.ndarray) -> np.ndarray:
-    """Full Pinocchio configuration of the grasp's hand at ``θ₀ + theta_offset`` (grasp joints only), the other
-    joints as in the grasp, loops re-closed starting from the grasp's passive values."""
-    hand = grasp.hand
-    values = hand.values_from_configuration(grasp.q)
-    values[grasp.joint_indices_v] += theta_offset
-    q = {n: float(values[hand.idx_v(n)]) for n in hand.actuated_joint_names}
-    return hand.configuration(q, seed=grasp.q)
-
-
-def contact_kinematics(grasp: Grasp, q: np.ndarray, second_order: bool = True, rf=pin.LOCAL):
-    """Jacobians (n_c, 6, m) and their total derivatives (n_c, 6, m, m) of the grasp's contact frames F_i
-    (fixed placements on their joints) at the configuration q, columns ``grasp.joint_names`` (eq. 3.2)."""
-    hand = grasp.hand
-    kin = Kinematics(hand, q, second_order=second_order)
-    cols = np.array([hand.actuated_joint_names.index(n) for n in grasp.joint_names], dtype=int)
-    return kin.contact_jacobians([(s.joint_id, s.placement) for s in grasp.contacts], cols, second_order, rf)
-
-
-def _geometric_G(const, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
-    G = joint_geometric_stiffness(const, J, dJ)
-    return 0.5 * (G + G.T)
 
 
 def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_step: float = 2e-4,
@@ -347,8 +321,9 @@ def _dG(grasp: Grasp, terms: StiffnessTerms, dth: np.ndarray, step: float) -> np
     const = terms.const
 
     def G_at(t):
-        J, dJ = contact_kinematics(grasp, configuration_at(grasp, t * dth), second_order=True)
-        return _geometric_G(const, J, dJ)
+        J, dJ = grasp.contact_jacobians_at(grasp.configuration_at(t * dth))
+        G = joint_geometric_stiffness(const, J, dJ)
+        return 0.5 * (G + G.T)
 
     h = step / nrm
     d1 = (G_at(h) - G_at(-h)) / (2 * h)
