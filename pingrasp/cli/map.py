@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..contacts import CONTACT_KINDS
 from ..errors import InvalidGraspError
 from ..hand import Hand
 from ..maps import MAP_MEASURES, MAX_MAP_POINTS, stiffness_map, write_map
@@ -49,7 +50,7 @@ def setup_map(p: argparse.ArgumentParser) -> None:
     p.add_argument("--grid", type=int, default=100, help="points per joint (default 100)")
     p.add_argument("--stiffness", default=None,
                    help="comma-separated diagonal K_θ in N·m/rad (default: 1 per joint)")
-    p.add_argument("--kind", default="point", choices=["frictionless", "point", "soft", "complete"])
+    p.add_argument("--kind", default="point", choices=list(CONTACT_KINDS))
     p.add_argument("--measure", default="log_condition", choices=list(MAP_MEASURES))
     p.add_argument("--png", default="stiffness_map.png", help="output PNG (default stiffness_map.png)")
     p.add_argument("--npz", default=None, help="output values, .npz or .csv (default: next to the PNG, .npz)")

@@ -63,7 +63,6 @@ _COMPONENT_KEYS = ("joints", "links", "tip")
 _LINK_KEYS = ("frame", "matrix", "diag", "beam")
 _BEAM_KEYS = ("length", "E", "area", "I", "G", "J_torsion", "poisson")
 _TARGET_KEYS = ("K_e", "scaled", "coupling")
-_NFORCE_KIND = {"frictionless": "a frictionless", "point": "a point", "soft": "a soft", "complete": "a complete"}
 
 
 # --------------------------------------------------------------------------------------------
@@ -276,7 +275,7 @@ class _Parser(FieldReader):
                 comp = "component" if len(names) == 1 else "components"
                 raise self.error(path + ("force",),
                                  f"must have the {len(names)} {comp} ({', '.join(names)}) of "
-                                 f"{_NFORCE_KIND[kind]}{' planar' if planar else ''} contact, got {len(f)}")
+                                 f"a {kind}{' planar' if planar else ''} contact, got {len(f)}")
             force = self.vector(f, path + ("force",), len(names))
         mu = m_max = None
         if value.get("mu") is not None:
