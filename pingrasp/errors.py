@@ -12,6 +12,7 @@ __all__ = [
     "InfeasibleError",
     "GraspFileError",
     "GraspWarning",
+    "URDFWarning",
 ]
 
 
@@ -52,3 +53,8 @@ class GraspFileError(InvalidGraspError):
 class GraspWarning(UserWarning):
     """A result is computable but physically doubtful (a force outside its friction cone, a near-singular
     configuration, a contact far from its link, ...)."""
+
+
+class URDFWarning(GraspWarning):
+    """A URDF is loadable but something in it is probably not what its author meant (a mimic tag naming a joint
+    that does not exist, transmissions pingrasp does not use, ...)."""

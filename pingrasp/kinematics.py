@@ -41,9 +41,10 @@ class Kinematics:
     ----------
     q : (nq,) array
     S : (nv, n_a) array
-        ∂q/∂θ: tangent velocities per actuated joint velocity (identity rows for actuated joints).
+        ∂q/∂θ: tangent velocities per actuated joint velocity (identity rows for actuated joints, the multiplier
+        for mimic followers, the loop closure for passive joints).
     dS : (nv, n_a, n_a) array or None
-        ∂S/∂θ (loops only; None for open chains, where S is constant).
+        ∂S/∂θ (loops only; None without loops, where S is constant).
 
     Examples
     --------
@@ -65,10 +66,10 @@ class Kinematics:
         pin.updateFramePlacements(model, data)
         if self.second_order:
             pin.computeJointKinematicHessians(model, data)
-        nv, na = model.nv, len(hand.actuated_v)
-        S = np.zeros((nv, na))
-        S[hand.actuated_v, np.arange(na)] = 1.0
+        # open chains without mimic joints: S is a column selection, kept implicit (the fast path)
+        self.selection = not hand.loops and not hand.mimic
         self.dS = None
+        S = np.array(hand.actuation_matrix)
         if hand.loops:
             S, self.dS = self._loop_maps(S)
         self.S = _readonly(S)
@@ -88,7 +89,7 @@ class Kinematics:
         R = np.vstack(R)
         constraint_hessian = np.concatenate(hess)  # ∇²r, (n_c, nv, nv), symmetric in (j, k)
         Rp_inv = np.linalg.inv(R[:, hand.passive_v])
-        S[hand.passive_v] = -Rp_inv @ R[:, hand.actuated_v]
+        S[hand.passive_v] = -Rp_inv @ (R @ S)     # S's passive rows are still zero here
         dS = np.zeros((model.nv,) + (S.shape[1],) * 2)
         dS[hand.passive_v] = -np.einsum("pc,cab,aj,bk->pjk", Rp_inv, constraint_hessian, S, S)
         return S, _readonly(dS)
@@ -116,17 +117,18 @@ class Kinematics:
     def frame_jacobian(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
         """6 × n_a Jacobian over the actuated joints, through the loop closures (J_q S; eq. 3.2)."""
         J = self.frame_jacobian_q(joint_id, placement, rf)
-        return J @ self.S if self.hand.loops else J[:, self.hand.actuated_v]
+        return J[:, self.hand.actuated_v] if self.selection else J @ self.S
 
     def frame_jacobian_derivative(self, joint_id: int, placement: pin.SE3, rf) -> np.ndarray:
         """(6, n_a, n_a): ∂(J_q S)[:, j]/∂θ_k = Σ_b T[:, :, b] S_bk S + J_q ∂S/∂θ_k (eq. 9.2)."""
         T = self.frame_hessian_q(joint_id, placement, rf)
-        if not self.hand.loops:
+        if self.selection:
             a = self.hand.actuated_v
             return T[:, a][:, :, a]
         S = self.S
         dJ = np.einsum("acb,cj,bk->ajk", T, S, S, optimize=True)
-        dJ += np.einsum("ac,cjk->ajk", self.frame_jacobian_q(joint_id, placement, rf), self.dS)
+        if self.dS is not None:
+            dJ += np.einsum("ac,cjk->ajk", self.frame_jacobian_q(joint_id, placement, rf), self.dS)
         return dJ
 
     # ---- several frames ------------------------------------------------------------------
@@ -155,14 +157,14 @@ class Kinematics:
         n, m = len(frames), columns.size
         J = np.empty((n, 6, m))
         dJ = np.empty((n, 6, m, m)) if second_order else None
-        if self.hand.loops:
+        if not self.selection:
             S = self.S[:, columns]
             for i, (jid, placement) in enumerate(frames):
                 J[i] = self.frame_jacobian_q(jid, placement, rf) @ S
                 if second_order:
                     dJ[i] = self.frame_jacobian_derivative(jid, placement, rf)[:, columns][:, :, columns]
             return J, dJ
-        tv = self.hand.actuated_v[columns]   # open chains: S is a column selection
+        tv = self.hand.actuated_v[columns]   # S is a column selection
         for i, (jid, placement) in enumerate(frames):
             J[i] = self.frame_jacobian_q(jid, placement, rf)[:, tv]
             if second_order:

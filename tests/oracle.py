@@ -14,7 +14,8 @@ minimised value U*(dx) (`oracle_value_hessian`, a second, cruder route).
 The grasp is read from a duck-typed object `g` with the attributes
 
 * ``g.hand.model`` (pin.Model), ``g.hand.loops`` (each: ``frame_a``, ``frame_b``, ``projection`` (k x 3),
-  ``passive_v``), ``g.q`` (nominal, loops closed), ``g.joint_indices_v``, ``g.joint_stiffness``,
+  ``passive_v``), ``g.hand.mimic_couplings`` (optional: (follower_v, leader_v, multiplier) of mimic joints,
+  linear constraints q_f = m q_L + b), ``g.q`` (nominal, loops closed), ``g.joint_indices_v``, ``g.joint_stiffness``,
   ``g.object_pose`` (pin.SE3), ``g.planar`` (optional; the caller slices),
 * ``g.contacts``: each with ``joint_id``, ``placement`` (F_i on that joint), ``X_BP`` (P_i in B), ``H``
   (n_i x 6), ``force`` (n_i,), ``compliance`` (n_i x n_i, PSD; zero = rigid, singular = rigid on its null space).
@@ -94,7 +95,10 @@ class OracleProblem:
         nv = self.model.nv
         sprung = [int(v) for v in np.asarray(g.joint_indices_v, dtype=int).ravel()]
         loops = list(getattr(g.hand, "loops", None) or [])
-        passive = sorted({int(v) for lp in loops for v in np.asarray(lp.passive_v, dtype=int).ravel()} - set(sprung))
+        mimic = [(int(f), int(ld), float(m)) for f, ld, m in (getattr(g.hand, "mimic_couplings", None) or ())
+                 if int(ld) in sprung]  # followers of joints that move no contact do not matter
+        passive = sorted(({int(v) for lp in loops for v in np.asarray(lp.passive_v, dtype=int).ravel()}
+                          | {f for f, _, _ in mimic}) - set(sprung))
         self.V = np.array(sorted(set(sprung) | set(passive)), dtype=int)
         if len(set(sprung)) != len(sprung):
             raise ValueError("joint_indices_v has duplicates")
@@ -114,6 +118,7 @@ class OracleProblem:
         for lp in loops:
             P = np.atleast_2d(np.asarray(lp.projection, dtype=float))
             self.loops.append((int(lp.frame_a), int(lp.frame_b), P))
+        self.mimic = [(pos[f], pos[ld], m) for f, ld, m in mimic]
 
         self.contacts = []
         for c in g.contacts:
@@ -133,7 +138,7 @@ class OracleProblem:
                 _Contact(int(c.joint_id), pin.SE3(c.placement), X_BP, X_BP.inverse().action, H, f, Qr, kr, yr, Q0)
             )
         self.n_rigid = sum(c.Q0.shape[1] for c in self.contacts)
-        self.n_loop = sum(P.shape[0] for _, _, P in self.loops)
+        self.n_loop = sum(P.shape[0] for _, _, P in self.loops) + len(self.mimic)
         self.nc = self.n_rigid + self.n_loop
         self.dtheta_r = np.zeros(len(sprung))
         self._rest_values()
@@ -202,6 +207,12 @@ class OracleProblem:
             c_list.append(P @ (pa - pb))
             Cz_list.append(P @ (Ja - Jb))
             Cx_list.append(np.zeros((P.shape[0], 6)))
+        for pf, pl, m in self.mimic:  # z_f = m z_L (q0 satisfies q_f = m q_L + b)
+            row = np.zeros((1, self.nz))
+            row[0, pf], row[0, pl] = 1.0, -m
+            c_list.append(row @ z)
+            Cz_list.append(row)
+            Cx_list.append(np.zeros((1, 6)))
         if c_list:
             c = np.concatenate(c_list)
             Cz = np.vstack(Cz_list)

@@ -46,11 +46,14 @@ def test_missing_urdf_file(tmp_path):
         pg.Hand.from_urdf(tmp_path / "none.urdf")
 
 
-def test_mimic_joints_are_rejected_clearly(tmp_path):
+def test_mimic_joints_load_as_followers(tmp_path):
+    """Mimic joints were rejected before issue 12; now the follower moves with its leader and is not actuated."""
     body = (_LINK.format("palm") + _LINK.format("a") + _LINK.format("b") + _revolute("j1", "palm", "a")
             + _revolute("j2", "a", "b", extra='<limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j1"/>'))
-    with pytest.raises(pg.URDFError, match="mimic joints are not supported.*j2"):
-        pg.Hand.from_urdf(_urdf(tmp_path, body), fingertips={"f": "b"})
+    h = pg.Hand.from_urdf(_urdf(tmp_path, body), fingertips={"f": "b"})
+    assert h.actuated_joint_names == ("j1",) and h.follower_joint_names == ("j2",)
+    with pytest.raises(pg.InvalidGraspError, match="follows 'j1'"):
+        h.configuration({"j2": 0.1})
 
 
 def test_floating_joint_rejected(tmp_path):

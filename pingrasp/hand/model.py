@@ -23,6 +23,7 @@ from ..errors import InvalidGraspError, SingularConfigurationError, URDFError
 from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
 from .loops import LoopClosure, LoopSolver, singular_value_ratio
+from .mimic import MimicCoupling, compose_mimic
 from .registry import bundled_hands, ERD_HANDS, locate_hand
 from .urdf import build_model, read_urdf
 
@@ -51,15 +52,19 @@ class Hand:
     planar : bool
         True if every joint moves in the world xy plane (revolute axes ∥ z, prismatic axes ⊥ z); planar hands
         report Jacobians and stiffnesses on ``[x, y, θz]``.
-    actuated_joint_names, passive_joint_names : tuple of str
-        The sprung (servoed) joints, in URDF file order, and the loops' passive joints.
+    actuated_joint_names, passive_joint_names, follower_joint_names : tuple of str
+        The sprung (servoed) joints, in URDF file order; the loops' passive joints; the mimic followers.
     loops : tuple of LoopClosure
+    mimic : MimicCoupling
+        The composed mimic relations (:mod:`pingrasp.hand.mimic`); false when there are none.
+    actuation_matrix : (nv, n_a) array
+        ∂q/∂θ without the loops: 1 at each actuated joint's row, the multiplier at each follower's row.
     """
 
     def __init__(self, model: pin.Model, name: str, fingers: Mapping[str, str], *,
                  joint_order: Sequence[str] | None = None, loops: Sequence[Mapping] = (),
                  defaults: Mapping[str, float] | None = None, urdf_path: Path | None = None,
-                 package_dirs: Sequence[str] | None = None):
+                 package_dirs: Sequence[str] | None = None, mimic: Mapping | None = None):
         s = self.__dict__  # attributes are written once, here; __setattr__ refuses afterwards
         s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
         s["package_dirs"] = tuple(package_dirs or ())
@@ -73,6 +78,7 @@ class Hand:
         order = [n for n in (joint_order or names) if n in names]
         order += [n for n in names if n not in order]
         s["all_joint_names"] = tuple(order)
+        s["_frame_ids"] = _frame_index(model)
         for j, val in (defaults or {}).items():
             if j not in names:
                 raise URDFError(f"{name}: default value given for unknown joint {j!r}")
@@ -83,10 +89,23 @@ class Hand:
         passive = [n for lp in loops for n in lp.passive]
         if len(set(passive)) != len(passive):
             raise URDFError(f"{name}: a passive joint belongs to two loop closures")
+        relations = compose_mimic(mimic or {}, set(names), name)
+        for f, (leader, _, _) in relations.items():
+            if f in passive or leader in passive:
+                raise URDFError(f"{name}: joint {f!r} mimics {leader!r}, but a loop's passive joint cannot take part "
+                                "in a mimic coupling")
+        s["mimic"] = MimicCoupling.from_relations(relations, {n: self.idx_v(n) for n in names})
         s["passive_joint_names"] = tuple(n for n in order if n in passive)
-        s["actuated_joint_names"] = tuple(n for n in order if n not in passive)
+        s["follower_joint_names"] = tuple(n for n in order if n in relations)
+        s["actuated_joint_names"] = tuple(n for n in order if n not in passive and n not in relations)
         s["actuated_v"] = _frozen(np.array([self.idx_v(n) for n in self.actuated_joint_names], dtype=int))
         s["passive_v"] = _frozen(np.array([self.idx_v(n) for n in self.passive_joint_names], dtype=int))
+        S0 = np.zeros((model.nv, len(self.actuated_v)))
+        S0[self.actuated_v, np.arange(len(self.actuated_v))] = 1.0
+        if self.mimic:
+            S0[self.mimic.follower_v, [self.actuated_joint_names.index(n) for n in self.mimic.leaders]] = \
+                self.mimic.multiplier
+        s["actuation_matrix"] = _frozen(S0)
         fingers = dict(fingers)
         for finger, tip in fingers.items():
             if not isinstance(finger, str) or not finger:
@@ -125,7 +144,7 @@ class Hand:
 
     @classmethod
     def from_urdf(cls, path, fingertips: Mapping[str, str] | None = None,
-                  package_dirs: Sequence[str] | None = None, name: str | None = None) -> "Hand":
+                  package_dirs: Sequence[str] | None = None, name: str | None = None, root: str | None = None) -> "Hand":
         """Build a hand from a URDF file.
 
         Parameters
@@ -138,32 +157,31 @@ class Hand:
             link that follows a movable joint, named after the link.
         package_dirs : list of str, optional
             Folders that resolve ``package://`` mesh URIs (visualisation only; the kinematics never loads meshes).
+        root : str, optional
+            A link of the hand (its palm or wrist): every joint above it is locked at its default value and
+            becomes part of the fixed base (a hand on an arm or a humanoid).
         """
         desc = read_urdf(path)
-        if desc.mimic:
-            raise URDFError(
-                f"{desc.path.name}: mimic joints are not supported ({', '.join(desc.mimic)}); model the coupling "
-                "in the joint stiffness matrix or as a <pingrasp:loop_closure>")
         model = build_model(desc.path)
+        defaults = dict(desc.defaults)
+        if root is not None:
+            model, defaults = _lock_above(model, desc, root, defaults)
         if fingertips is None:
             fingertips = desc.fingers or cls._detect_fingertips(model)
         if not fingertips:
             raise URDFError(f"{desc.path.name}: no fingertips given and none detected; pass fingertips={{name: frame}}")
         return cls(model, name or model.name or desc.path.stem, fingertips, joint_order=desc.joint_order,
-                   loops=desc.loops, defaults=desc.defaults, urdf_path=desc.path, package_dirs=package_dirs)
+                   loops=desc.loops, defaults=defaults, urdf_path=desc.path, package_dirs=package_dirs,
+                   mimic=desc.mimic)
 
     @staticmethod
     def _detect_fingertips(model: pin.Model) -> dict[str, str]:
         """Leaf BODY frames (links with no child link) below at least one movable joint."""
-        parents = {model.frames[f.parentFrame].name for f in model.frames if f.parentFrame < len(model.frames)}
-        tips = {}
-        for f in model.frames:
-            if f.type == pin.FrameType.BODY and f.parentJoint > 0:
-                has_child = any(g.parentFrame == model.getFrameId(f.name) and g.type == pin.FrameType.BODY
-                                for g in model.frames if g.name != f.name)
-                if not has_child and f.name not in parents - {f.name}:
-                    tips[f.name] = f.name
-        return tips
+        has_child = {model.frames[f.parentFrame].name for f in model.frames
+                     if f.type == pin.FrameType.BODY and f.parentFrame < len(model.frames)
+                     and model.frames[f.parentFrame].name != f.name}
+        return {f.name: f.name for f in model.frames
+                if f.type == pin.FrameType.BODY and f.parentJoint > 0 and f.name not in has_child}
 
     def _make_loop(self, spec: Mapping, index: int) -> LoopClosure:
         name = spec.get("name") or f"loop{index}"
@@ -228,6 +246,11 @@ class Hand:
     # ---- names and indices -------------------------------------------------------------
 
     @property
+    def mimic_couplings(self) -> tuple:
+        """(follower_v, leader_v, multiplier) of every mimic follower (tangent indices; q_f = m q_L + b)."""
+        return tuple(zip(self.mimic.follower_v.tolist(), self.mimic.leader_v.tolist(), self.mimic.multiplier.tolist()))
+
+    @property
     def finger_names(self) -> list[str]:
         """Finger names, in the order they were declared."""
         return list(self.fingers)
@@ -240,19 +263,21 @@ class Hand:
         return self.model.joints[self.model.getJointId(joint)].idx_v
 
     def frame_id(self, frame: str, what: str = "frame") -> int:
-        """Pinocchio frame index of a frame name, with a readable error."""
-        if not isinstance(frame, str) or not self.model.existFrame(frame):
-            close = difflib.get_close_matches(str(frame), [f.name for f in self.model.frames], n=5, cutoff=0.6)
+        """Pinocchio frame index of a frame name, with a readable error. A link and a joint may share a name
+        (SO-100, Z1): the name then means the link's frame."""
+        fid = self._frame_ids.get(frame) if isinstance(frame, str) else None
+        if fid is None:
+            close = difflib.get_close_matches(str(frame), list(self._frame_ids), n=5, cutoff=0.6)
             hint = f" (did you mean {', '.join(close[:5])}?)" if close else ""
             raise InvalidGraspError(f"{what}: unknown frame {frame!r} in hand {self.name!r}{hint}")
-        return self.model.getFrameId(frame)
+        return fid
 
     def finger_frame_id(self, finger: str) -> int:
         """Pinocchio frame index of a finger's fingertip frame."""
-        if finger not in self.fingers:
+        if not isinstance(finger, str) or finger not in self.fingers:
             raise InvalidGraspError(f"unknown finger {finger!r} of hand {self.name!r}; fingers: "
                                     f"{', '.join(self.fingers)}")
-        return self.model.getFrameId(self.fingers[finger])
+        return self._frame_ids[self.fingers[finger]]
 
     def chain_joints(self, joint_id: int) -> list[str]:
         """Actuated joints that move a frame on joint ``joint_id``, in actuated-joint order.
@@ -273,7 +298,10 @@ class Hand:
                     for fid in (lp.frame_a, lp.frame_b):
                         pending += [model.names[k] for k in model.supports[model.frames[fid].parentJoint] if k > 0]
                     pending += list(lp.actuated)
-            if j not in self.passive_joint_names:
+            leader = self.mimic.leader_of(j)
+            if leader is not None:   # a follower moves with its leader
+                names.add(leader)
+            elif j not in self.passive_joint_names:
                 names.add(j)
         return [n for n in self.actuated_joint_names if n in names]
 
@@ -295,7 +323,7 @@ class Hand:
                 v[jm.idx_v] = np.clip(0.0, lo[jm.idx_q], hi[jm.idx_q])
         for j, val in self._defaults.items():
             v[self.idx_v(j)] = val
-        return v
+        return self.mimic.apply(v)
 
     def configuration_from_values(self, values: np.ndarray) -> np.ndarray:
         """Tangent values (nv) -> Pinocchio configuration (nq; continuous joints are (cos, sin) pairs)."""
@@ -327,9 +355,12 @@ class Hand:
                     raise InvalidGraspError(f"joint value of {name!r} must be a number, got {val!r:.60}") from None
                 if not np.isfinite(val):
                     raise InvalidGraspError(f"joint value of {name!r} is {val}")
+                leader = self.mimic.leader_of(name)
+                if leader is not None:
+                    raise InvalidGraspError(f"joint {name!r} follows {leader!r} (a mimic joint); give {leader!r} instead")
                 values[self.idx_v(name)] = val
                 seeded |= name in self.passive_joint_names
-            return values, seeded
+            return self.mimic.apply(values), seeded
         try:
             arr = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
@@ -342,7 +373,7 @@ class Hand:
         if not np.all(np.isfinite(arr)):
             raise InvalidGraspError("q contains NaN or infinite values")
         values[self.actuated_v] = arr
-        return values, False
+        return self.mimic.apply(values), False
 
     def configuration(self, q=None, *, seed=None) -> np.ndarray:
         """Full Pinocchio configuration (nq) for ``q``, with every loop closed.
@@ -437,3 +468,45 @@ def _reference_frame(frame: str):
         return {"world_aligned": pin.LOCAL_WORLD_ALIGNED, "local": pin.LOCAL}[frame]
     except (KeyError, TypeError):
         raise InvalidGraspError(f"frame must be 'world_aligned' or 'local', got {frame!r}") from None
+
+
+def _frame_index(model: pin.Model) -> dict:
+    """Frame name -> index; where a link and a joint share a name, the link's (BODY) frame wins."""
+    out: dict[str, int] = {}
+    for i, f in enumerate(model.frames):
+        if f.name not in out or f.type == pin.FrameType.BODY:
+            out[f.name] = i
+    return out
+
+
+def _lock_above(model: pin.Model, desc, root: str, defaults: dict):
+    """The model with every joint not below link ``root`` locked at its default (a fixed base), and the defaults
+    of the joints that remain."""
+    links = {c for _, c in desc.joint_links.values()} | {p for p, _ in desc.joint_links.values()}
+    if root not in links:
+        close = difflib.get_close_matches(str(root), sorted(links), n=3, cutoff=0.6)
+        raise URDFError(f"{desc.path.name}: root={root!r} is not a link of the URDF"
+                        + (f" (did you mean {', '.join(close)}?)" if close else ""))
+    keep = desc.joints_below(root)
+    relations = compose_mimic(desc.mimic, set(model.names[1:]), desc.path.name)
+    keep -= {f for f, (leader, _, _) in relations.items() if leader not in keep}  # its leader is locked
+    lock = [model.getJointId(n) for n in model.names[1:] if n not in keep]
+    if not lock:
+        return model, defaults
+    if len(lock) == model.njoints - 1:
+        raise URDFError(f"{desc.path.name}: no movable joint lies below root={root!r}")
+    values = np.zeros(model.nv)
+    for jid in lock:
+        jm, name = model.joints[jid], model.names[jid]
+        lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+        val = defaults.get(name, 0.0)
+        if jm.nq == 1 and np.isfinite(lo) and np.isfinite(hi) and lo < hi:
+            val = float(np.clip(val, lo, hi)) if name not in defaults else val
+        values[jm.idx_v] = val
+    if relations:  # locked followers of locked leaders
+        for f, (leader, m, b) in relations.items():
+            if f not in keep:
+                values[model.joints[model.getJointId(f)].idx_v] = m * values[model.joints[model.getJointId(leader)].idx_v] + b
+    q_ref = pin.integrate(model, pin.neutral(model), values)
+    reduced = pin.buildReducedModel(model, lock, q_ref)
+    return reduced, {j: v for j, v in defaults.items() if j in keep}

@@ -64,6 +64,8 @@ class UrdfDescription:
         Attributes of each ``<pingrasp:loop_closure>``.
     defaults : dict
         Joint name -> default value from ``<pingrasp:default>``.
+    joint_links : dict
+        Joint name -> (parent link, child link).
     """
 
     path: Path
@@ -74,6 +76,19 @@ class UrdfDescription:
     fingers: dict = field(default_factory=dict)
     loops: tuple = ()
     defaults: dict = field(default_factory=dict)
+    joint_links: dict = field(default_factory=dict)
+
+    def joints_below(self, link: str) -> set[str]:
+        """Names of the joints downstream of ``link`` (in the subtree it is the root of)."""
+        children: dict[str, list] = {}
+        for j, (p, c) in self.joint_links.items():
+            children.setdefault(p, []).append((j, c))
+        out, pending = set(), [link]
+        while pending:
+            for j, c in children.get(pending.pop(), []):
+                out.add(j)
+                pending.append(c)
+        return out
 
 
 def _number(text, what: str, path: Path) -> float:
@@ -154,7 +169,7 @@ def _mimic_tags(root, path: Path) -> dict:
     out = {}
     for j in root.findall("joint"):
         m = j.find("mimic")
-        if m is None or j.get("type") == "fixed":
+        if m is None or j.get("type") not in ("revolute", "continuous", "prismatic"):
             continue  # mimic tags on fixed joints have no effect
         mult = _number(m.get("multiplier", "1"), f"mimic multiplier of {j.get('name')!r}", path)
         off = _number(m.get("offset", "0"), f"mimic offset of {j.get('name')!r}", path)
@@ -197,7 +212,9 @@ def read_urdf(path) -> UrdfDescription:
     return UrdfDescription(path=path, robot_name=root.get("name") or path.stem,
                            joint_order=tuple(j.get("name") for j in joints),
                            joint_types={j.get("name"): j.get("type") for j in joints},
-                           mimic=_mimic_tags(root, path), fingers=fingers, loops=loops, defaults=defaults)
+                           mimic=_mimic_tags(root, path), fingers=fingers, loops=loops, defaults=defaults,
+                           joint_links={j.get("name"): (j.find("parent").get("link"), j.find("child").get("link"))
+                                        for j in joints})
 
 
 _STDERR_LOCK = threading.Lock()

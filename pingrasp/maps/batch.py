@@ -46,7 +46,9 @@ class FingerBatchKinematics:
             ids += [model.frames[lp.frame_a].parentJoint, model.frames[lp.frame_b].parentJoint]
         self.kin = ChainKinematics(model, ids)
         col = {v: c for c, v in enumerate(self.kin.v_index)}
-        self.act_cols = np.array([col[v] for v in self.finger_v], dtype=int)
+        # ∂(chain values)/∂θ over the finger's joints: 1 for actuated joints, the multiplier for mimic followers
+        act = [hand.actuated_joint_names.index(n) for n in self.finger_joints]
+        self.S0 = np.array(hand.actuation_matrix)[self.kin.v_index][:, act]
         self.solver = LoopSolver(model, self.loops, hand.reference_values) if self.loops else None
         if self.solver is not None:
             self.pas_cols = np.array([col[v] for v in self.solver.passive_v], dtype=int)
@@ -60,6 +62,7 @@ class FingerBatchKinematics:
         at their defaults), and the mask of configurations assembled on the reference branch."""
         values = np.tile(self.default, (theta.shape[0], 1))
         values[:, self.finger_v] = theta
+        self.hand.mimic.apply(values)
         if self.solver is None:
             return values, np.ones(theta.shape[0], dtype=bool)
         return self.solver.close(values, seeded=False)
@@ -69,7 +72,7 @@ class FingerBatchKinematics:
         V = values[:, self.kin.v_index]
         fk = self.kin.forward(V)
         p, Jq = self.kin.point(fk, self.tip_joint, self.tip_offset)
-        J = Jq[:, :, self.act_cols]
+        J = Jq @ self.S0
         if self.solver is not None:
             R = []
             for ja, oa, jb, ob, P in self._loop_frames:
@@ -77,7 +80,7 @@ class FingerBatchKinematics:
                 Jb = self.kin.point(fk, jb, ob)[1]
                 R.append(P @ (Ja - Jb)[:, :3])
             R = np.concatenate(R, axis=1)
-            Rp, Ra = R[:, :, self.pas_cols], R[:, :, self.act_cols]
+            Rp, Ra = R[:, :, self.pas_cols], R @ self.S0          # S0's passive rows are zero
             Rp = np.where((np.abs(small_det(Rp)) > 1e-300)[:, None, None], Rp, np.eye(Rp.shape[1]))
             J = J + Jq[:, :, self.pas_cols] @ (-small_solve(Rp, Ra))
         return p, J
