@@ -187,7 +187,7 @@ _EX35 = """<robot name="ex35">
 def ex35_hand(l1, l2):
     path = Path(tempfile.mkdtemp(prefix="pingrasp-ex35-")) / "ex35.urdf"
     path.write_text(_EX35.format(l1=l1, l2=l2))
-    return pg.Hand.from_urdf(path, fingertips={"f": "tip"})
+    return pg.Hand.from_urdf(path, fingertips={"f": "tip"}, planar=True)   # a planar 2-link finger
 
 
 @pytest.mark.parametrize("l1,l2,t1,t2", [(0.3, 0.2, 0.4, 0.9), (1.0, 0.7, -0.8, 2.1), (0.0953, 0.215, 1.2, -0.6)])

@@ -5,6 +5,8 @@
      Each finger is an open tree (links 1-4 and 2-3); the five-bar loop is closed by
      <pingrasp:loop_closure>: the origins of frames *_link4_j4 and *_link3_j4 coincide. -->
 <robot name="five_bar" xmlns:pingrasp="urn:pingrasp:urdf">
+  <!-- a planar hand: stiffness and Jacobians on [x, y, θz] (every joint moves in the world xy plane) -->
+  <pingrasp:planar/>
   <material name="grey"><color rgba="0.6 0.6 0.6 1"/></material>
   <material name="blue"><color rgba="0.2 0.4 0.8 1"/></material>
   <material name="orange"><color rgba="0.9 0.5 0.1 1"/></material>

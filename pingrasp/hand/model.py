@@ -50,8 +50,9 @@ class Hand:
     fingers : mapping
         Finger name -> fingertip frame name (read-only).
     planar : bool
-        True if every joint moves in the world xy plane (revolute axes ∥ z, prismatic axes ⊥ z); planar hands
-        report Jacobians and stiffnesses on ``[x, y, θz]``.
+        A planar hand (declared: ``planar=True`` or ``<pingrasp:planar/>``; every joint must move in the world xy
+        plane): Jacobians and stiffnesses on ``[x, y, θz]``. A hand whose joints merely happen to move in a plane
+        (a parallel gripper) stays spatial unless declared.
     actuated_joint_names, passive_joint_names, follower_joint_names : tuple of str
         The sprung (servoed) joints, in URDF file order; the loops' passive joints; the mimic followers.
     loops : tuple of LoopClosure
@@ -64,7 +65,7 @@ class Hand:
     def __init__(self, model: pin.Model, name: str, fingers: Mapping[str, str], *,
                  joint_order: Sequence[str] | None = None, loops: Sequence[Mapping] = (),
                  defaults: Mapping[str, float] | None = None, urdf_path: Path | None = None,
-                 package_dirs: Sequence[str] | None = None, mimic: Mapping | None = None):
+                 package_dirs: Sequence[str] | None = None, mimic: Mapping | None = None, planar: bool = False):
         s = self.__dict__  # attributes are written once, here; __setattr__ refuses afterwards
         s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
         s["package_dirs"] = tuple(package_dirs or ())
@@ -113,7 +114,10 @@ class Hand:
             self.frame_id(tip, what=f"fingertip of finger {finger!r}")
         s["fingers"] = MappingProxyType(fingers)
         s["loops"], s["reference_values"], s["loop_solver"] = self._init_loops(loops)
-        s["planar"] = self._detect_planar()
+        if planar and not self._moves_in_plane():
+            raise URDFError(f"{name}: declared planar, but not every joint moves in the world xy plane (revolute "
+                            "axes along z, prismatic axes in xy)")
+        s["planar"] = bool(planar)
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Hand is immutable (cannot set {key!r}); build a new one")
@@ -144,7 +148,8 @@ class Hand:
 
     @classmethod
     def from_urdf(cls, path, fingertips: Mapping[str, str] | None = None,
-                  package_dirs: Sequence[str] | None = None, name: str | None = None, root: str | None = None) -> "Hand":
+                  package_dirs: Sequence[str] | None = None, name: str | None = None, root: str | None = None,
+                  planar: bool | None = None) -> "Hand":
         """Build a hand from a URDF file.
 
         Parameters
@@ -160,6 +165,8 @@ class Hand:
         root : str, optional
             A link of the hand (its palm or wrist): every joint above it is locked at its default value and
             becomes part of the fixed base (a hand on an arm or a humanoid).
+        planar : bool, optional
+            Model the hand in the world xy plane (default: the file's ``<pingrasp:planar/>``).
         """
         desc = read_urdf(path)
         model = build_model(desc.path)
@@ -172,7 +179,7 @@ class Hand:
             raise URDFError(f"{desc.path.name}: no fingertips given and none detected; pass fingertips={{name: frame}}")
         return cls(model, name or model.name or desc.path.stem, fingertips, joint_order=desc.joint_order,
                    loops=desc.loops, defaults=defaults, urdf_path=desc.path, package_dirs=package_dirs,
-                   mimic=desc.mimic)
+                   mimic=desc.mimic, planar=desc.planar if planar is None else bool(planar))
 
     @staticmethod
     def _detect_fingertips(model: pin.Model) -> dict[str, str]:
@@ -229,7 +236,7 @@ class Hand:
         out = tuple(out)
         return out, _frozen(values), LoopSolver(model, out, values)
 
-    def _detect_planar(self) -> bool:
+    def _moves_in_plane(self) -> bool:
         model, data = self.model, self.model.createData()
         pin.computeJointJacobians(model, data, self.configuration_from_values(self.default_values()))
         z = np.array([0.0, 0.0, 1.0])

@@ -15,6 +15,7 @@ Extension elements (namespace ``urn:pingrasp:urdf``, ignored by every other URDF
       <pingrasp:loop_closure name="left" frame_a="left_link4_j4" frame_b="left_link3_j4"
                              actuated="left_theta1 left_theta2" passive="left_psi1 left_psi2" reference="0.1 1.2"/>
       <pingrasp:default joint="left_theta1" value="1.5708"/>
+      <pingrasp:planar/>   <!-- optional: a planar hand, reported on [x, y, θz] -->
     </robot>
 """
 
@@ -66,6 +67,8 @@ class UrdfDescription:
         Joint name -> default value from ``<pingrasp:default>``.
     joint_links : dict
         Joint name -> (parent link, child link).
+    planar : bool
+        The file declares ``<pingrasp:planar/>`` (a planar hand in the world xy plane).
     """
 
     path: Path
@@ -77,6 +80,7 @@ class UrdfDescription:
     loops: tuple = ()
     defaults: dict = field(default_factory=dict)
     joint_links: dict = field(default_factory=dict)
+    planar: bool = False
 
     def joints_below(self, link: str) -> set[str]:
         """Names of the joints downstream of ``link`` (in the subtree it is the root of)."""
@@ -214,7 +218,8 @@ def read_urdf(path) -> UrdfDescription:
                            joint_types={j.get("name"): j.get("type") for j in joints},
                            mimic=_mimic_tags(root, path), fingers=fingers, loops=loops, defaults=defaults,
                            joint_links={j.get("name"): (j.find("parent").get("link"), j.find("child").get("link"))
-                                        for j in joints})
+                                        for j in joints},
+                           planar=root.find("pg:planar", _NS) is not None)
 
 
 _STDERR_LOCK = threading.Lock()
