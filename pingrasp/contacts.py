@@ -58,9 +58,18 @@ def selection_matrix(kind: str, planar: bool = False) -> np.ndarray:
     [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 0, 1]]
     """
     _check_kind(kind)
-    if planar:
-        return PLANAR_CONTACT_ROWS[_PLANAR[kind]]
-    return np.eye(6)[_SPATIAL[kind]]
+    return _SELECTIONS[(kind, bool(planar))]
+
+
+def _frozen_rows(M: np.ndarray) -> np.ndarray:
+    M = np.array(M, dtype=float)
+    M.flags.writeable = False
+    return M
+
+
+#: H of every kind, spatial and planar, built once (read-only: callers share them)
+_SELECTIONS = {(k, planar): _frozen_rows(PLANAR_CONTACT_ROWS[_PLANAR[k]] if planar else np.eye(6)[_SPATIAL[k]])
+               for k in CONTACT_KINDS for planar in (False, True)}
 
 
 def component_names(kind: str, planar: bool = False) -> tuple[str, ...]:

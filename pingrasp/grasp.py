@@ -15,17 +15,16 @@ stiffness gives another grasp (:meth:`Grasp.with_joint_stiffness`), so cached qu
 
 from __future__ import annotations
 
-import warnings
-from dataclasses import dataclass
 from functools import cached_property
 from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 
-from .compliance import StructuralCompliance
-from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, contact_axes, selection_matrix
-from .errors import GraspWarning, InvalidGraspError
+from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
+from .errors import InvalidGraspError
+from .grasp_checks import check_grasp_physics
+from .grasp_contacts import ContactState, resolve_contacts
 from .grasp_matrices import ContactMatrices, contact_matrices as build_contact_matrices
 from .hand import Hand
 from .kinematics import Kinematics
@@ -70,58 +69,6 @@ def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
     return grasp
 
 
-@dataclass(frozen=True)
-class ContactState:
-    """A contact resolved in a grasp (all arrays read-only).
-
-    Attributes
-    ----------
-    contact : Contact
-        The user's description.
-    joint_id : int
-        Pinocchio joint that carries the fingertip contact frame F_i (−1 for matrix grasps).
-    placement : pin.SE3
-        F_i relative to that joint's frame.
-    X_OP, X_BP : pin.SE3
-        Object contact frame P_i in world and in B.
-    J_B : ndarray (6, 6)
-        ^P_BJ_i: object body twist in B → twist of P_i in P_i coordinates (eq. 1.4).
-    H : ndarray (n_i, 6)
-        Selection of the transmitted components (eq. 3.6) on spatial P_i coordinates.
-    force : ndarray (n_i,)
-        Transmitted force by the finger on the object.
-    wrench : ndarray (6,)
-        ``Hᵀ f``, the full contact wrench [f; m] in P_i.
-    structural_compliance : ndarray (6, 6)
-        C_s,i in F_i coordinates.
-    compliance : ndarray (n_i, n_i)
-        ``H C_s Hᵀ`` (zero: rigid contact).
-    joint_names : tuple of str
-        Actuated joints that move F_i.
-    """
-
-    contact: Contact
-    joint_id: int
-    placement: pin.SE3
-    X_OP: pin.SE3
-    X_BP: pin.SE3
-    J_B: np.ndarray
-    H: np.ndarray
-    force: np.ndarray
-    wrench: np.ndarray
-    structural_compliance: np.ndarray
-    compliance: np.ndarray
-    joint_names: tuple
-
-    @property
-    def kind(self) -> str:
-        return self.contact.kind
-
-    @property
-    def label(self) -> str:
-        return self.contact.label
-
-
 class Grasp:
     """A grasp of an object by a hand. Read-only.
 
@@ -142,9 +89,10 @@ class Grasp:
     Contacts stick and the object surface is locally flat at each P_i: no rolling of round fingertips and no
     surface curvature terms enter K_J (curvature changes K_J substantially; docs/exact-stiffness.md §12.4).
 
-    A contact force outside its friction cone (|f_t| > μ f_n), a pulling contact (f_n < 0) or a soft-finger
-    torsion beyond ``m_max`` raises a :class:`~pingrasp.errors.GraspWarning`: the stiffness is still that of a
-    sticking contact, which such a grasp would not keep.
+    Doubtful physics raises a :class:`~pingrasp.errors.GraspWarning` (:mod:`pingrasp.grasp_checks`): a force
+    outside its friction cone, a pulling contact or a torsion beyond ``m_max`` (the stiffness is still that of a
+    sticking contact, which such a grasp would not keep), contact forces that do not balance, a contact point far
+    from its frame, a near-singular finger, joint values outside the URDF limits.
 
     Examples
     --------
@@ -170,18 +118,18 @@ class Grasp:
         s["object_pose"] = as_se3(object_pose)
         if self.planar and abs(self.object_pose.rotation[2, 2] - 1.0) > 1e-9:
             raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
-        kin = Kinematics(hand, self.q, second_order=True)
-        s["kinematics"] = kin
-        states = tuple(self._resolve(c, kin) for c in contacts)
-        _check_distinct(states)
-        chain = set().union(*(st.joint_names for st in states))
-        s["joint_names"] = tuple(n for n in hand.actuated_joint_names if n in chain)
-        s["contacts"] = states
-        cols = np.array([hand.actuated_joint_names.index(n) for n in self.joint_names], dtype=int)
-        J, dJ = kin.contact_jacobians([(st.joint_id, st.placement) for st in states], cols, second_order=True)
+        with hand.scratch_data() as data:   # the kinematics are used here, once; the grasp keeps their results
+            kin = Kinematics(hand, self.q, second_order=True, data=data)
+            states, offsets, reaches = resolve_contacts(hand, kin, self.object_pose, contacts, self.planar)
+            _check_distinct(states)
+            chain = set().union(*(st.joint_names for st in states))
+            s["joint_names"] = tuple(n for n in hand.actuated_joint_names if n in chain)
+            s["contacts"] = states
+            cols = np.array([hand.actuated_joint_names.index(n) for n in self.joint_names], dtype=int)
+            J, dJ = kin.contact_jacobians([(st.joint_id, st.placement) for st in states], cols, second_order=True)
         s["contact_jacobians"], s["contact_jacobian_derivatives"] = _frozen(J), _frozen(dJ)
         s["joint_stiffness"] = _frozen(self._check_stiffness(joint_stiffness))
-        self._check_friction()
+        check_grasp_physics(self, offsets, reaches)
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Grasp is read-only (cannot set {key!r}); use grasp.with_joint_stiffness(K) or "
@@ -199,78 +147,6 @@ class Grasp:
             raise InvalidGraspError(
                 f"joint_stiffness must be {m}x{m} over grasp.joint_names {list(self.joint_names)}, got shape {K.shape}")
         return check_positive_definite(K, "joint_stiffness")
-
-    def _resolve(self, c: Contact, kin: Kinematics) -> ContactState:
-        hand, model = self.hand, self.hand.model
-        fid = hand.finger_frame_id(c.finger) if c.finger is not None else hand.frame_id(c.frame, what=f"contact {c.label}")
-        frame = model.frames[fid]
-        X_frame = kin.placement(frame.parentJoint, frame.placement)
-        point = self._point(c, X_frame)
-        R_OP = self._axes(c, X_frame)
-        X_OP = pin.SE3(R_OP, point)
-        X_BP = self.object_pose.inverse() * X_OP
-        placement = kin.data.oMi[frame.parentJoint].inverse() * X_OP
-        H = selection_matrix(c.kind, self.planar)
-        f = _contact_force(c, H.shape[0], self.planar)
-        joint_names = tuple(hand.chain_joints(frame.parentJoint))
-        if not joint_names:
-            raise InvalidGraspError(f"contact {c.label} is on a link that no actuated joint moves")
-        Cs = self._structural_compliance(c, kin, X_OP, placement, frame.parentJoint, joint_names)
-        return ContactState(c, frame.parentJoint, placement, X_OP, X_BP, _frozen(X_BP.inverse().action), _frozen(H),
-                            _frozen(f), _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T), joint_names)
-
-    def _point(self, c: Contact, X_frame: pin.SE3) -> np.ndarray:
-        if c.point is None:
-            return X_frame.translation.copy()
-        p = check_vector(c.point, f"point of contact {c.label}", (2, 3) if self.planar else 3)
-        return np.append(p, X_frame.translation[2]) if p.size == 2 else p
-
-    def _axes(self, c: Contact, X_frame: pin.SE3) -> np.ndarray:
-        if not self.planar:
-            normal = X_frame.rotation[:, 2] if c.normal is None else check_vector(
-                c.normal, f"normal of contact {c.label}", 3)
-            tangent = None if c.tangent is None else check_vector(c.tangent, f"tangent of contact {c.label}", 3)
-            return contact_axes(normal, tangent)
-        if c.normal is None:
-            raise InvalidGraspError(f"contact {c.label}: a planar hand needs the contact normal (a 2-vector)")
-        n = check_vector(c.normal, f"normal of contact {c.label}", (2, 3))
-        if n.size == 3 and abs(n[2]) > 1e-9 * np.linalg.norm(n):
-            raise InvalidGraspError(f"contact {c.label}: the normal of a planar contact must lie in the xy plane")
-        n = np.array([n[0], n[1], 0.0])
-        if np.linalg.norm(n) < 1e-12:
-            raise InvalidGraspError(f"contact {c.label}: the normal must be non-zero")
-        n /= np.linalg.norm(n)
-        return contact_axes(n, np.array([n[1], -n[0], 0.0]))  # l = (n_y, -n_x): l × n = +z
-
-    def _structural_compliance(self, c, kin, X_OP, placement, joint_id, joint_names) -> np.ndarray:
-        C = c.structural_compliance
-        if C is None:
-            return np.zeros((6, 6))
-        if isinstance(C, StructuralCompliance):
-            cols = [self.hand.actuated_joint_names.index(n) for n in joint_names]
-            J = kin.frame_jacobian(joint_id, placement, pin.LOCAL)[:, cols]
-            return C.matrix(self.hand, kin, X_OP, J, joint_names)
-        arr = check_array(C, f"structural_compliance of contact {c.label}")
-        if arr.ndim == 1:
-            arr = np.diag(arr)
-        if self.planar and arr.shape == (3, 3):
-            arr = check_positive_semidefinite(arr, f"structural_compliance of contact {c.label}", 3)
-            return PLANAR_CONTACT_ROWS.T @ arr @ PLANAR_CONTACT_ROWS
-        return check_positive_semidefinite(arr, f"structural_compliance of contact {c.label} (6x6, F_i coordinates)", 6)
-
-    def _check_friction(self):
-        for st in self.contacts:
-            c, w = st.contact, st.wrench
-            fn, ft = w[2], np.hypot(w[0], w[1])
-            if fn < 0:
-                warnings.warn(f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it "
-                              "sticks", GraspWarning, stacklevel=3)
-            elif c.kind != "complete" and c.mu is not None and ft > c.mu * fn * (1 + 1e-9):
-                warnings.warn(f"contact {c.label}: tangential force {ft:.4g} exceeds mu*f_n = {c.mu * fn:.4g} "
-                              "(outside the friction cone; it would slide)", GraspWarning, stacklevel=3)
-            if c.kind == "soft" and c.m_max is not None and abs(w[5]) > c.m_max * (1 + 1e-9):
-                warnings.warn(f"contact {c.label}: torsion {abs(w[5]):.4g} exceeds m_max = {c.m_max:.4g}",
-                              GraspWarning, stacklevel=3)
 
     # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
@@ -331,6 +207,10 @@ class Grasp:
         A wrench in P_i maps to B by the dual of the twist map ^P_BJ_i (eqs. 3.12–3.13)."""
         total = np.einsum("iab,ia->b", self.contact_transforms, np.array([s.wrench for s in self.contacts]))
         return total[PLANAR_TWIST_ROWS] if self.planar else total
+
+    def kinematics(self) -> Kinematics:
+        """A :class:`~pingrasp.kinematics.Kinematics` of the hand at the grasp's configuration (built on request)."""
+        return Kinematics(check_grasp(self, "kinematics", needs_hand=True).hand, self.q)
 
     def configuration_at(self, theta_offset) -> np.ndarray:
         """Full Pinocchio configuration of the hand at θ₀ + ``theta_offset`` (over ``joint_names``), the other joints
@@ -397,21 +277,10 @@ def _contact_list(contacts) -> list:
     return contacts
 
 
-def _contact_force(c: Contact, n_i: int, planar: bool) -> np.ndarray:
-    if c.force is None:
-        return np.zeros(n_i)
-    f = check_array(c.force, f"force of contact {c.label}")
-    if f.shape != (n_i,):
-        raise InvalidGraspError(
-            f"force of contact {c.label} ({c.kind}{', planar' if planar else ''}) must have the {n_i} components "
-            f"{component_names(c.kind, planar)}, got shape {f.shape}")
-    return f
-
-
 def _check_distinct(states) -> None:
     seen = {}
     for st in states:
-        key = (st.joint_id, tuple(np.round(st.X_OP.translation, 9)))
+        key = (st.joint_id, tuple(np.round(st.frames[0, :3, 3], 9).tolist()))
         if key in seen:
             raise InvalidGraspError(f"contacts {seen[key]} and {st.label} are the same contact (same link and point); "
                                     "give each contact once")
@@ -419,8 +288,8 @@ def _check_distinct(states) -> None:
 
 
 class MatrixGrasp(Grasp):
-    """A grasp given by matrices (:meth:`Grasp.from_matrices`): a :class:`Grasp` with no hand (``hand``,
-    ``q`` and ``kinematics`` are None), whose contact Jacobians and ^P_BJ_i are the given matrices."""
+    """A grasp given by matrices (:meth:`Grasp.from_matrices`): a :class:`Grasp` with no hand (``hand`` and ``q``
+    are None), whose contact Jacobians and ^P_BJ_i are the given matrices."""
 
     def __init__(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance=None, forces=None,
                  jacobian_derivatives=None):
@@ -452,11 +321,11 @@ class MatrixGrasp(Grasp):
             Cs = np.zeros((6, 6))
             if structural_compliance is not None and structural_compliance[i] is not None:
                 Cs = emb @ check_positive_semidefinite(structural_compliance[i], f"structural_compliance[{i}]", d) @ emb.T
-            states.append(ContactState(Contact(finger=f"finger{i + 1}", kind=kind), -1, pin.SE3.Identity(),
-                                       pin.SE3.Identity(), pin.SE3.Identity(), _frozen(A), _frozen(H), _frozen(f),
-                                       _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T), names[cols]))
+            states.append(ContactState(Contact(finger=f"finger{i + 1}", kind=kind), -1, _frozen(np.tile(np.eye(4), (3, 1, 1))),
+                                       _frozen(A), H, _frozen(f), _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T),
+                                       names[cols]))
         s = self.__dict__
-        s.update(hand=None, planar=planar, q=None, object_pose=pin.SE3.Identity(), kinematics=None,
+        s.update(hand=None, planar=planar, q=None, object_pose=pin.SE3.Identity(),
                  joint_names=names, contacts=tuple(states), contact_jacobians=_frozen(J))
         s["contact_jacobian_derivatives"] = _frozen(dJ) if jacobian_derivatives is not None else None
         s["joint_stiffness"] = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))

@@ -36,6 +36,9 @@ class Kinematics:
         An assembled configuration (``hand.configuration(...)``).
     second_order : bool
         Also compute Pinocchio's kinematic Hessians (needed for ∂J/∂θ and K_J). Loops always need them.
+    data : pin.Data, optional
+        Scratch data to compute into (e.g. from ``hand.scratch_data()``); the object is then valid only while
+        the caller holds that data. Default: a Data of its own.
 
     Attributes
     ----------
@@ -56,12 +59,12 @@ class Kinematics:
     [0.2119, 0.1316]
     """
 
-    def __init__(self, hand, q: np.ndarray, second_order: bool = True):
+    def __init__(self, hand, q: np.ndarray, second_order: bool = True, data=None):
         self.hand = hand
         self.second_order = bool(second_order or hand.loops)
         self.q = _readonly(np.array(q, dtype=float))
         model = hand.model
-        self.data = data = model.createData()
+        self.data = data = model.createData() if data is None else data
         pin.computeJointJacobians(model, data, self.q)
         pin.updateFramePlacements(model, data)
         if self.second_order:

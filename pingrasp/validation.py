@@ -20,7 +20,7 @@ __all__ = [
 
 
 def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
-    """Return ``value`` as a finite float array, checking its shape (``None`` entries match any size).
+    """Return ``value`` as a finite float array (a copy), checking its shape (``None`` entries match any size).
 
     Examples
     --------
@@ -30,18 +30,25 @@ def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
     Traceback (most recent call last):
     ...
     pingrasp.errors.InvalidGraspError: force contains NaN or infinite entries
+    >>> check_array(np.array([1 + 2j]), "force")
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: force must be real, got a complex array
     """
     if value is None or isinstance(value, (str, bytes)):
-        raise InvalidGraspError(f"{name} must be numeric, got {value!r}")
+        raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80}")
+    if isinstance(value, np.ndarray) and value.dtype.kind not in "biuf":
+        kind = "complex" if value.dtype.kind == "c" else f"{value.dtype}"
+        raise InvalidGraspError(f"{name} must be real, got a {kind} array")
     try:
         arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80} ({exc})") from None
     if shape is not None:
         if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
             want = "x".join("n" if s is None else str(s) for s in shape)
             raise InvalidGraspError(f"{name} must have shape {want}, got shape {'x'.join(map(str, arr.shape)) or 'scalar'}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InvalidGraspError(f"{name} contains NaN or infinite entries")
     return arr
 
@@ -61,20 +68,31 @@ def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-
     arr = check_array(value, name, (size, size))
     if arr.shape[0] != arr.shape[1]:
         raise InvalidGraspError(f"{name} must be square, got shape {arr.shape}")
-    scale = max(np.abs(arr).max(), 1e-300)
-    asym = np.abs(arr - arr.T).max()
-    if asym > rtol * scale:
-        i, j = np.unravel_index(np.argmax(np.abs(arr - arr.T)), arr.shape)
+    if np.array_equal(arr, arr.T):   # the usual case, in one numpy call (each costs microseconds here)
+        return arr
+    asym = np.abs(arr - arr.T)
+    if asym.max() > rtol * max(np.abs(arr).max(), 1e-300):
+        i, j = np.unravel_index(np.argmax(asym), arr.shape)
         raise InvalidGraspError(
             f"{name} must be symmetric: entry [{i}][{j}] = {arr[i, j]:.6g} but [{j}][{i}] = {arr[j, i]:.6g}")
     return 0.5 * (arr + arr.T)
 
 
 def check_positive_definite(value, name: str, size: int | None = None) -> np.ndarray:
-    """Symmetric and positive definite (smallest eigenvalue > 1e-12 of the largest)."""
+    """Symmetric and positive definite (smallest eigenvalue > 1e-12 of the largest).
+
+    Examples
+    --------
+    >>> check_positive_definite(np.diag([1.0, 2.0]), "K").tolist()
+    [[1.0, 0.0], [0.0, 2.0]]
+    >>> check_positive_definite(np.diag([1.0, -2.0]), "K")
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: K must be positive definite; its smallest eigenvalue is -2 (largest 1)
+    """
     arr = check_symmetric(value, name, size)
     ev = np.linalg.eigvalsh(arr)
-    if ev[0] <= 1e-12 * max(abs(ev[-1]), 1e-300):
+    if ev.size and ev[0] <= 1e-12 * max(abs(ev[-1]), 1e-300):
         raise InvalidGraspError(
             f"{name} must be positive definite; its smallest eigenvalue is {ev[0]:.6g} "
             f"(largest {ev[-1]:.6g})")
@@ -82,10 +100,13 @@ def check_positive_definite(value, name: str, size: int | None = None) -> np.nda
 
 
 def check_positive_semidefinite(value, name: str, size: int | None = None) -> np.ndarray:
-    """Symmetric and positive semi-definite (eigenvalues >= -1e-12 of the largest)."""
+    """Symmetric and positive semi-definite (eigenvalues >= -1e-10 of the largest)."""
     arr = check_symmetric(value, name, size)
-    if arr.size and np.abs(arr).max() > 0:
-        ev = np.linalg.eigvalsh(arr)
-        if ev[0] < -1e-10 * max(abs(ev[-1]), 1e-300):
-            raise InvalidGraspError(f"{name} must be positive semi-definite; its smallest eigenvalue is {ev[0]:.6g}")
+    if not arr.size:
+        return arr
+    ev = np.linalg.eigvalsh(arr)
+    if ev[-1] == 0.0 and ev[0] == 0.0:
+        return arr
+    if ev[0] < -1e-10 * max(abs(ev[-1]), abs(ev[0]), 1e-300):
+        raise InvalidGraspError(f"{name} must be positive semi-definite; its smallest eigenvalue is {ev[0]:.6g}")
     return arr

@@ -111,6 +111,6 @@ def test_types_returned_by_public_functions_are_exported():
     returned = [pg.grasp_stiffness(g), pg.analyze(pg.grasp_stiffness(g).K_e), pg.stiffness_variation(g, [1e-3, 0.0, 0.0, 0.0]),
                 pg.nominal_configuration(g, method="constant_jacobian"), g, g.hand, g.contacts[0],
                 pg.stiffness_map(g.hand, "left", np.radians([[57.0, 0.0]]), [1.43, 1.51]),
-                pg.stiffness_terms(g), g.kinematics]
+                pg.stiffness_terms(g), g.kinematics()]
     for obj in returned:
         assert getattr(pg, type(obj).__name__, None) is type(obj), type(obj).__name__

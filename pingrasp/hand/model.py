@@ -11,7 +11,10 @@ Joint order is always by name: Pinocchio reorders URDF joints (the Allegro hand 
 
 from __future__ import annotations
 
+import contextlib
 import difflib
+import math
+import queue
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping, Sequence
@@ -80,6 +83,9 @@ class Hand:
         order += [n for n in names if n not in order]
         s["all_joint_names"] = tuple(order)
         s["_frame_ids"] = _frame_index(model)
+        s["_index_v"] = {n: model.joints[model.getJointId(n)].idx_v for n in names}
+        # no continuous joints: a configuration equals its tangent values (saves pin.integrate on hot paths)
+        s["_q_is_values"] = model.nq == model.nv
         for j, val in (defaults or {}).items():
             if j not in names:
                 raise URDFError(f"{name}: default value given for unknown joint {j!r}")
@@ -264,10 +270,12 @@ class Hand:
 
     def idx_v(self, joint: str) -> int:
         """Tangent-space index of a joint, by name."""
-        if not isinstance(joint, str) or not self.model.existJointName(joint):
-            raise InvalidGraspError(f"unknown joint {joint!r} of hand {self.name!r}; joints: "
-                                    f"{', '.join(self.all_joint_names)}")
-        return self.model.joints[self.model.getJointId(joint)].idx_v
+        v = self._index_v.get(joint) if isinstance(joint, str) else None
+        if v is None:
+            close = difflib.get_close_matches(str(joint), list(self._index_v), n=3, cutoff=0.6)
+            hint = f" (did you mean {', '.join(close)}?)" if close else f"; joints: {', '.join(self.all_joint_names)}"
+            raise InvalidGraspError(f"unknown joint {joint!r} of hand {self.name!r}{hint}")
+        return v
 
     def frame_id(self, frame: str, what: str = "frame") -> int:
         """Pinocchio frame index of a frame name, with a readable error. A link and a joint may share a name
@@ -278,6 +286,31 @@ class Hand:
             hint = f" (did you mean {', '.join(close[:5])}?)" if close else ""
             raise InvalidGraspError(f"{what}: unknown frame {frame!r} in hand {self.name!r}{hint}")
         return fid
+
+    @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) position limits over the tangent coordinates (nv; ±inf where there is none, e.g.
+        continuous joints), read-only."""
+        cached = self.__dict__.get("_joint_limits")
+        if cached is None:
+            model = self.model
+            lo, hi = np.full(model.nv, -np.inf), np.full(model.nv, np.inf)
+            for jid in range(1, model.njoints):
+                jm = model.joints[jid]
+                if jm.nq == 1:
+                    a, b = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+                    if np.isfinite(a) and np.isfinite(b) and a < b:
+                        lo[jm.idx_v], hi[jm.idx_v] = a, b
+            cached = self.__dict__["_joint_limits"] = (_frozen(lo), _frozen(hi))
+        return cached
+
+    def frame_placement(self, frame_id: int) -> np.ndarray:
+        """Homogeneous transform (4×4, read-only) of a Pinocchio frame relative to its parent joint."""
+        cache = self.__dict__.setdefault("_frame_placements", {})   # derived from the immutable model
+        T = cache.get(frame_id)
+        if T is None:
+            T = cache[frame_id] = _frozen(self.model.frames[frame_id].placement.homogeneous)
+        return T
 
     def finger_frame_id(self, finger: str) -> int:
         """Pinocchio frame index of a finger's fingertip frame."""
@@ -290,7 +323,13 @@ class Hand:
         """Actuated joints that move a frame on joint ``joint_id``, in actuated-joint order.
 
         The joints from the root to ``joint_id``; a passive joint of a loop on that chain brings in all the
-        loop's actuated joints (the frame follows the whole loop)."""
+        loop's actuated joints (the frame follows the whole loop); a mimic follower brings in its leader."""
+        cache = self.__dict__.setdefault("_chains", {})   # derived from immutable data: safe to share
+        if joint_id not in cache:
+            cache[joint_id] = tuple(self._compute_chain_joints(joint_id))
+        return list(cache[joint_id])
+
+    def _compute_chain_joints(self, joint_id: int) -> list[str]:
         model = self.model
         names = set()
         pending = [model.names[j] for j in model.supports[joint_id] if j > 0]
@@ -320,7 +359,13 @@ class Hand:
 
     def default_values(self) -> np.ndarray:
         """Default joint values (tangent coordinates, length nv): the URDF's ``<pingrasp:default>``, else 0
-        clipped into the joint limits (loops not closed)."""
+        clipped into the joint limits (loops not closed). A new array at every call."""
+        cached = self.__dict__.get("_default_values")
+        if cached is None:
+            cached = self.__dict__["_default_values"] = _frozen(self._compute_default_values())
+        return cached.copy()
+
+    def _compute_default_values(self) -> np.ndarray:
         model = self.model
         v = np.zeros(model.nv)
         lo, hi = model.lowerPositionLimit, model.upperPositionLimit
@@ -334,10 +379,14 @@ class Hand:
 
     def configuration_from_values(self, values: np.ndarray) -> np.ndarray:
         """Tangent values (nv) -> Pinocchio configuration (nq; continuous joints are (cos, sin) pairs)."""
+        if self._q_is_values:
+            return np.array(values, dtype=float)
         return pin.integrate(self.model, pin.neutral(self.model), np.asarray(values, dtype=float))
 
     def values_from_configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration (nq) -> tangent values (nv)."""
+        if self._q_is_values:
+            return np.array(q, dtype=float)
         return pin.difference(self.model, pin.neutral(self.model), np.asarray(q, dtype=float))
 
     def joint_values(self, q) -> dict[str, float]:
@@ -358,15 +407,15 @@ class Hand:
                     raise InvalidGraspError(f"q must map joint names (str) to values, got key {name!r}")
                 try:
                     val = float(val)
-                except (TypeError, ValueError):
+                except (TypeError, ValueError, OverflowError):
                     raise InvalidGraspError(f"joint value of {name!r} must be a number, got {val!r:.60}") from None
-                if not np.isfinite(val):
+                if not math.isfinite(val):
                     raise InvalidGraspError(f"joint value of {name!r} is {val}")
-                leader = self.mimic.leader_of(name)
-                if leader is not None:
+                if self.mimic and name in self.follower_joint_names:
+                    leader = self.mimic.leader_of(name)
                     raise InvalidGraspError(f"joint {name!r} follows {leader!r} (a mimic joint); give {leader!r} instead")
                 values[self.idx_v(name)] = val
-                seeded |= name in self.passive_joint_names
+                seeded = seeded or name in self.passive_joint_names
             return self.mimic.apply(values), seeded
         try:
             arr = np.asarray(q, dtype=float)
@@ -423,6 +472,25 @@ class Hand:
         return out[0]
 
     # ---- kinematics --------------------------------------------------------------------
+
+    @contextlib.contextmanager
+    def scratch_data(self):
+        """A ``pin.Data`` of this hand's model for the duration of a ``with`` block, from a pool.
+
+        Creating a Data costs ~150 µs on the Allegro hand, more than the kinematics computed into it. The pool
+        only recycles buffers: every user overwrites what it reads (``computeJointJacobians`` first), so no
+        result depends on an earlier call, and each thread gets its own buffer."""
+        pool = self.__dict__.get("_data_pool")
+        if pool is None:
+            pool = self.__dict__.setdefault("_data_pool", queue.SimpleQueue())
+        try:
+            data = pool.get_nowait()
+        except queue.Empty:
+            data = self.model.createData()
+        try:
+            yield data
+        finally:
+            pool.put(data)
 
     def kinematics(self, q, second_order: bool = True):
         """:class:`pingrasp.kinematics.Kinematics` at ``q`` (Jacobians and Hessians computed once)."""
