@@ -34,9 +34,13 @@ def beam_compliance(length: float, E: float, area: float, I: float, G: float | N
     >>> float(round(C[1, 1] / (0.05**3 / (3 * 7e10 * 1e-10)), 12)), float(round(C[1, 5] / C[5, 5], 6))  # L³/3EI; L/2
     (1.0, 0.025)
     """
-    for name, val in (("length", length), ("E", E), ("area", area), ("I", I)):
-        if not np.isfinite(val) or val <= 0:
-            raise InvalidGraspError(f"beam {name} must be positive, got {val!r}")
+    for name, val in (("length", length), ("E", E), ("area", area), ("I", I), ("G", G), ("J_torsion", J_torsion)):
+        if val is None and name in ("G", "J_torsion"):
+            continue
+        if not isinstance(val, (int, float, np.number)) or isinstance(val, bool) or not np.isfinite(val) or val <= 0:
+            raise InvalidGraspError(f"beam {name} must be a positive number, got {val!r}")
+    if not isinstance(poisson, (int, float, np.number)) or not -1.0 < poisson <= 0.5:
+        raise InvalidGraspError(f"beam poisson ratio must lie in (-1, 0.5], got {poisson!r}")
     L = float(length)
     G = E / (2 * (1 + poisson)) if G is None else G
     Jt = 2 * I if J_torsion is None else J_torsion
@@ -78,6 +82,38 @@ class StructuralCompliance:
     links: Sequence[tuple[str, np.ndarray]] = ()
     tip: np.ndarray | Sequence[float] | None = None
 
+    def __post_init__(self):
+        """Validate the components once, when the model is built (not at each grasp)."""
+        if not isinstance(self.joints, Mapping):
+            raise InvalidGraspError(f"StructuralCompliance joints must map joint names to compliances, got "
+                                    f"{type(self.joints).__name__}")
+        joints = {}
+        for name, c in self.joints.items():
+            try:
+                c = float(c)
+            except (TypeError, ValueError, OverflowError):
+                raise InvalidGraspError(f"joint compliance of {name!r} must be a number, got {c!r:.60}") from None
+            if not np.isfinite(c) or c < 0:
+                raise InvalidGraspError(f"joint compliance of {name!r} must be non-negative, got {c!r}")
+            joints[str(name)] = c
+        links = []
+        for item in self.links:
+            if not isinstance(item, (tuple, list)) or len(item) != 2 or not isinstance(item[0], str):
+                raise InvalidGraspError(f"StructuralCompliance links must be (frame name, 6x6 compliance) pairs, "
+                                        f"got {item!r:.80}")
+            links.append((item[0], check_positive_semidefinite(item[1], f"link compliance at {item[0]!r}", 6)))
+        tip = None
+        if self.tip is not None:
+            tip = check_array(self.tip, "fingertip compliance")
+            if tip.shape == (6,):
+                if np.any(tip < 0):
+                    raise InvalidGraspError(f"fingertip compliance entries must be non-negative, got {tip.tolist()}")
+                tip = np.diag(tip)
+            tip = check_positive_semidefinite(tip, "fingertip compliance (6 entries or 6x6)", 6)
+        object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "links", tuple(links))
+        object.__setattr__(self, "tip", tip)
+
     def matrix(self, hand, kin, X_OF: pin.SE3, J_local: np.ndarray, joint_names: Sequence[str]) -> np.ndarray:
         """C_s (6×6, contact coordinates) at the configuration of ``kin`` for a contact frame at X_OF.
 
@@ -87,15 +123,11 @@ class StructuralCompliance:
             if joint not in joint_names:
                 raise InvalidGraspError(f"structural compliance names joint {joint!r}, which does not move this "
                                         f"contact (its joints: {', '.join(joint_names)})")
-            if not np.isfinite(c) or c < 0:
-                raise InvalidGraspError(f"joint compliance of {joint!r} must be non-negative, got {c!r}")
             col = J_local[:, list(joint_names).index(joint)]
             C += c * np.outer(col, col)
         for frame, C_l in self.links:
             fid = hand.frame_id(frame, what="structural compliance link frame")
-            C_l = check_positive_semidefinite(C_l, f"link compliance at {frame!r}", 6)
             C += transform_compliance(C_l, X_OF.inverse() * kin.frame_placement(fid))
         if self.tip is not None:
-            tip = check_array(self.tip, "fingertip compliance")
-            C += np.diag(tip) if tip.shape == (6,) else check_positive_semidefinite(tip, "fingertip compliance", 6)
+            C += self.tip
         return 0.5 * (C + C.T)

@@ -96,7 +96,10 @@ class FieldReader:
                 raise self.error(path, f"must be a number, got {value!r}") from None
         if not isinstance(value, (int, float)):
             raise self.error(path, f"must be a number, got {describe(value)}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:   # an integer with hundreds of digits
+            raise self.error(path, f"must be a finite number, got an integer of {len(str(value))} digits") from None
         if not math.isfinite(x):
             raise self.error(path, f"must be finite, got {x}")
         if positive and x <= 0:

@@ -46,7 +46,7 @@ from ..errors import GraspFileError, PingraspError
 from ..grasp import Grasp
 from ..hand import Hand
 from .fields import FieldReader, describe
-from .yaml_lines import parse_yaml
+from .yaml_lines import MAX_BYTES, parse_yaml
 
 __all__ = ["GraspFile", "Target", "load_grasp", "read_grasp_file", "grasp_from_dict", "parse_target",
            "COUPLINGS"]
@@ -453,6 +453,10 @@ def parse_grasp_dict(data, base_dir=".", source: str = "<grasp>") -> GraspFile:
 
 def _read_text(path: Path) -> str:
     try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:   # refuse before reading it
+            raise GraspFileError(f"{path.name} is {size / 1e6:.1f} MB; grasp files are limited to "
+                                 f"{MAX_BYTES / 1e6:.0f} MB")
         return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise GraspFileError(f"grasp file not found: {path}") from None
