@@ -13,6 +13,7 @@ from .errors import (GraspFileError, InfeasibleError, InvalidGraspError, Pingras
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Hand, bundled_hands, example_robot_data_hands
 from .gfile import GraspFile, load_grasp, read_grasp_file
+from .friction import LimitSurface, NormalCone, limit_surface
 from .finite_motion import NominalConfiguration, nominal_configuration
 from .maps import StiffnessMap, stiffness_map, write_map
 from .identification import IdentificationResult, identify_joint_stiffness
@@ -35,4 +36,5 @@ __all__ = [
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
+    "limit_surface", "LimitSurface", "NormalCone",
 ]
