@@ -377,8 +377,6 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
 
 def _patch(radius, pressure):
     """The normalised contact patch of a pressure description (exact_disk / exact_samples)."""
-    raise InvalidGraspError("pressure-based limit surfaces (radius, pressure, model 'exact') are not "
-                            "available yet: give m_max")
     from .exact_disk import axisymmetric_patch
     from .exact_samples import sampled_patch
 
