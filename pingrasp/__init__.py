@@ -13,7 +13,7 @@ from .errors import (GraspFileError, InfeasibleError, InvalidGraspError, Pingras
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Hand, bundled_hands, example_robot_data_hands
 from .gfile import GraspFile, load_grasp, read_grasp_file
-from .friction import LimitSurface, NormalCone, limit_surface
+from .friction import LimitSurface, ModelError, NormalCone, fitted_ellipse, limit_surface, model_error
 from .finite_motion import NominalConfiguration, nominal_configuration
 from .maps import StiffnessMap, stiffness_map, write_map
 from .identification import IdentificationResult, identify_joint_stiffness
@@ -36,5 +36,5 @@ __all__ = [
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
-    "limit_surface", "LimitSurface", "NormalCone",
+    "limit_surface", "LimitSurface", "NormalCone", "model_error", "ModelError", "fitted_ellipse",
 ]

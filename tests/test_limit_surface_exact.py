@@ -121,6 +121,26 @@ def test_reference_is_converged():
     np.testing.assert_allclose(centre_polar_load(p, A, tw), centre_polar_load(p, A, tw, 128, 1024), atol=1e-13)
 
 
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")     # roundoff at 1e-15
+def test_ring_integrals_against_adaptive_quadrature():
+    """The closed-form angular integrals of one ring against scipy's adaptive quadrature of the integrands
+    (d − ρ cos φ)/r and (ρ² − dρ cos φ)/r, r = |x − c|, near and far from the rotation centre."""
+    from scipy import integrate
+
+    from pingrasp.friction.exact_disk import ring_integrals
+
+    for rho, d in [(0.3, 1.0), (1.0, 0.3), (0.5, 0.5 + 1e-7), (0.5, 0.5 - 1e-9), (1e-6, 1.0), (1.0, 1e-6),
+                   (0.9, 0.91), (2.0, 50.0)]:
+        r = lambda ph: np.sqrt((rho - d) ** 2 + 4 * rho * d * np.sin(ph / 2) ** 2)
+        pts = [10.0 ** -k for k in range(1, 10)]
+        kw = dict(points=pts, limit=400, epsabs=1e-15, epsrel=1e-14)
+        a_f = 2 * integrate.quad(lambda ph: (d - rho * np.cos(ph)) / r(ph), 0, np.pi, **kw)[0]
+        a_m = 2 * integrate.quad(lambda ph: (rho ** 2 - d * rho * np.cos(ph)) / r(ph), 0, np.pi, **kw)[0]
+        got_f, got_m = ring_integrals(np.array([rho]), np.array([1.0]), np.array([d]))
+        assert got_f[0] == pytest.approx(a_f, abs=1e-13), (rho, d)
+        assert rho * got_m[0] == pytest.approx(a_m, abs=1e-13), (rho, d)
+
+
 @pytest.mark.parametrize("pressure", list(PRESSURES))
 def test_disk_m_max(pressure):
     ls = pg.limit_surface("exact", MU, FN, radius=A, pressure=pressure)
@@ -336,3 +356,67 @@ def test_bad_loads_on_the_exact_surface():
     assert ls.gauge(np.zeros(3)) == 0.0
     ss = pg.limit_surface("exact", MU, FN, pressure=disk_samples(3, 6))
     assert ss.gauge(np.zeros((2, 3))).tolist() == [0.0, 0.0]
+
+
+# --------------------------------------------------------------------------- model errors
+
+
+def _forward_sweep(ex, n=4001):
+    """Exact surface points from the forward map (load of twists at angles ψ), independent of the gauge."""
+    psi = np.linspace(0, np.pi / 2, n)
+    xi = np.stack([np.cos(psi), np.zeros(n), np.sin(psi) / ex.lam], -1)
+    return xi, ex.load(xi)
+
+
+@pytest.mark.parametrize("pressure", list(PRESSURES))
+def test_model_error_of_the_thesis_models(pressure):
+    ex = pg.limit_surface("exact", MU, FN, radius=A, pressure=pressure)
+    ell = pg.fitted_ellipse(ex)
+    assert ell.model == "ellipse" and ell.m_max == ex.m_max and ell.mu == MU and ell.f_n == FN
+    lin = pg.limit_surface("linearized", MU, FN, m_max=ex.m_max)
+    e_ell, e_lin = pg.model_error(ell, ex, n=721), pg.model_error(lin, ex, n=721)
+    # the ellipse is outside (never inside), the linearized model inside (never outside)
+    assert e_ell.max_inside == 0.0 and np.all(e_ell.radial_error >= -1e-12)
+    assert e_lin.max_outside == 0.0 and np.all(e_lin.radial_error <= 1e-12)
+    # the same numbers from the forward map: a surface point p has radial error 1/gauge_approx(p) − 1 and
+    # normal error the angle between its twist and the approximation's normal there
+    xi, p = _forward_sweep(ex)
+    np.testing.assert_allclose(e_ell.max_outside, np.max(1 / ell.gauge(p) - 1), rtol=1e-4)
+    np.testing.assert_allclose(e_lin.max_inside, np.min(1 / lin.gauge(p) - 1), rtol=1e-4)
+    to_eta = np.array([1, 1, ex.lam])
+    normal_ell = np.max(angle(xi * to_eta, p / [ex.f_max, ex.f_max, ex.m_max]))   # ellipse normal ∥ x
+    np.testing.assert_allclose(e_ell.max_normal_error, normal_ell, rtol=1e-3)
+    # the bicone's normal is at ψ = ±45° off its rim and apexes
+    assert e_lin.max_normal_error <= np.pi / 4 + 1e-9
+    # the axes are exact for both (the models are fitted through them)
+    assert abs(e_ell.radial_error[0]) < 1e-12 and abs(e_ell.radial_error[-1]) < 1e-12
+    assert e_ell.normal_error[0] < 1e-9 and e_lin.normal_error[0] == 0.0 and e_lin.normal_error[-1] == 0.0
+    # the errors quoted in docs/limit-surfaces.md
+    quoted = {"uniform": (7.04, 8.74, -24.45), "hertz": (6.38, 8.14, -24.92), "parabolic": (5.97, 7.73, -25.21)}
+    out, nrm, inside = quoted[pressure]
+    assert round(100 * e_ell.max_outside, 2) == out and round(np.degrees(e_ell.max_normal_error), 2) == nrm
+    assert round(100 * e_lin.max_inside, 2) == inside
+
+
+def test_model_error_with_sampled_reference_and_bad_input():
+    pts, f = disk_samples(6, 12)
+    ss = pg.limit_surface("exact", MU, FN, pressure=(pts, f))
+    e = pg.model_error(pg.fitted_ellipse(ss), ss, n=300)
+    assert e.directions.shape == (300, 3) and e.radial_error.shape == (300,)
+    assert 0.03 < e.max_outside < 0.1 and e.reference == "exact (samples)"
+    assert set(e.as_dict()) >= {"radial_error", "normal_error", "max_outside", "angle_normal"}
+    with pytest.raises(pg.InvalidGraspError, match="cone"):
+        pg.model_error(pg.limit_surface("cone", MU, FN), ss)
+    with pytest.raises(pg.InvalidGraspError, match="n must be"):
+        pg.model_error(pg.fitted_ellipse(ss), ss, n=1)
+    with pytest.raises(pg.InvalidGraspError, match="LimitSurface"):
+        pg.fitted_ellipse("ellipse")
+
+
+def test_docstring_examples_run():
+    import doctest
+    import importlib
+    for name in ("exact_disk", "exact_samples", "limit_errors"):
+        mod = importlib.import_module(f"pingrasp.friction.{name}")
+        failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert failed == 0, f"doctest failures in pingrasp.friction.{name}"

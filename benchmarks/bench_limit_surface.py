@@ -1,0 +1,214 @@
+"""Benchmark: the exact limit surface of a uniform disk against brute-force Coulomb sums, in the same run.
+
+    .venv/bin/python benchmarks/bench_limit_surface.py [--twists 1000] [--repeat 5] [--pressure uniform]
+
+Goal (issue 9): ``load`` of 1,000 random slip twists at least 100× faster than brute-force Coulomb sums on a
+300 × 600 polar grid, within 2e-6 of them (normalised: f/(μ f_n), m_n/m_max).
+
+* fast: ``pg.limit_surface("exact", ...).load`` (ring integrals in closed form, Gauss–Legendre in ρ), warm,
+  best of ``--repeat``; the surface's construction (its inversion table) is timed separately.
+* brute force: Σ μ p_i û_i over the 300 (Gauss–Legendre in ρ) × 600 (uniform in φ) polar grid about the disk
+  centre, vectorised over the grid and over blocks of twists.
+* reference: the same integral in polar coordinates about each twist's rotation centre, where the slip
+  direction is smooth (converged to ~1e-14); it shows how much of the fast–brute difference is the grid's.
+
+Also reported (information, no goal): ``gauge`` and ``twist`` of 1,000 loads on the same surface.
+
+    .venv/bin/python benchmarks/bench_limit_surface.py --table            # the error table of the doc
+    .venv/bin/python benchmarks/bench_limit_surface.py --figure docs/limit-surfaces.png
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import pingrasp as pg  # noqa: E402
+
+PRESSURE = {"uniform": lambda r: (r <= 1) / np.pi,
+            "hertz": lambda r: 1.5 / np.pi * np.sqrt(np.clip(1 - r * r, 0, None)),
+            "parabolic": lambda r: 2 / np.pi * np.clip(1 - r * r, 0, None)}
+
+
+def brute_force(p, twists, nr=300, nphi=600, block=8):
+    """Normalised Coulomb sums (∫p dA = 1 on the unit disk, μ = 1) on the polar grid about the centre."""
+    x, w = np.polynomial.legendre.leggauss(nr)
+    rho, wr = (x + 1) / 2, w / 2
+    phi = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
+    R, PH = np.meshgrid(rho, phi, indexing="ij")
+    X, Y = (R * np.cos(PH)).ravel(), (R * np.sin(PH)).ravel()
+    W = (p(R) * R * wr[:, None] * (2 * np.pi / nphi)).ravel()
+    out = np.empty_like(twists)
+    for i in range(0, len(twists), block):
+        vx, vy, om = (twists[i:i + block, k:k + 1] for k in range(3))
+        ux, uy = vx - om * Y, vy + om * X
+        k = W / np.hypot(ux, uy)
+        out[i:i + block] = np.stack([(ux * k).sum(1), (uy * k).sum(1), ((X * uy - Y * ux) * k).sum(1)], -1)
+    return out
+
+
+def _gl01(n):
+    x, w = np.polynomial.legendre.leggauss(n)
+    s = 0.5 * (x + 1)
+    return s * s * (3 - 2 * s), 0.5 * w * 6 * s * (1 - s)
+
+
+def centre_polar(p, twists, nr=64, nb=512):
+    """The same integral in polar coordinates (r, β) about the rotation centre c (unit disk)."""
+    sig, wsig = _gl01(nr)
+    out = []
+    for vx, vy, om in twists:
+        if om == 0:
+            v = np.hypot(vx, vy)
+            out.append([vx / v, vy / v, 0.0])
+            continue
+        c = np.array([-vy, vx]) / om
+        cc = c @ c
+        if cc < 1:
+            beta, wb = np.arange(nb) * 2 * np.pi / nb, np.full(nb, 2 * np.pi / nb)
+        else:
+            b0, half = np.arctan2(-c[1], -c[0]), np.arcsin(1 / np.sqrt(cc))
+            sb, wsb = _gl01(nb)
+            beta, wb = b0 - half + 2 * half * sb, 2 * half * wsb
+        e = np.stack([np.cos(beta), np.sin(beta)], -1)
+        ce = e @ c
+        disc = np.sqrt(np.maximum(ce * ce - cc + 1, 0))
+        rp, rm = -ce + disc, np.maximum(-ce - disc, 0)
+        r = rm[:, None] + (rp - rm)[:, None] * sig
+        Xc = c + r[..., None] * e[:, None, :]
+        Wc = p(np.hypot(Xc[..., 0], Xc[..., 1])) * r * (rp - rm)[:, None] * wsig * wb[:, None]
+        sg = np.sign(om)
+        out.append([sg * np.sum(Wc * -np.sin(beta)[:, None]), sg * np.sum(Wc * np.cos(beta)[:, None]),
+                    sg * np.sum(Wc * (ce[:, None] + r))])
+    return np.array(out)
+
+
+def best_of(f, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = f()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def error_table(n=721):
+    """Markdown table: the thesis's models against the exact disks (pg.model_error)."""
+    rows = ["| pressure | m_max/(μ f_n a) | ellipse: radial (outside) | ellipse: normal | "
+            "linearized: radial (inside) | linearized: normal | decoupled: radial (outside) |",
+            "|---|---|---|---|---|---|---|"]
+    for name in ("uniform", "hertz", "parabolic"):
+        ex = pg.limit_surface("exact", 1.0, 1.0, radius=1.0, pressure=name)
+        e = {m: pg.model_error(pg.limit_surface(m, 1.0, 1.0, m_max=ex.m_max), ex, n=n)
+             for m in ("ellipse", "linearized", "decoupled")}
+        deg = np.degrees
+        rows.append(
+            f"| {name} | {ex.m_max:.4f} | +{100 * e['ellipse'].max_outside:.2f} % at "
+            f"{deg(e['ellipse'].angle_outside):.1f}° | {deg(e['ellipse'].max_normal_error):.2f}° at "
+            f"{deg(e['ellipse'].angle_normal):.1f}° | {100 * e['linearized'].max_inside:.2f} % at "
+            f"{deg(e['linearized'].angle_inside):.1f}° | {deg(e['linearized'].max_normal_error):.2f}° | "
+            f"+{100 * e['decoupled'].max_outside:.2f} % at {deg(e['decoupled'].angle_outside):.1f}° |")
+    return "\n".join(rows)
+
+
+def figure(path, n=361):
+    """(|f′|, m′) sections of the models and the exact disks, and the radial errors along the load angle."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.8))
+    psi = np.linspace(0, np.pi / 2, n)
+    colours = {"uniform": "C0", "hertz": "C1", "parabolic": "C2"}
+    for name, col in colours.items():
+        ex = pg.limit_surface("exact", 1.0, 1.0, radius=1.0, pressure=name)
+        load = ex.load(np.stack([np.cos(psi), 0 * psi, np.sin(psi) / ex.lam], -1))
+        ax.plot(load[:, 0], load[:, 2] / ex.m_max, col, label=f"exact, {name}")
+        for model, style in (("ellipse", "-"), ("linearized", "--")):
+            e = pg.model_error(pg.limit_surface(model, 1.0, 1.0, m_max=ex.m_max), ex, n=n)
+            bx.plot(np.degrees(e.angle), 100 * e.radial_error, col, ls=style,
+                    label=f"{model} vs exact {name}")
+    t = np.linspace(0, np.pi / 2, 200)
+    ax.plot(np.cos(t), np.sin(t), "k-", lw=1, label="ellipse (eq. 4.3)")
+    ax.plot([1, 0], [0, 1], "k--", lw=1, label="linearized (eq. 4.4)")
+    ax.plot([1, 1, 0], [0, 1, 1], "k:", lw=1, label="decoupled (eq. 4.2)")
+    ax.set(xlabel="|f′| = |f_t|/(μ f_n)", ylabel="m′ = m_n/m_max", xlim=(0, 1.05), ylim=(0, 1.05),
+           title="limit-surface sections (normalised)")
+    ax.set_aspect("equal")
+    ax.legend(fontsize=8, loc="lower left")
+    bx.axhline(0, color="k", lw=0.5)
+    bx.set(xlabel="load angle atan2(m′, |f′|) (deg)", ylabel="radial error r_model/r_exact − 1 (%)",
+           title="distance from the exact surface along load rays", xlim=(0, 90))
+    bx.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--twists", type=int, default=1000)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--pressure", default="uniform", choices=sorted(PRESSURE))
+    ap.add_argument("--table", action="store_true", help="print the model-error table and exit")
+    ap.add_argument("--figure", metavar="PNG", help="draw the sections and errors to PNG and exit")
+    args = ap.parse_args(argv)
+    if args.table:
+        print(error_table())
+        return
+    if args.figure:
+        figure(args.figure)
+        print(f"wrote {args.figure}")
+        return
+    mu, f_n, a = 1.0, 1.0, 1.0
+    rng = np.random.default_rng(2024)
+
+    pg.limit_surface("exact", mu, f_n, radius=a, pressure=args.pressure)     # imports scipy.special
+    t0 = time.perf_counter()
+    ls = pg.limit_surface("exact", mu, f_n, radius=a, pressure=args.pressure)
+    t_build = time.perf_counter() - t0
+    z = rng.normal(size=(args.twists, 3))                 # directions uniform in normalised twist space
+    twists = z * [1, 1, 1 / ls.lam]
+    norm = np.array([mu * f_n, mu * f_n, ls.m_max])
+
+    ls.load(twists[:10])                                  # warm up (scipy.special)
+    t_fast, fast = best_of(lambda: ls.load(twists), args.repeat)
+    t0 = time.perf_counter()
+    brute = brute_force(PRESSURE[args.pressure], twists) * (mu * f_n)
+    t_brute = time.perf_counter() - t0
+    ref = centre_polar(PRESSURE[args.pressure], twists) * (mu * f_n)
+
+    err_fb = np.abs((fast - brute) / norm).max()
+    err_fr = np.abs((fast - ref) / norm).max()
+    err_br = np.abs((brute - ref) / norm).max(axis=1)
+    ratio = t_brute / t_fast
+    print(f"exact {args.pressure} disk, {args.twists} twists")
+    print(f"  fast load():        {t_fast * 1e3:9.2f} ms   (surface construction {t_build * 1e3:.1f} ms)")
+    print(f"  brute force 300x600: {t_brute * 1e3:9.1f} ms")
+    print(f"  speed-up: {ratio:.0f}x   [goal >= 100x: {'met' if ratio >= 100 else 'NOT met'}]")
+    print(f"  max |fast - brute| (normalised): {err_fb:.2e}   "
+          f"[goal <= 2e-6: {'met' if err_fb <= 2e-6 else 'NOT met'}]")
+    within = np.abs((fast - brute) / norm).max(axis=1) <= 2e-6
+    print(f"  twists with |fast - brute| <= 2e-6: {within.mean() * 100:.1f} %")
+    print(f"  max |fast - reference|:          {err_fr:.2e}   (reference: polar about the rotation centre)")
+    print(f"  max |brute - reference|:         {err_br.max():.2e}   (the 300x600 grid's own error; "
+          f"{np.mean(err_br > 2e-6) * 100:.1f} % of the twists above 2e-6, median {np.median(err_br):.1e})")
+
+    loads = fast * rng.uniform(0.2, 1.5, (args.twists, 1))
+    ls.gauge(loads[:10])
+    t_g, g = best_of(lambda: ls.gauge(loads), args.repeat)
+    t_t, tw = best_of(lambda: ls.twist(loads), args.repeat)
+    unit = twists / np.linalg.norm(twists, axis=1, keepdims=True)
+    print(f"  gauge() of {args.twists} loads: {t_g * 1e3:.1f} ms, twist(): {t_t * 1e3:.1f} ms; round trip "
+          f"|twist(load(xi)) - xi| <= {np.abs(tw - unit).max():.1e}")
+
+
+if __name__ == "__main__":
+    main()
