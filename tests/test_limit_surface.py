@@ -206,6 +206,9 @@ def test_scaling_keeps_lambda():
     np.testing.assert_allclose(ls.load(xi, f_n=6.0), heavy.load(xi), rtol=1e-14)
     np.testing.assert_allclose(heavy.normal(xi), ls.normal(xi, f_n=6.0), rtol=1e-14)
     assert heavy == ls.with_normal_force(6.0) and heavy != ls
+    # normal forces broadcast both ways: one load at several f_n, or one f_n per load
+    np.testing.assert_allclose(ls.gauge(xi[0], f_n=[3.0, 6.0]), [ls.gauge(xi[0]), heavy.gauge(xi[0])], rtol=1e-14)
+    np.testing.assert_allclose(ls.load(xi[:2], f_n=[[3.0], [6.0]])[1], heavy.load(xi[:2]), rtol=1e-14)
     assert heavy.as_dict()["m_max"] == pytest.approx(2 * MMAX) and "_shape" not in heavy.as_dict()
 
 

@@ -228,6 +228,12 @@ def test_scaling_of_the_exact_surface():
     np.testing.assert_allclose(ls.gauge(ls.load(xi), f_n=2 * FN), 0.5, rtol=1e-13)
     assert heavy == ls.with_normal_force(2 * FN)
     assert ls != pg.limit_surface("exact", MU, FN, radius=A, pressure="uniform")
+    p = PRESSURES["parabolic"][0]
+    c1 = pg.limit_surface("exact", MU, FN, radius=A, pressure=p)
+    assert c1 == pg.limit_surface("exact", MU, FN, radius=A, pressure=p) and c1.pressure == "callable"
+    assert c1 != pg.limit_surface("exact", MU, FN, radius=A, pressure=lambda r: p(r))
+    import json
+    assert json.loads(json.dumps(c1.as_dict()))["m_max"] == pytest.approx(c1.m_max)
 
 
 # --------------------------------------------------------------------------- sampled pressures
@@ -253,6 +259,7 @@ def _dense_sphere(n):
     return np.stack([r * np.cos(t), r * np.sin(t), z], -1)
 
 
+@pytest.mark.filterwarnings("error::pingrasp.errors.GraspWarning")
 @pytest.mark.parametrize("case", ["random", "three points", "collinear", "two points"])
 def test_sampled_gauge_is_the_polar_maximum(case):
     """G(ℓ) = max over twists of ℓ·ξ/h(ξ) (h = the Coulomb-sum dissipation): our gauge is attained at our
@@ -280,6 +287,7 @@ def test_sampled_gauge_is_the_polar_maximum(case):
     assert np.all(best >= g * (1 - 2e-3))                                          # the set is dense
 
 
+@pytest.mark.filterwarnings("error::pingrasp.errors.GraspWarning")
 def test_sampled_round_trips_and_faces():
     rng = np.random.default_rng(22)
     pts, f = disk_samples(6, 12)
@@ -297,6 +305,7 @@ def test_sampled_round_trips_and_faces():
         assert angle(ls.twist(l), unit(g)) < 1e-5
 
 
+@pytest.mark.filterwarnings("error::pingrasp.errors.GraspWarning")
 def test_samples_of_a_disk_converge_to_the_disk():
     rng = np.random.default_rng(23)
     for pressure in ("uniform", "hertz"):

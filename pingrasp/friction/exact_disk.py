@@ -120,8 +120,9 @@ class AxisymmetricPatch:
     """
 
     def __init__(self, pressure: str, radius: float, p_unit: Callable, norm: float | None = None,
-                 lam_unit: float | None = None):
+                 lam_unit: float | None = None, source: Callable | None = None):
         self.pressure = pressure
+        self.source = source              # the user's callable p(ρ), for comparisons
         self.radius = radius
         self.points = None
         self.weights = None
@@ -142,7 +143,7 @@ class AxisymmetricPatch:
 
     def __eq__(self, other: object) -> bool:
         return (isinstance(other, AxisymmetricPatch) and self.pressure == other.pressure
-                and self.radius == other.radius and (self.pressure != "callable" or self._p is other._p))
+                and self.radius == other.radius and self.source is other.source)
 
     # ---------------------------------------------------------------- forward: twist angle -> load
     def section(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -295,5 +296,4 @@ def axisymmetric_patch(radius: float, pressure: str | Callable) -> AxisymmetricP
         shape, lam_unit, norm = _BUILTIN[pressure]
         return AxisymmetricPatch(pressure, radius, shape, norm, lam_unit)
     p_unit = _callable_pressure(pressure, radius)
-    patch = AxisymmetricPatch("callable", radius, p_unit)
-    return patch
+    return AxisymmetricPatch("callable", radius, p_unit, source=pressure)

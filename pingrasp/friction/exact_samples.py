@@ -23,9 +23,11 @@ the normal cone.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from ..errors import InvalidGraspError
+from ..errors import GraspWarning, InvalidGraspError
 from ..validation import check_array
 
 __all__ = ["SampledPatch", "sampled_patch"]
@@ -135,24 +137,29 @@ class SampledPatch:
             step = -np.linalg.solve(Hz, gz[..., None])[..., 0]
             dec = np.maximum(-np.sum(gz * step, axis=-1), 0.0)      # Newton decrement²
             alpha = np.ones(idx.size)
-            moved = np.zeros(idx.size, bool)
+            gain = np.zeros(idx.size)
             todo = np.arange(idx.size)
             for _ in range(30):                                     # backtracking (Armijo) on the rows left
                 trial = zi[todo] + alpha[todo, None] * step[todo]
                 f, _, _ = self._smoothed(xh[idx[todo]] + np.einsum("lij,lj->li", B[todo], trial), ei[todo], False)
                 ok = f <= val[todo] - 1e-4 * alpha[todo] * dec[todo]
-                flat = np.abs(f - val[todo]) <= 4e-16 * val[todo]   # no measurable change: converged
                 zi[todo[ok]] = trial[ok]
-                moved[todo[ok]] = True
-                todo = todo[~(ok | flat)]
+                gain[todo[ok]] = val[todo[ok]] - f[ok]
+                todo = todo[~ok]
                 alpha[todo] *= 0.5
                 if todo.size == 0:
                     break
             z[idx] = zi
-            level_done = (dec <= 1e-3 * ei * ei) | ~moved
+            # a level is done when Newton has converged on it, or can no longer improve it measurably
+            # (kinks, flat directions at edges: the candidates below and the lower bound take over)
+            small_step = alpha * np.linalg.norm(step, axis=-1) <= 1e-13 * (1 + np.linalg.norm(zi, axis=-1))
+            level_done = (dec <= 1e-3 * ei * ei) | (gain <= 1e-15 * val) | small_step
             at_floor = ei <= _EPS_MIN
             eps[idx] = np.where(level_done & ~at_floor, np.maximum(ei * 1e-3, _EPS_MIN), ei)
             active[idx] = ~(level_done & at_floor)
+        if np.any(active):
+            warnings.warn(f"sampled limit surface: the gauge of {int(active.sum())} load(s) did not converge in "
+                          f"100 Newton steps; the best lower bound is returned", GraspWarning, stacklevel=6)
         return z
 
     def _solve_block(self, x):

@@ -141,19 +141,19 @@ class LimitSurface(Result):
         return dataclasses.replace(self, mu=mu, m_max=self.lam * mu * self.f_n)
 
     # ------------------------------------------------------------------ coordinates
-    def _factor(self, f_n, lead: tuple) -> np.ndarray | float:
-        """f_n′/f_n, broadcast to the leading shape (the surface is a homothety in f_n at fixed λ)."""
-        if f_n is None:
-            return 1.0
+    def _factor(self, f_n, lead: tuple) -> np.ndarray:
+        """f_n′/f_n with a trailing axis, checked to broadcast against the leading shape of the loads or
+        twists (the surface is a homothety in f_n at fixed λ)."""
         arr = check_array(f_n, "f_n")
         if np.any(arr <= 0):
             raise InvalidGraspError(f"f_n must be positive (a separating contact has no limit surface); "
                                     f"got min {arr.min():.6g}")
         try:
-            return np.broadcast_to(arr, lead) / self.f_n
+            np.broadcast_shapes(lead, arr.shape)
         except ValueError:
             raise InvalidGraspError(f"f_n of shape {arr.shape} does not broadcast against loads/twists of "
                                     f"leading shape {lead}") from None
+        return (arr / self.f_n)[..., None]
 
     def _scale(self) -> np.ndarray:
         return np.array([self.f_max, self.f_max, self.m_max])
@@ -162,8 +162,7 @@ class LimitSurface(Result):
         """Raw loads -> normalised loads (for "cone" the moment is dropped)."""
         arr = _vectors(load, name)
         x = arr / np.where(self._scale() > 0, self._scale(), np.inf)
-        k = self._factor(f_n, arr.shape[:-1])
-        return x / np.asarray(k)[..., None] if f_n is not None else x
+        return x if f_n is None else x / self._factor(f_n, arr.shape[:-1])
 
     def _eta(self, twist, name: str = "twist") -> np.ndarray:
         """Raw slip twists -> normalised twists η = (v_l, v_m, λ ω_n); zero twists are refused."""
@@ -202,8 +201,9 @@ class LimitSurface(Result):
     def gauge(self, load, f_n=None) -> np.ndarray:
         """``s ≥ 0`` such that ``load/s`` is on the surface (1 on it, < 1 inside; thesis α of eqs. 4.9, 4.12).
 
-        ``load``: (…, 3) friction loads (f_l, f_m, m_n). ``f_n``: optional normal forces broadcast against
-        the leading axes; the surface is evaluated at ``f_n`` with μ and λ fixed."""
+        ``load``: (…, 3) friction loads (f_l, f_m, m_n). ``f_n``: optional normal forces, broadcast against
+        the leading axes (e.g. one per load, or many for one load); the surface is evaluated at ``f_n``
+        with μ and λ fixed (SPEC §6)."""
         return self._shape.gauge(self._x(load, "load", f_n))[()]
 
     def load(self, twist, f_n=None) -> np.ndarray:
@@ -213,7 +213,7 @@ class LimitSurface(Result):
         x = self._shape.load(eta)
         scale = self._scale()
         if f_n is not None:
-            x = x * np.asarray(self._factor(f_n, eta.shape[:-1]))[..., None]
+            x = x * self._factor(f_n, eta.shape[:-1])
         return x * scale
 
     def dissipation(self, twist, f_n=None) -> np.ndarray:
@@ -239,7 +239,7 @@ class LimitSurface(Result):
         grad_x = eta * (g / np.sum(x * eta, axis=-1))[..., None]
         grad = grad_x / np.where(self._scale() > 0, self._scale(), np.inf)
         if f_n is not None:
-            grad = grad / np.asarray(self._factor(f_n, x.shape[:-1]))[..., None]
+            grad = grad / self._factor(f_n, x.shape[:-1])
         return grad
 
     def normal_cone(self, load) -> NormalCone:
@@ -343,7 +343,8 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
         default "uniform"): m_max is then the first polar moment μ∫p ρ dA of that pressure.
     radius : disk radius a (m) of the pressure models.
     pressure : "uniform", "hertz" (p ∝ √(1 − ρ²/a²)), "parabolic" (p ∝ 1 − ρ²/a²) or a callable p(ρ)
-        (vectorised over ndarrays, ≥ 0 on [0, a]) on the disk of ``radius``; or samples
+        (vectorised over ndarrays, ≥ 0 on [0, a], smooth inside the disk: kinks or jumps at ρ < a lower the
+        accuracy of the ρ quadrature, an edge at ρ = a does not) on the disk of ``radius``; or samples
         ``(points, forces)``: (N, 2) points in the (l, m) plane about the contact point and (N,) normal
         forces ≥ 0. Any pressure is normalised to carry ``f_n``.
     """
