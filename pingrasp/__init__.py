@@ -6,15 +6,16 @@ always by name.
 
 Layers, bottom up: ``hand/`` (URDF hands, loop closures), ``kinematics`` (J, ∂J/∂θ, placements), ``contacts``
 and ``compliance``, ``grasp`` (read-only grasps), ``stiffness`` (K_p, K_b, K_J, K_e), ``analysis``,
-``variation`` and ``finite_motion``, ``synthesis`` (reverse procedure), ``maps``, ``io`` (grasp files),
-``cli``.
+``variation`` and ``finite_motion``, ``synthesis`` (reverse procedure), ``friction`` (limit surfaces, slip),
+``sliding``, ``maps``, ``io`` (grasp files), ``cli``.
 """
 
 from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled
 from .compliance import StructuralCompliance, beam_compliance, transform_compliance
 from .contacts import CONTACT_KINDS, Contact, selection_matrix
 from .errors import (GraspFileError, GraspWarning, InfeasibleError, InvalidGraspError, PingraspError,
-                     SingularConfigurationError, URDFError)
+                     SingularConfigurationError, URDFError, URDFWarning)
+from .friction import LimitSurface, ModelError, NormalCone, fitted_ellipse, limit_surface, model_error
 from .finite_motion import NominalConfiguration, nominal_configuration
 from .grasp import ContactState, Grasp, MatrixGrasp
 from .hand import Hand, LoopClosure, bundled_hands, example_robot_data_hands
@@ -41,5 +42,6 @@ __all__ = [
     "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
     "bundled_hands", "example_robot_data_hands", "Result",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
-    "GraspFileError", "GraspWarning",
+    "GraspFileError", "GraspWarning", "URDFWarning",
+    "limit_surface", "LimitSurface", "NormalCone", "model_error", "ModelError", "fitted_ellipse",
 ]
