@@ -92,10 +92,29 @@ def test_no_import_cycle():
     assert not cycles, f"import cycles: {sorted(set(cycles))}"
 
 
+def _own_private_names(tree) -> set[str]:
+    """Private attribute names a module defines itself (``self._x = ...``, class-level ``_x: T = ...``): reading
+    them from another instance of the same class (``other._x`` in ``__eq__``) is not reaching into another module."""
+    own = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ClassDef):
+            for item in node.body:
+                target = item.target if isinstance(item, ast.AnnAssign) else None
+                if isinstance(target, ast.Name) and target.id.startswith("_"):
+                    own.add(target.id)
+        if isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for t in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+                if isinstance(t, ast.Attribute) and isinstance(t.value, ast.Name) and t.value.id == "self":
+                    own.add(t.attr)
+    return own
+
+
 def test_no_reads_of_other_modules_private_names():
     bad = []
     for p in SOURCES:
-        for node in ast.walk(_tree(p)):
+        tree = _tree(p)
+        own = _own_private_names(tree)
+        for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.module is not None or isinstance(node, ast.ImportFrom):
                 for alias in node.names:
                     if alias.name.startswith("_") and not alias.name.startswith("__"):
@@ -105,6 +124,8 @@ def test_no_reads_of_other_modules_private_names():
                 if isinstance(owner, ast.Name) and owner.id in ("self", "cls"):
                     continue
                 if isinstance(owner, ast.Call) and isinstance(owner.func, ast.Name) and owner.func.id == "super":
+                    continue
+                if node.attr in own:
                     continue
                 bad.append(f"{p.relative_to(ROOT)}:{node.lineno} reads .{node.attr}")
     assert not bad, f"reads of private names from outside their object: {bad}"

@@ -211,7 +211,18 @@ def _plane_basis(xh: np.ndarray) -> np.ndarray:
 
 
 def sampled_patch(pressure) -> SampledPatch:
-    """Validate ``(points (N, 2), forces (N,))`` and normalise the forces to fractions of f_n."""
+    """Validate ``(points (N, 2), forces (N,))`` and normalise the forces to fractions of f_n.
+
+    Examples
+    --------
+    >>> patch = sampled_patch(([[0.0, 0.01], [0.0, -0.01]], [1.0, 3.0]))
+    >>> patch.weights.tolist()
+    [0.25, 0.75]
+    >>> sampled_patch(([[0.0, 0.01]], [-1.0]))
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: pressure forces must be non-negative; forces[0] = -1
+    """
     if not isinstance(pressure, (tuple, list)) or len(pressure) != 2:
         raise InvalidGraspError("pressure must be 'uniform', 'hertz', 'parabolic', a callable p(ρ), or samples "
                                 f"(points (N, 2), forces (N,)); got {type(pressure).__name__}")

@@ -43,7 +43,14 @@ _QUARTER_PI = 0.25 * np.pi
 
 
 def meridian(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``t = |x_12|`` and the unit tangential direction ``e = x_12/t`` (``(1, 0)`` where ``t = 0``)."""
+    """``t = |x_12|`` and the unit tangential direction ``e = x_12/t`` (``(1, 0)`` where ``t = 0``).
+
+    Examples
+    --------
+    >>> t, e = meridian(np.array([[3.0, 4.0, 1.0], [0.0, 0.0, 2.0]]))
+    >>> t.tolist(), e.tolist()
+    ([5.0, 0.0], [[0.6, 0.8], [1.0, 0.0]])
+    """
     t = np.hypot(x[..., 0], x[..., 1])
     safe = np.where(t > 0, t, 1.0)
     e = np.where((t > 0)[..., None], x[..., :2] / safe[..., None], np.array([1.0, 0.0]))
