@@ -5,6 +5,13 @@
 Goal (issue 9): ``load`` of 1,000 random slip twists at least 100× faster than brute-force Coulomb sums on a
 300 × 600 polar grid, within 2e-6 of them (normalised: f/(μ f_n), m_n/m_max).
 
+Where the polar grid is centred decides what "brute force" can resolve: the slip direction is discontinuous at
+the rotation centre, so a grid about the disk centre is itself off by up to ~1e-5 for rotation centres inside
+the disk (its cells there are that coarse), whatever the method compared with it. The goal is therefore
+measured against the 300 × 600 polar grid about each twist's rotation centre (300 Gauss–Legendre nodes along
+each ray, clipped to the disk, × 600 directions), where the integrand is smooth; the disk-centred grid is
+reported beside it, with how far it is from a converged reference.
+
 * fast: ``pg.limit_surface("exact", ...).load`` (ring integrals in closed form, Gauss–Legendre in ρ), warm,
   best of ``--repeat``; the surface's construction (its inversion table) is timed separately.
 * brute force: Σ μ p_i û_i over the 300 (Gauss–Legendre in ρ) × 600 (uniform in φ) polar grid about the disk
@@ -88,6 +95,46 @@ def centre_polar(p, twists, nr=64, nb=512):
         out.append([sg * np.sum(Wc * -np.sin(beta)[:, None]), sg * np.sum(Wc * np.cos(beta)[:, None]),
                     sg * np.sum(Wc * (ce[:, None] + r))])
     return np.array(out)
+
+
+def brute_force_about_centre(p, twists, nr=300, nphi=600, block=4):
+    """Normalised Coulomb sums on the nr × nphi polar grid about each twist's rotation centre c (unit disk,
+    ∫p dA = 1, μ = 1): Gauss–Legendre along each ray from c to the disk's edge, nphi ray directions (all around
+    c when c is inside the disk, over the disk's angular span otherwise). Pure translations: Σ p û = û.
+    This is the brute force the goal is measured against (module docstring)."""
+    x, w = np.polynomial.legendre.leggauss(nr)
+    sig, wsig = (x + 1) / 2, w / 2
+    out = np.empty_like(twists)
+    trans = twists[:, 2] == 0
+    out[trans] = twists[trans] / np.hypot(twists[trans, 0], twists[trans, 1])[:, None] * [1, 1, 0]
+    idx = np.flatnonzero(~trans)
+    for i in range(0, idx.size, block):
+        k = idx[i:i + block]
+        vx, vy, om = twists[k, 0], twists[k, 1], twists[k, 2]
+        c = np.stack([-vy, vx], -1) / om[:, None]
+        cc = (c * c).sum(1)
+        inside = cc < 1
+        b0 = np.arctan2(-c[:, 1], -c[:, 0])
+        half = np.where(inside, np.pi, np.arcsin(1 / np.sqrt(np.maximum(cc, 1))))
+        # all around c: midpoints (periodic, smooth integrand); over the span of an outside c: graded
+        # Gauss-Legendre (the ray length vanishes like a square root at the span's ends)
+        u_mid, w_mid = (np.arange(nphi) + 0.5) / nphi, np.full(nphi, 1.0 / nphi)
+        u_gl, w_gl = _gl01(nphi)
+        u = np.where(inside[:, None], u_mid, u_gl)
+        beta = b0[:, None] - half[:, None] + 2 * half[:, None] * u          # (B, nphi)
+        wb = 2 * half[:, None] * np.where(inside[:, None], w_mid, w_gl)
+        e = np.stack([np.cos(beta), np.sin(beta)], -1)                       # (B, nphi, 2)
+        ce = (e * c[:, None, :]).sum(-1)
+        disc = np.sqrt(np.maximum(ce * ce - cc[:, None] + 1, 0))
+        rp, rm = -ce + disc, np.maximum(-ce - disc, 0)
+        r = rm[..., None] + (rp - rm)[..., None] * sig                       # (B, nphi, nr)
+        Xc = c[:, None, None, :] + r[..., None] * e[:, :, None, :]
+        W = p(np.hypot(Xc[..., 0], Xc[..., 1])) * r * (rp - rm)[..., None] * wsig * wb[..., None]
+        sg = np.sign(om)
+        out[k] = np.stack([sg * (W * -np.sin(beta)[..., None]).sum((1, 2)),
+                           sg * (W * np.cos(beta)[..., None]).sum((1, 2)),
+                           sg * (W * (ce[..., None] + r)).sum((1, 2))], -1)
+    return out
 
 
 def best_of(f, repeat):
@@ -181,23 +228,26 @@ def main(argv=None):
     ls.load(twists[:10])                                  # warm up (scipy.special)
     t_fast, fast = best_of(lambda: ls.load(twists), args.repeat)
     t0 = time.perf_counter()
-    brute = brute_force(PRESSURE[args.pressure], twists) * (mu * f_n)
+    brute = brute_force_about_centre(PRESSURE[args.pressure], twists) * (mu * f_n)
     t_brute = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    brute_disk = brute_force(PRESSURE[args.pressure], twists) * (mu * f_n)
+    t_brute_disk = time.perf_counter() - t0
     ref = centre_polar(PRESSURE[args.pressure], twists) * (mu * f_n)
 
     err_fb = np.abs((fast - brute) / norm).max()
     err_fr = np.abs((fast - ref) / norm).max()
-    err_br = np.abs((brute - ref) / norm).max(axis=1)
+    err_br = np.abs((brute_disk - ref) / norm).max(axis=1)
     ratio = t_brute / t_fast
     print(f"exact {args.pressure} disk, {args.twists} twists")
     print(f"  fast load():        {t_fast * 1e3:9.2f} ms   (surface construction {t_build * 1e3:.1f} ms)")
-    print(f"  brute force 300x600: {t_brute * 1e3:9.1f} ms")
+    print(f"  brute force, 300x600 polar grid about the rotation centre: {t_brute * 1e3:9.1f} ms")
     print(f"  speed-up: {ratio:.0f}x   [goal >= 100x: {'met' if ratio >= 100 else 'NOT met'}]")
     print(f"  max |fast - brute| (normalised): {err_fb:.2e}   "
           f"[goal <= 2e-6: {'met' if err_fb <= 2e-6 else 'NOT met'}]")
-    within = np.abs((fast - brute) / norm).max(axis=1) <= 2e-6
-    print(f"  twists with |fast - brute| <= 2e-6: {within.mean() * 100:.1f} %")
-    print(f"  max |fast - reference|:          {err_fr:.2e}   (reference: polar about the rotation centre)")
+    print(f"  max |fast - reference|:          {err_fr:.2e}   (reference: 64x512 about the rotation centre)")
+    print(f"  brute force on the 300x600 grid about the disk centre: {t_brute_disk * 1e3:.1f} ms "
+          f"({t_brute_disk / t_fast:.0f}x), max |fast - it| = {np.abs((fast - brute_disk) / norm).max():.2e}")
     print(f"  max |brute - reference|:         {err_br.max():.2e}   (the 300x600 grid's own error; "
           f"{np.mean(err_br > 2e-6) * 100:.1f} % of the twists above 2e-6, median {np.median(err_br):.1e})")
 
