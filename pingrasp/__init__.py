@@ -8,40 +8,78 @@ Layers, bottom up: ``hand/`` (URDF hands, loop closures), ``kinematics`` (J, ∂
 and ``compliance``, ``grasp`` (read-only grasps), ``stiffness`` (K_p, K_b, K_J, K_e), ``analysis``,
 ``variation`` and ``finite_motion``, ``synthesis`` (reverse procedure), ``friction`` (limit surfaces, slip),
 ``sliding``, ``maps``, ``io`` (grasp files), ``cli``.
+
+The public names below are imported on first use (PEP 562): ``import pingrasp`` is cheap, and the command
+line's heavy imports happen inside its error handling (so that Ctrl-C while starting up exits with one line).
 """
 
-from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled
-from .compliance import StructuralCompliance, beam_compliance, transform_compliance
-from .contacts import CONTACT_KINDS, Contact, selection_matrix
-from .errors import (GraspFileError, GraspWarning, InfeasibleError, InvalidGraspError, PingraspError,
-                     SingularConfigurationError, URDFError, URDFWarning)
-from .friction import LimitSurface, ModelError, NormalCone, fitted_ellipse, limit_surface, model_error
-from .finite_motion import NominalConfiguration, nominal_configuration
-from .grasp import ContactState, Grasp, MatrixGrasp
-from .hand import Hand, LoopClosure, bundled_hands, example_robot_data_hands
-from .identification import IdentificationResult, identify_joint_stiffness
-from .io import GraspFile, Target, load_grasp, read_grasp_file
-from .kinematics import Kinematics
-from .maps import StiffnessMap, stiffness_map, write_map
-from .results import Result
-from .stiffness import GraspStiffness, StiffnessTerms, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
-from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis, controllable_dimension,
-                        synthesize)
-from .variation import StiffnessVariation, stiffness_variation
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
 
 __version__ = "0.2.0.dev0"
 
-__all__ = [
-    "Hand", "LoopClosure", "Kinematics", "Contact", "ContactState", "Grasp", "MatrixGrasp", "CONTACT_KINDS",
-    "selection_matrix", "StructuralCompliance", "beam_compliance", "transform_compliance",
-    "grasp_stiffness", "batch_grasp_stiffness", "stiffness_terms", "GraspStiffness", "StiffnessTerms",
-    "stiffness_variation", "StiffnessVariation", "nominal_configuration", "NominalConfiguration",
-    "stiffness_map", "StiffnessMap", "write_map", "load_grasp", "read_grasp_file", "GraspFile", "Target",
-    "synthesize", "SynthesisResult", "closed_form_synthesis", "ClosedFormResult", "controllable_dimension",
-    "identify_joint_stiffness", "IdentificationResult",
-    "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
-    "bundled_hands", "example_robot_data_hands", "Result",
-    "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
-    "GraspFileError", "GraspWarning", "URDFWarning",
-    "limit_surface", "LimitSurface", "NormalCone", "model_error", "ModelError", "fitted_ellipse",
-]
+#: public name -> the module that defines it
+_EXPORTS = {
+    ".analysis": ("StiffnessAnalysis", "analyze", "center_of_compliance", "scaled", "unscaled"),
+    ".compliance": ("StructuralCompliance", "beam_compliance", "transform_compliance"),
+    ".contacts": ("CONTACT_KINDS", "Contact", "selection_matrix"),
+    ".errors": ("GraspFileError", "GraspWarning", "InfeasibleError", "InvalidGraspError", "PingraspError",
+                "SingularConfigurationError", "URDFError", "URDFWarning"),
+    ".finite_motion": ("NominalConfiguration", "nominal_configuration"),
+    ".friction": ("LimitSurface", "ModelError", "NormalCone", "fitted_ellipse", "limit_surface", "model_error"),
+    ".grasp": ("ContactState", "Grasp", "MatrixGrasp"),
+    ".hand": ("Hand", "LoopClosure", "bundled_hands", "example_robot_data_hands"),
+    ".identification": ("IdentificationResult", "identify_joint_stiffness"),
+    ".io": ("GraspFile", "Target", "load_grasp", "read_grasp_file"),
+    ".kinematics": ("Kinematics",),
+    ".maps": ("StiffnessMap", "stiffness_map", "write_map"),
+    ".results": ("Result",),
+    ".stiffness": ("GraspStiffness", "StiffnessTerms", "batch_grasp_stiffness", "grasp_stiffness", "stiffness_terms"),
+    ".synthesis": ("ClosedFormResult", "SynthesisResult", "closed_form_synthesis", "controllable_dimension",
+                   "synthesize"),
+    ".variation": ("StiffnessVariation", "stiffness_variation"),
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = [name for names in _EXPORTS.values() for name in names]
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is not None:
+        value = getattr(importlib.import_module(module, __name__), name)
+    else:
+        try:   # a submodule, e.g. pingrasp.analysis
+            value = importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError:
+            raise AttributeError(f"module 'pingrasp' has no attribute {name!r}") from None
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:  # static analysers and IDEs see the names without importing at run time
+    from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled  # noqa: F401
+    from .compliance import StructuralCompliance, beam_compliance, transform_compliance  # noqa: F401
+    from .contacts import CONTACT_KINDS, Contact, selection_matrix  # noqa: F401
+    from .errors import (GraspFileError, GraspWarning, InfeasibleError, InvalidGraspError,  # noqa: F401
+                         PingraspError, SingularConfigurationError, URDFError, URDFWarning)
+    from .finite_motion import NominalConfiguration, nominal_configuration  # noqa: F401
+    from .friction import LimitSurface, ModelError, NormalCone, fitted_ellipse, limit_surface, model_error  # noqa: F401
+    from .grasp import ContactState, Grasp, MatrixGrasp  # noqa: F401
+    from .hand import Hand, LoopClosure, bundled_hands, example_robot_data_hands  # noqa: F401
+    from .identification import IdentificationResult, identify_joint_stiffness  # noqa: F401
+    from .io import GraspFile, Target, load_grasp, read_grasp_file  # noqa: F401
+    from .kinematics import Kinematics  # noqa: F401
+    from .maps import StiffnessMap, stiffness_map, write_map  # noqa: F401
+    from .results import Result  # noqa: F401
+    from .stiffness import (GraspStiffness, StiffnessTerms, batch_grasp_stiffness, grasp_stiffness,  # noqa: F401
+                            stiffness_terms)
+    from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis,  # noqa: F401
+                            controllable_dimension, synthesize)
+    from .variation import StiffnessVariation, stiffness_variation  # noqa: F401
