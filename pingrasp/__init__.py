@@ -20,6 +20,8 @@ from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis
                         synthesize)
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
 from .variation import StiffnessVariation, stiffness_variation
+from .friction.slip import SlipAnalysis, slip_analysis
+from .friction.limits import CriticalConfigurations, LoadLimit, critical_configurations, max_load, safe_region
 
 __version__ = "0.1.0"
 
@@ -35,4 +37,6 @@ __all__ = [
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
+    "slip_analysis", "SlipAnalysis", "max_load", "safe_region", "LoadLimit", "critical_configurations",
+    "CriticalConfigurations",
 ]
