@@ -200,6 +200,19 @@ def _norm_affine_limit(p, q, c, e):
     lhs = c + e * np.where(np.isfinite(r), r, 0.0)
     valid = (disc > 0) & np.isfinite(r) & (lhs > 1e-9 * (np.abs(c) + np.abs(e * np.where(np.isfinite(r), r, 0.0))))
     t = np.where(valid, np.maximum(r, 0.0), np.inf)
+    # one Newton step on φ itself: the quadratic's root loses half the digits where disc ≈ 0 (rays that pass near
+    # the cone's apex); where ‖p + t q‖ ≈ 0 the apex value −c/e below is the accurate one
+    tf = np.where(np.isfinite(t), t, 0.0)
+    v = p + tf[..., None] * q
+    nv = np.sqrt(np.einsum("...k,...k->...", v, v))
+    dphi = np.einsum("...k,...k->...", v, q) / np.where(nv > 0, nv, 1.0) - e
+    good = np.isfinite(t) & (t > 0) & (nv > 1e-6 * (np.abs(c) + np.abs(e * tf))) & (dphi > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_new = tf - (nv - c - e * tf) / np.where(good, dphi, 1.0)
+    t = np.where(good & (t_new >= 0), t_new, t)
+    # no friction load at all (p = q = 0, e.g. frictionless contacts): only the normal force limits
+    none = (pp == 0) & (np.einsum("...k,...k->...", q, q) == 0)
+    t = np.where(none, np.inf, t)
     t = np.minimum(t, _linear_limit(c, e))
     return np.where(feasible, t, 0.0)
 
