@@ -1,11 +1,14 @@
-"""Friction and the onset of slip (thesis ch. 4, SPEC §6)."""
+"""Friction at the contacts (thesis ch. 4–5, SPEC §6): limit surfaces and the onset of slip."""
+
+from .limit_surface import LIMIT_SURFACE_MODELS, PRESSURE_MODELS, LimitSurface, NormalCone, limit_surface
+
+__all__ = ["LimitSurface", "NormalCone", "limit_surface", "LIMIT_SURFACE_MODELS", "PRESSURE_MODELS"]
 
 # ---- slip measures, load limits, strategies, grasp quality (friction-slip) ----
-from .slip import FRICTION_MODELS, SlipAnalysis, contact_maps, slip_analysis
+from .slip import FRICTION_MODELS, SlipAnalysis, contact_maps, slip_analysis  # noqa: E402
+from .limits import (CriticalConfigurations, LoadLimit, contact_limits, critical_configurations,  # noqa: E402
+                     load_plane, max_load, safe_region)
 
-__all__ = ["slip_analysis", "SlipAnalysis", "contact_maps", "FRICTION_MODELS"]
-from .limits import (CriticalConfigurations, LoadLimit, contact_limits, critical_configurations, load_plane, max_load,
-                     safe_region)
-
-__all__ += ["max_load", "safe_region", "LoadLimit", "contact_limits", "critical_configurations",
+__all__ += ["slip_analysis", "SlipAnalysis", "contact_maps", "FRICTION_MODELS",
+            "max_load", "safe_region", "LoadLimit", "contact_limits", "critical_configurations",
             "CriticalConfigurations", "load_plane"]
