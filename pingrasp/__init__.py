@@ -23,6 +23,8 @@ from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, s
 from .variation import StiffnessVariation, stiffness_variation
 from .friction.slip import SlipAnalysis, slip_analysis
 from .friction.limits import CriticalConfigurations, LoadLimit, critical_configurations, max_load, safe_region
+from .friction.strategies import Recommendations, SlipSensitivity, slip_sensitivity
+from .friction.internal_forces import InternalForces, optimize_internal_forces
 
 __version__ = "0.1.0"
 
@@ -40,5 +42,6 @@ __all__ = [
     "GraspFileError", "GraspWarning",
     "limit_surface", "LimitSurface", "NormalCone",
     "slip_analysis", "SlipAnalysis", "max_load", "safe_region", "LoadLimit", "critical_configurations",
-    "CriticalConfigurations",
+    "CriticalConfigurations", "slip_sensitivity", "SlipSensitivity", "Recommendations",
+    "optimize_internal_forces", "InternalForces",
 ]

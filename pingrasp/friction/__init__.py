@@ -12,3 +12,10 @@ from .limits import (CriticalConfigurations, LoadLimit, contact_limits, critical
 __all__ += ["slip_analysis", "SlipAnalysis", "contact_maps", "FRICTION_MODELS",
             "max_load", "safe_region", "LoadLimit", "contact_limits", "critical_configurations",
             "CriticalConfigurations", "load_plane"]
+from .strategies import (Recommendations, SlipSensitivity, grasp_map, internal_force_basis,  # noqa: E402
+                         slip_sensitivity)
+
+__all__ += ["slip_sensitivity", "SlipSensitivity", "Recommendations", "grasp_map", "internal_force_basis"]
+from .internal_forces import InternalForces, optimize_internal_forces  # noqa: E402
+
+__all__ += ["optimize_internal_forces", "InternalForces"]

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["MODELS", "friction_norm", "friction_norm_derivative", "friction_norm_gradient",
-           "dual_friction_norm", "ray_limit"]
+           "friction_norm_hessian", "dual_friction_norm", "ray_limit"]
 
 #: The closed-form models of thesis eqs. 4.1–4.4 (point contacts always use "cone").
 MODELS = ("cone", "decoupled", "ellipse", "linearized")
@@ -140,6 +140,28 @@ def friction_norm_gradient(model: str, load, a, tol) -> tuple[np.ndarray, np.nda
         g = np.where((ft > aam)[..., None], g1, g2)
         return np.where(tie[..., None], g_tie, g), tie | (kink_t & (ft >= aam)) | (kink_m & (aam >= ft))
     raise ValueError(f"unknown friction model {model!r}")
+
+
+def friction_norm_hessian(model: str, load, a, tol) -> np.ndarray:
+    """∇²ν(ℓ) (…, 3, 3) where ν is smooth: (I − ẑẑᵀ)/‖z‖ pulled back through the weights of the Euclidean part
+    (z = f_t for the cone, the linearized model and the decoupled model's force branch; z = (f_t, a m_n) for the
+    ellipse); |m_n| and the decoupled torsion branch are piecewise linear (zero). Zero where ‖z‖ = 0."""
+    load = np.asarray(load, dtype=float)
+    a = np.broadcast_to(np.asarray(a, dtype=float), load.shape[:-1])
+    w = np.stack([np.ones_like(a), np.ones_like(a), a if model == "ellipse" else np.zeros_like(a)], -1)
+    z = w * load
+    nz = np.sqrt(np.einsum("...k,...k->...", z, z))
+    safe = np.where(nz > tol, nz, 1.0)
+    zh = z / safe[..., None]
+    eye = np.eye(3) * (w[..., :, None] > 0) * (w[..., None, :] > 0)
+    H = w[..., :, None] * (eye - zh[..., :, None] * zh[..., None, :]) * w[..., None, :] / safe[..., None, None]
+    H = np.where((nz > tol)[..., None, None], H, 0.0)
+    if model == "decoupled":
+        torsion_active = np.abs(a * load[..., 2]) > np.hypot(load[..., 0], load[..., 1])
+        H = np.where(torsion_active[..., None, None], 0.0, H)
+    elif model not in MODELS:
+        raise ValueError(f"unknown friction model {model!r}")
+    return H
 
 
 def dual_friction_norm(model: str, v_l, v_m, v_m_n, a) -> np.ndarray:
