@@ -394,10 +394,11 @@ def slip_sensitivity(grasp, f_b, model: str = "linearized", coupling="full", *, 
         basis = np.einsum("nid,idg->nig", G, dB) if internal_term is None else internal_term(dB)
         return np.concatenate([a, b, c, e], axis=-1), basis
 
-    d_alpha, d_alpha_int = contract(Ga)
-    d_dV, d_dV_int = contract(GV)
-    # δV_lin = ∇ν(ℓ₀)·δℓ − μ δf_n (eqs. 4.15, 4.23): f₀ enters through ∇ν(ℓ₀), i.e. through the Hessian of ν
     GV0, H0 = _nominal_gradient(setup, fr)
+    d_alpha, d_alpha_int = contract(Ga)
+    # δV = V(f₀ + δf) − V(f₀): an internal force q moves both terms, (∇V(f) − ∇V(f₀))·q
+    d_dV, d_dV_int = contract(GV, lambda Q: np.einsum("nid,idg->nig", GV - GV0, Q))
+    # δV_lin = ∇ν(ℓ₀)·δℓ − μ δf_n (eqs. 4.15, 4.23): f₀ enters through ∇ν(ℓ₀), i.e. through the Hessian of ν
     d_lin, d_lin_int = contract(GV0[None], lambda Q: np.einsum("nid,ide,ieg->nig", delta, H0, Q))
     params = tuple(labels) + tuple(inames) + tuple(f"f_b[{a}]" for a in axes) + ("|f_b|",)
     kinds = ("K_theta",) * len(labels) + ("internal",) * len(inames) + ("load",) * (d + 1)
