@@ -25,6 +25,7 @@ from .friction.slip import SlipAnalysis, slip_analysis
 from .friction.limits import CriticalConfigurations, LoadLimit, critical_configurations, max_load, safe_region
 from .friction.strategies import Recommendations, SlipSensitivity, slip_sensitivity
 from .friction.internal_forces import InternalForces, optimize_internal_forces
+from .friction.quality import GraspQuality, grasp_quality
 
 __version__ = "0.1.0"
 
@@ -43,5 +44,5 @@ __all__ = [
     "limit_surface", "LimitSurface", "NormalCone",
     "slip_analysis", "SlipAnalysis", "max_load", "safe_region", "LoadLimit", "critical_configurations",
     "CriticalConfigurations", "slip_sensitivity", "SlipSensitivity", "Recommendations",
-    "optimize_internal_forces", "InternalForces",
+    "optimize_internal_forces", "InternalForces", "grasp_quality", "GraspQuality",
 ]

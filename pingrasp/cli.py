@@ -449,6 +449,11 @@ def _run_map(args) -> int:
 
 add_command("map", "stiffness map of a finger's workspace (PNG + NPZ/CSV)", _setup_map, _run_map)
 
+from .friction import cli_slip as _cli_slip  # noqa: E402
+
+add_command("slip", "slip measures under a load: alpha, deltaV, first contact to slip (thesis ch. 4)",
+            _cli_slip.setup, _cli_slip.run)
+
 
 # --------------------------------------------------------------------------------------------
 # main

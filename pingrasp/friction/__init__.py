@@ -19,3 +19,6 @@ __all__ += ["slip_sensitivity", "SlipSensitivity", "Recommendations", "grasp_map
 from .internal_forces import InternalForces, optimize_internal_forces  # noqa: E402
 
 __all__ += ["optimize_internal_forces", "InternalForces"]
+from .quality import GraspQuality, contact_wrench_sets, grasp_quality  # noqa: E402
+
+__all__ += ["grasp_quality", "GraspQuality", "contact_wrench_sets"]
