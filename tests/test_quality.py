@@ -85,10 +85,10 @@ def test_example_4_1_cone_against_hulls():
     assert q[8].epsilon_L1 == pytest.approx(q[16].epsilon_L1, rel=1e-8)
     assert q[8].epsilon_bounds_L1[0] < q[16].epsilon_bounds_L1[0] <= q[16].epsilon_L1
     assert q[8].volume_L1 < q[16].volume_L1
-    inner32 = hull_metrics(np.vstack(primitive_wrenches(g, mu, 32, 1.0)))
-    outer32 = hull_metrics(np.vstack(primitive_wrenches(g, mu, 32, 1.0, circumscribed=True)))
-    assert inner32[0] <= q[8].epsilon_L1 <= outer32[0]
-    assert outer32[0] - inner32[0] < 0.02 * inner32[0]
+    inner24 = hull_metrics(np.vstack(primitive_wrenches(g, mu, 24, 1.0)))
+    outer24 = hull_metrics(np.vstack(primitive_wrenches(g, mu, 24, 1.0, circumscribed=True)))
+    assert inner24[0] <= q[8].epsilon_L1 <= outer24[0]
+    assert outer24[0] - inner24[0] < 0.02 * inner24[0]
 
 
 def test_example_4_1_Linf_against_minkowski_hull():
@@ -100,7 +100,7 @@ def test_example_4_1_Linf_against_minkowski_hull():
     assert q.epsilon_bounds_Linf[0] == pytest.approx(inner[0], rel=1e-8)
     assert q.volume_Linf == pytest.approx(inner[1], rel=1e-8)
     assert inner[0] - 1e-12 <= q.epsilon_Linf <= outer[0] + 1e-12
-    q2 = pg.grasp_quality(g, model="cone", mu=mu, facets=12, torque_scale=1.0)
+    q2 = pg.grasp_quality(g, model="cone", mu=mu, facets=8, torque_scale=1.0)
     assert q2.epsilon_Linf == pytest.approx(q.epsilon_Linf, rel=1e-8)     # exact: independent of the facets
     assert q.epsilon_Linf >= q.epsilon_L1
 

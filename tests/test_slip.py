@@ -420,3 +420,12 @@ def test_load_outside_the_range_of_a_singular_Ke():
         pg.slip_analysis(g, [[0, 0, 0.1, 0, 0, 0], [0, 0, 0, 1.0, 0, 0]], mu=0.5)
     s = pg.slip_analysis(g, [0, 0, 0.1, 0, 0, 0], mu=0.5)          # inside the range: fine
     assert np.all(np.isfinite(s.alpha))
+
+
+def test_docstring_examples_of_the_friction_modules_run():
+    import doctest
+    import importlib
+    for name in ("norms", "slip", "limits", "strategies", "internal_forces", "quality", "examples"):
+        mod = importlib.import_module(f"pingrasp.friction.{name}")
+        failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert failed == 0, f"doctest failures in pingrasp.friction.{name}"

@@ -267,16 +267,16 @@ def _local_min(u0, norm, G, mu, a, kinds, model, planar):
                                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac},
                                                    {"type": "eq", "fun": lambda x: x[:d] @ x[:d] - 1.0,
                                                     "jac": lambda x: np.r_[2 * x[:d], np.zeros(nv - d)]}],
-                                      options={"maxiter": 300, "ftol": 1e-12 * max(1e-300, float(c_obj @ x0))})
+                                      options={"maxiter": 150, "ftol": 1e-12 * max(1e-300, float(c_obj @ x0))})
     u = res.x[:d] / max(np.linalg.norm(res.x[:d]), 1e-300)
     phi = np.maximum(_support(u, G, mu, a, kinds, model, planar), 0.0)
     return (float(phi.max()) if norm == "L1" else float(phi.sum())), u
 
 
-def _epsilon(norm, hull, G, mu, a, kinds, model, planar, d, lower=None, starts=6):
-    """(lower bound, exact ε found, direction). Local minimisations start from the distinct facet normals of the
-    inner ``hull`` nearest the origin and from the best of 512 fixed pseudo-random directions; the lower bound is
-    ``hull``'s own ε unless given."""
+def _epsilon(norm, hull, G, mu, a, kinds, model, planar, d, lower=None, starts=3):
+    """(lower bound, exact ε found, direction). Local minimisations start from the ``starts`` distinct facet
+    normals of the inner ``hull`` nearest the origin and from the best of 512 fixed pseudo-random directions; the
+    lower bound is ``hull``'s own ε unless given."""
     if hull is None:
         return 0.0, 0.0, np.zeros(d)
     eq = hull.equations
@@ -296,7 +296,7 @@ def _epsilon(norm, hull, G, mu, a, kinds, model, planar, d, lower=None, starts=6
     def h(U):
         phi = np.maximum(_support(U, G, mu, a, kinds, model, planar), 0.0)
         return phi.max(axis=-1) if norm == "L1" else phi.sum(axis=-1)
-    cand += list(U[np.argsort(h(U))[:2]])
+    cand.append(U[int(np.argmin(h(U)))])
     hval = h(np.array(cand))
     best, best_u = float(hval.min()), cand[int(np.argmin(hval))]
     if best <= 0:

@@ -87,6 +87,12 @@ class _Setup:
     f0: np.ndarray           # (n_c, d) nominal contact wrenches in contact coordinates
     rows: tuple              # per contact: positions of its transmitted components in its d coordinates
     idx: tuple               # positions of (f_l, f_m, f_n, m_n) in the d coordinates (None: absent)
+    T4: np.ndarray           # (4 n_c, d): rows f_l of every contact's δf per f_b, then f_m, m_n, f_n (0: absent)
+    f4: np.ndarray           # (4, n_c): the same components of f₀
+    T_tr: np.ndarray         # (n, d): the stacked transmitted components of δf per f_b
+    f_tr: np.ndarray         # (n,): stacked transmitted f₀
+    splits: np.ndarray       # where each contact's transmitted block starts in the stack (n_c − 1 entries)
+    memo: dict               # friction parameters and u per (model, mu, m_max) already evaluated
 
     def friction_rows(self, X: np.ndarray) -> tuple:
         """(f_l, f_m, f_n, m_n) of contact-coordinate arrays X (…, n_c, d); absent components are 0."""
@@ -129,10 +135,21 @@ def grasp_setup(grasp) -> _Setup:
     f0 = np.array([P @ c.wrench for c in grasp.contacts])
     rows = tuple(np.argmax(np.abs(P @ c.H.T), axis=0) for c in grasp.contacts)
     idx = (0, None, 1, None) if planar else (0, 1, 2, 5)
+    order = (idx[0], idx[1], idx[3], idx[2])
+    T4 = np.zeros((4, n_c, d))
+    f4 = np.zeros((4, n_c))
+    for k, pos in enumerate(order):
+        if pos is not None:
+            T4[k] = T[:, pos]
+            f4[k] = f0[:, pos]
+    T_tr = np.vstack([T[i][r] for i, r in enumerate(rows)])
+    f_tr = np.concatenate([f0[i][r] for i, r in enumerate(rows)])
+    splits = np.cumsum([len(r) for r in rows])[:-1]
     setup = _Setup(planar, d, tuple(c.label for c in grasp.contacts), tuple(c.kind for c in grasp.contacts),
-                   K_e, np.asarray(s.K_b), K_inv, a.singular_directions, J, M, T, f0, rows, idx)
+                   K_e, np.asarray(s.K_b), K_inv, a.singular_directions, J, M, T, f0, rows, idx,
+                   T4.reshape(4 * n_c, d), f4, T_tr, f_tr, splits, {})
     for f in dataclasses.fields(setup):
-        freeze(getattr(setup, f.name))
+        freeze(getattr(setup, f.name))      # (memo is a dict: not an array)
     try:
         _CACHE[grasp] = setup
     except TypeError:
@@ -337,6 +354,22 @@ def progression_gradient(setup: _Setup, fr: Friction) -> tuple[np.ndarray, np.nd
     return u, nonsmooth & (fr.mu_V > 0)
 
 
+def _friction_terms(grasp, setup, model, mu, m_max):
+    """(Friction, u, nonsmooth, (u K_e⁻¹)ᵀ, V₀) for one (model, mu, m_max), memoised on the grasp's setup."""
+    try:
+        key = (model, repr(mu), repr(m_max))
+        return setup.memo[key]
+    except (KeyError, TypeError):
+        key = None
+    fr = friction_parameters(grasp, setup, model, mu, m_max)
+    u, nonsmooth = progression_gradient(setup, fr)
+    _, V0 = alpha_and_V(fr, setup.f4[0], setup.f4[1], setup.f4[3], setup.f4[2])
+    out = (fr, freeze(u), freeze(nonsmooth), freeze((u @ setup.K_inv).T.copy()), freeze(V0))
+    if key is not None and len(setup.memo) < 64:
+        setup.memo[key] = out
+    return out
+
+
 def slip_analysis(grasp, f_b, model: str = "linearized", *, mu=None, m_max=None) -> SlipAnalysis:
     """Contact force changes and slip measures of a grasp under a load or a batch of loads (SPEC §6).
 
@@ -377,27 +410,31 @@ def slip_analysis(grasp, f_b, model: str = "linearized", *, mu=None, m_max=None)
     """
     setup = grasp_setup(grasp)
     F, single = check_loads(setup, f_b)
-    fr = friction_parameters(grasp, setup, model, mu, m_max)
-    n_c, d = len(setup.kinds), setup.d
+    n_c, N = len(setup.kinds), F.shape[0]
+    fr, u, nonsmooth, W, V0 = _friction_terms(grasp, setup, model, mu, m_max)
     dx = F @ setup.K_inv.T
-    delta = (F @ setup.T.reshape(n_c * d, d).T).reshape(F.shape[0], n_c, d)
-    forces = setup.f0 + delta
-    f_l, f_m, f_n, m_n = setup.friction_rows(forces)
-    alpha, V = alpha_and_V(fr, f_l, f_m, f_n, m_n)
-    l0 = setup.friction_rows(setup.f0)
-    _, V0 = alpha_and_V(fr, *l0)
-    dl, dm_, dn, dt = setup.friction_rows(delta)
-    load0 = np.stack([l0[0], l0[1], l0[3]], -1)
-    dV_lin = friction_norm_derivative(fr.model, load0, np.stack([dl, dm_, dt], -1), fr.a, fr.tol) - fr.mu_V * dn
-    u, nonsmooth = progression_gradient(setup, fr)
+    # f_l, f_m, m_n, f_n of δf and of the new forces (component-major blocks), one product
+    d4 = (F @ setup.T4.T).reshape(N, 4, n_c)
+    f4 = d4 + setup.f4
+    alpha, V = alpha_and_V(fr, f4[:, 0], f4[:, 1], f4[:, 3], f4[:, 2])
+    # where V is smooth at f₀, δV_lin = u·δx_b = dV: one product with W = (u K_e⁻¹)ᵀ
+    dV = F @ W
+    dV_lin = dV.copy()
+    k = np.nonzero(nonsmooth)[0]
+    if k.size:      # the one-sided first order of eqs. 4.15/4.23 at the kinks
+        dV_lin[:, k] = friction_norm_derivative(fr.model, setup.f4[:3, k].T, d4[:, :3, k].transpose(0, 2, 1), fr.a[k],
+                                                fr.tol[k]) - fr.mu_V[k] * d4[:, 3, k]
+    d_tr = F @ setup.T_tr.T
+    f_tr = d_tr + setup.f_tr
     worst = np.argmax(alpha, axis=1)
-    out = dict(dx_b=dx, normal_force=f_n, friction_load=np.stack([f_l, f_m, m_n], -1), alpha=alpha,
-               delta_V=V - V0, delta_V_linear=dV_lin, dV=dx @ u.T, separating=f_n <= 0)
+    f_n = f4[:, 3]
+    out = dict(dx_b=dx, normal_force=f_n, friction_load=f4[:, :3].transpose(0, 2, 1), alpha=alpha, delta_V=V - V0,
+               delta_V_linear=dV_lin, dV=dV, separating=f_n <= 0)
     if single:
-        out = {k: v[0] for k, v in out.items()}
-        delta, forces = delta[0], forces[0]
+        out = {key: v[0] for key, v in out.items()}
+        d_tr, f_tr = d_tr[0], f_tr[0]
         worst = int(worst[0])
-    return SlipAnalysis(model=model, contacts=setup.labels, load=F[0].copy() if single else F,
-                        delta_f=tuple(delta[..., i, r].copy() for i, r in enumerate(setup.rows)),
-                        forces=tuple(forces[..., i, r].copy() for i, r in enumerate(setup.rows)),
+    return SlipAnalysis(model=model, contacts=setup.labels, load=F[0] if single else F,
+                        delta_f=tuple(np.split(d_tr, setup.splits, axis=-1)),
+                        forces=tuple(np.split(f_tr, setup.splits, axis=-1)),
                         u=u, worst_contact=worst, nonsmooth=nonsmooth, **out)
