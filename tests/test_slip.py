@@ -231,6 +231,7 @@ GRASPS = {
     "five_bar": lambda: (five_bar_grasp(kind="point"), dict(mu=0.6)),
     "ex43": lambda: (example_4_3(), dict(mu=0.7, m_max=1.4 / 3)),
     "jpl_soft": lambda: (__import__("grasps").jpl_rivet_grasp(kind="soft", preload=1.0), dict(m_max=0.01)),
+    "jpl_complete": lambda: (__import__("grasps").jpl_rivet_grasp(kind="complete", preload=1.0), dict(m_max=0.01)),
 }
 
 
@@ -429,3 +430,17 @@ def test_docstring_examples_of_the_friction_modules_run():
         mod = importlib.import_module(f"pingrasp.friction.{name}")
         failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert failed == 0, f"doctest failures in pingrasp.friction.{name}"
+
+
+def test_memoised_friction_terms_follow_the_arguments():
+    g = example_4_3()
+    f_b = [0.5, 0.5, 0, 0.2, 0, 0]
+    a = pg.slip_analysis(g, f_b, mu=0.7, m_max=1.4 / 3)
+    b = pg.slip_analysis(g, f_b, mu=0.7, m_max=[1.4 / 3, 2.8 / 3])
+    c = pg.slip_analysis(g, f_b, mu=np.array([0.7, 0.7]), m_max=1.4 / 3)
+    assert a.alpha[1] != b.alpha[1] and a.alpha[0] == b.alpha[0]
+    np.testing.assert_array_equal(a.alpha, c.alpha)
+    with pytest.raises(pg.InvalidGraspError, match="model must be one of"):
+        pg.slip_analysis(g, f_b, model=["cone"], mu=0.7)
+    with pytest.raises(pg.InvalidGraspError, match="mu of contact"):
+        pg.slip_analysis(g, f_b, mu=np.nan, m_max=0.5)

@@ -148,10 +148,10 @@ def test_critical_configurations_example_4_1():
     assert c.contacts == ((0, 1, 2), (0, 1, 2))
     s = pg.slip_analysis(example_4_1((1.0, 2.0, 3.0)), c.magnitudes[:, None] * c.directions, model="cone", mu=0.5)
     np.testing.assert_allclose(s.alpha, 1.0, rtol=1e-9)
-    # fingers 2 and 3 share the limit over the whole half plane with a +x component
-    assert any(t[2] == (1, 2) and t[0] <= np.radians(-80) % (2 * np.pi) + 1e-9 or t[2] == (1, 2) for t in c.ties)
+    # fingers 2 and 3 share the limit over the whole half plane with a +x component (through θ = 0)
     sp = [t for t in c.ties if t[2] == (1, 2)]
-    assert sp and (sp[0][1] - sp[0][0]) > np.radians(170)
+    assert len(sp) == 1 and np.radians(170) < sp[0][1] - sp[0][0] <= np.pi
+    assert sp[0][0] > np.pi and sp[0][1] > 2 * np.pi
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -75,7 +75,6 @@ def test_load_sensitivities_against_finite_differences(name):
 
 def grasp_map_reference(g):
     """G from the contact maps and H, written out here (no pingrasp.friction code)."""
-    P = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 0, -1.0, 0]])
     cols = []
     for i, c in enumerate(g.contacts):
         A = np.asarray(g.A[i]) if hasattr(g, "A") else c.X_BP.inverse().action

@@ -90,7 +90,7 @@ def run(args) -> int:
 def _report(gf, g, load, args, s, lim, crit) -> list[str]:
     axes = _AXES[3 if g.planar else 6]
     lines = [f"grasp: {gf.name or args.file} ({len(g.contacts)} contacts)",
-             f"load f_b (B, about its origin): " + "  ".join(f"{a}={_fmt(v)}" for a, v in zip(axes, load)),
+             "load f_b (B, about its origin): " + "  ".join(f"{a}={_fmt(v)}" for a, v in zip(axes, load)),
              f"model: {args.model} (point contacts: Coulomb cone; λ = m_max/(μ f_n) fixed as f_n changes)", "",
              f"  {'contact':<20}{'kind':<13}{'f_n':>9}{'f_n new':>10}{'alpha':>10}{'dV':>12}{'dV lin':>12}  state"]
     for i, c in enumerate(g.contacts):

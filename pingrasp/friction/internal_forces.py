@@ -160,7 +160,7 @@ def optimize_internal_forces(grasp, directions, model: str = "linearized", *, bu
         raise InvalidGraspError(f"facets must be at least 4, got {facets}")
     if budget_norm not in ("sum", "max"):
         raise InvalidGraspError(f"budget_norm must be 'sum' or 'max', got {budget_norm!r}")
-    n_c, d = len(setup.kinds), setup.d
+    d = setup.d
     Sel = transmitted_selection(setup)                     # (n_c d, n)
     Nb = internal_force_basis(grasp)
     f0 = Sel.T @ setup.f0.reshape(-1)                      # stacked transmitted

@@ -187,9 +187,9 @@ def check_loads(setup: _Setup, f_b, name: str = "f_b") -> tuple[np.ndarray, bool
         if bad.size:
             i = int(bad[0])
             dirs = "; ".join(describe_direction(v, setup.planar) for v in setup.null)
-            where = "" if single else f"{name}[{i}] "
+            where = "" if single else f" {name}[{i}]"
             raise SingularConfigurationError(
-                f"the grasp cannot resist the load {where}: K_e is singular (rank {d - setup.null.shape[0]} of {d}) "
+                f"the grasp cannot resist the load{where}: K_e is singular (rank {d - setup.null.shape[0]} of {d}) "
                 f"and the load has a component {float(np.linalg.norm(comp[i])):.4g} along the direction(s) it cannot "
                 f"resist: {dirs}; remove that component or make the grasp force-closure")
     return F, single
@@ -356,18 +356,28 @@ def progression_gradient(setup: _Setup, fr: Friction) -> tuple[np.ndarray, np.nd
 
 def _friction_terms(grasp, setup, model, mu, m_max):
     """(Friction, u, nonsmooth, (u K_e⁻¹)ᵀ, V₀) for one (model, mu, m_max), memoised on the grasp's setup."""
-    try:
-        key = (model, repr(mu), repr(m_max))
+    key = (model, _memo_key(mu), _memo_key(m_max)) if isinstance(model, str) else (None, None, None)
+    if None not in key and key in setup.memo:
         return setup.memo[key]
-    except (KeyError, TypeError):
-        key = None
     fr = friction_parameters(grasp, setup, model, mu, m_max)
     u, nonsmooth = progression_gradient(setup, fr)
     _, V0 = alpha_and_V(fr, setup.f4[0], setup.f4[1], setup.f4[3], setup.f4[2])
     out = (fr, freeze(u), freeze(nonsmooth), freeze((u @ setup.K_inv).T.copy()), freeze(V0))
-    if key is not None and len(setup.memo) < 64:
+    if None not in key and len(setup.memo) < 64:
         setup.memo[key] = out
     return out
+
+
+def _memo_key(value):
+    """A hashable exact key for a mu/m_max argument (None: not memoisable)."""
+    if value is None:
+        return ("none",)
+    try:
+        if np.ndim(value) == 0:
+            return ("scalar", float(value))
+        return ("seq",) + tuple(None if v is None else float(v) for v in value)
+    except (TypeError, ValueError):
+        return None
 
 
 def slip_analysis(grasp, f_b, model: str = "linearized", *, mu=None, m_max=None) -> SlipAnalysis:
