@@ -10,18 +10,17 @@ import scipy.spatial
 import pingrasp as pg
 from pingrasp.friction.examples import example_4_1
 from grasps import allegro_grasp, five_bar_grasp
+from test_slip import grasp_contact_transforms
 
 
 def frames(g):
-    """(points, axes) of the contacts in B: from X_BP (hand grasps) or from ^P_BJ = [[Aᵀ, AᵀRᵀ], [0, Aᵀ]]."""
-    if hasattr(g, "A"):
-        out = []
-        for J in np.asarray(g.A):
-            A = J[:3, :3].T
-            Rt = A @ J[:3, 3:]                      # Rᵀ = −skew(r)
-            out.append((np.array([Rt[1, 2], Rt[2, 0], Rt[0, 1]]), A))
-        return out
-    return [(c.X_BP.translation.copy(), c.X_BP.rotation.copy()) for c in g.contacts]
+    """(points, axes) of the contacts in B, read off ^P_BJ = [[Aᵀ, AᵀRᵀ], [0, Aᵀ]] with R = skew(r) (eq. 1.4)."""
+    out = []
+    for J in grasp_contact_transforms(g):
+        A = J[:3, :3].T
+        Rt = A @ J[:3, 3:]                          # Rᵀ = −skew(r)
+        out.append((np.array([Rt[1, 2], Rt[2, 0], Rt[0, 1]]), A))
+    return out
 
 
 def primitive_wrenches(g, mu, K, rho, lam=None, model="cone", circumscribed=False):

@@ -12,6 +12,15 @@ import pingrasp as pg
 from pingrasp.friction.examples import example_4_1, example_4_2, example_4_3
 from grasps import allegro_grasp, ex32_grasp, five_bar_grasp
 
+
+def grasp_contact_transforms(g):
+    """^P_BJ_i as the grasp holds them, (n_c, 6, 6): ``contact_transforms`` (restructured core), the J_B given to
+    from_matrices (``A``), or X_BP⁻¹'s action."""
+    A = getattr(g, "contact_transforms", None)
+    if A is None:
+        A = g.A if hasattr(g, "A") else [c.X_BP.inverse().action for c in g.contacts]
+    return np.asarray(A, dtype=float)
+
 # ---------------------------------------------------------------------------------------------
 # independent references (no code shared with pingrasp.friction)
 # ---------------------------------------------------------------------------------------------
@@ -21,10 +30,7 @@ def reference_delta_f(grasp, f_b):
     """δf_i = −K_p,i· ^P_BJ K_e⁻¹ f_b (eq. 4.5) per contact in full contact coordinates, from grasp_stiffness."""
     s = pg.grasp_stiffness(grasp)
     d = 3 if grasp.planar else 6
-    if hasattr(grasp, "A"):
-        A = np.asarray(grasp.A)
-    else:
-        A = np.array([c.X_BP.inverse().action for c in grasp.contacts])
+    A = grasp_contact_transforms(grasp)
     if grasp.planar:
         P = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 0, -1.0, 0]])
         A = P @ A @ np.eye(6)[:, [0, 1, 5]]
@@ -426,7 +432,8 @@ def test_load_outside_the_range_of_a_singular_Ke():
 def test_docstring_examples_of_the_friction_modules_run():
     import doctest
     import importlib
-    for name in ("norms", "slip", "limits", "strategies", "internal_forces", "quality", "examples"):
+    for name in ("norms", "slip", "limits", "strategies", "internal_forces", "quality", "examples", "plots",
+                 "cli_slip"):
         mod = importlib.import_module(f"pingrasp.friction.{name}")
         failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert failed == 0, f"doctest failures in pingrasp.friction.{name}"

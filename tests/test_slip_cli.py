@@ -15,9 +15,9 @@ q: {left_theta1: 1.5707963267948966, left_theta2: 0.7853981633974483,
     right_theta1: 1.5707963267948966, right_theta2: 0.7853981633974483}
 object: {position: [0.2319, 0.1316], rpy: [0, 0, 0]}
 contacts:
-  - {finger: left,  kind: point, normal: [1, 0],  force: [0.2, 1.0], mu: 0.5,
+  - {finger: left,  kind: point, normal: [1, 0],  force: [0, 1.0], mu: 0.5,
      structural_compliance: {diag: [2.0e-4, 1.0e-4, 1.0e-2]}}
-  - {finger: right, kind: point, normal: [-1, 0], force: [-0.2, 1.0]MU,
+  - {finger: right, kind: point, normal: [-1, 0], force: [0, 1.0]MU,
      structural_compliance: {diag: [2.0e-4, 1.0e-4, 1.0e-2]}}
 joint_stiffness: {diag: [1.43, 1.51, 1.43, 1.51]}
 """
@@ -45,7 +45,8 @@ def test_text_report(five_bar, capsys):
     s = pg.slip_analysis(g, [0.1, 0.2, 0], model="linearized")
     lim = pg.max_load(g, [0.1, 0.2, 0])
     assert f"{s.alpha[0]:.4g}" in out and f"{s.delta_V[1]:.4g}" in out
-    assert f"finger 'left' slips at {lim.magnitude:.4g} x the load" in out
+    who = g.contacts[lim.contact].contact.label
+    assert f"{who} slips at {lim.magnitude:.4g} x the load" in out
     assert "(worst)" in out
 
 
@@ -57,7 +58,9 @@ def test_json_is_strict_and_matches_the_api(five_bar, capsys):
     np.testing.assert_allclose(data["alpha"], s.alpha, rtol=1e-12)
     np.testing.assert_allclose(data["delta_V"], s.delta_V, rtol=1e-12)
     assert data["worst_contact"] == s.worst_contact and data["model"] == "ellipse"
-    assert data["max_load"]["mode"] == "slip" and data["max_load"]["contact"] == 0
+    lim = pg.max_load(g, [0.1, 0.2, 0], model="ellipse")
+    assert data["max_load"]["mode"] == "slip" and data["max_load"]["contact"] == lim.contact
+    assert data["max_load"]["magnitude"] == pytest.approx(lim.magnitude, rel=1e-12)
     # a load no contact limits: magnitude inf -> null
     assert main(["slip", str(five_bar), "--load", "0", "0", "0.0", "--json"]) == 0
     data = strict_json(capsys.readouterr().out)

@@ -7,6 +7,7 @@ import pytest
 import pingrasp as pg
 from pingrasp.friction.examples import example_4_1, example_4_2, example_4_3
 from grasps import allegro_grasp, ex32_grasp, five_bar_grasp
+from test_slip import grasp_contact_transforms
 
 
 def allegro(seed=3, kinds=("soft", "point", "frictionless", "soft")):
@@ -77,7 +78,7 @@ def grasp_map_reference(g):
     """G from the contact maps and H, written out here (no pingrasp.friction code)."""
     cols = []
     for i, c in enumerate(g.contacts):
-        A = np.asarray(g.A[i]) if hasattr(g, "A") else c.X_BP.inverse().action
+        A = grasp_contact_transforms(g)[i]
         Jt = A.T @ c.H.T                      # wrench in B of the transmitted components
         cols.append(Jt[[0, 1, 5]] if g.planar else Jt)
     return np.hstack(cols)
@@ -272,7 +273,7 @@ def socp_reference(g, D, model, mu, m_max, budget):
     _, sv, Vt = np.linalg.svd(G)
     N = Vt[int((sv > 1e-10 * sv.max()).sum()):].T
     f0 = np.concatenate([c.force for c in g.contacts])
-    A = np.array([c.X_BP.inverse().action for c in g.contacts]) if not hasattr(g, "A") else np.asarray(g.A)
+    A = grasp_contact_transforms(g)
     Ht = [c.H for c in g.contacts]
     dF = []
     for d in D:

@@ -24,7 +24,16 @@ _AXES = {6: ("fx", "fy", "fz", "mx", "my", "mz"), 3: ("fx", "fy", "mz")}
 
 
 def setup(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``pingrasp slip``."""
+    """Arguments of ``pingrasp slip``.
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser(prog="pingrasp slip")
+    >>> setup(p)
+    >>> a = p.parse_args(["grasp.yaml", "--load", "0", "0", "1", "0", "0", "0", "--model", "ellipse"])
+    >>> a.load, a.model, a.plane
+    ([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], 'ellipse', ('fx', 'fy'))
+    """
     parser.add_argument("file", help="grasp file (YAML or JSON); contacts need mu (and m_max for soft contacts)")
     parser.add_argument("--load", nargs="+", type=float, required=True, metavar="F",
                         help="external wrench on the object, B coordinates about B's origin: fx fy fz mx my mz "
@@ -48,7 +57,7 @@ def _fmt(x: float) -> str:
 
 def run(args) -> int:
     """Execute ``pingrasp slip``; bad input raises a :class:`~pingrasp.errors.PingraspError`."""
-    from ..gfile import read_grasp_file
+    from .. import read_grasp_file
     from .limits import critical_configurations, max_load
     from .slip import slip_analysis
 

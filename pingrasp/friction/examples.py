@@ -7,6 +7,16 @@ thesis's (n, l, θ) become SPEC's (l, n, ω) = (l, −n, θ)). Appendices B.1 an
 the finger* (δf = +K_p J δx), Ex. 4.3 forces on the object: the conversions are spelled out per example.
 The fingers are given at the level the thesis gives them (K_p or J_θ and K_θ), through
 :meth:`pingrasp.Grasp.from_matrices`; none of these grasps has a K_J (the thesis neglects it, B.1).
+
+Examples
+--------
+Ex. 4.3's nominal forces in SPEC axes (the thesis's f_p1 = (−1, 0, −2, 0, 0, 0) with m and n flipped):
+
+>>> g = example_4_3()
+>>> [c.kind for c in g.contacts], g.contacts[0].force.tolist()
+(['soft', 'soft'], [-1.0, 0.0, 2.0, 0.0])
+>>> float(contact_map(np.eye(3), [1.0, 0, 0])[1, 5])   # v_m of a point at x = 1 under ω_z: +1
+1.0
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ import scipy.optimize
 
 from ..errors import InvalidGraspError
 from ..results import Result
-from .limits import _check_nonzero, _limits
+from .limits import check_nonzero, limits_along
 from .slip import check_loads, friction_parameters, grasp_setup
 from .strategies import internal_force_basis, transmitted_selection
 
@@ -153,7 +153,7 @@ def optimize_internal_forces(grasp, directions, model: str = "linearized", *, bu
     D, single = check_loads(setup, directions, "directions")
     if single:
         D = D.reshape(1, -1)
-    _check_nonzero(D, "directions")
+    check_nonzero(D, "directions")
     fr = friction_parameters(grasp, setup, model, mu, m_max)
     facets = int(facets)
     if facets < 4:
@@ -173,7 +173,7 @@ def optimize_internal_forces(grasp, directions, model: str = "linearized", *, bu
         raise InvalidGraspError(f"budget must be a positive number, got {budget!r}") from None
     if not np.isfinite(budget) or budget <= 0:
         raise InvalidGraspError(f"budget must be a positive number, got {budget!r}")
-    t_base, _ = _limits(setup, fr, D)
+    t_base, _ = limits_along(setup, fr, D)
     base = t_base.min(axis=1)
     A, b, n_x = _lp_rows(setup, fr, Sel, Nb, f0, D, fn_rows, budget, budget_norm, facets)
     k = Nb.shape[1]
@@ -270,8 +270,8 @@ def _lp_rows(setup, fr, Sel, Nb, f0, D, fn_rows, budget, budget_norm, facets):
 def _result(setup, status, message, Nb, c, f0, Sel, fr, D, t_lp, base, budget, facets):
     f_new = f0 + Nb @ c
     new_full = (Sel @ f_new).reshape(setup.f0.shape)
-    setup2 = dataclasses.replace(setup, f0=new_full)
-    t_new, _ = _limits(setup2, fr, D)
+    setup2 = setup.with_forces(new_full)
+    t_new, _ = limits_along(setup2, fr, D)
     mags = t_new.min(axis=1)
     contact = np.where(np.isfinite(mags), np.argmin(t_new, axis=1), -1)
     splits = np.cumsum([len(r) for r in setup.rows])[:-1]

@@ -26,7 +26,7 @@ from .norms import ray_limit
 from .slip import check_loads, friction_parameters, grasp_setup
 
 __all__ = ["LoadLimit", "max_load", "safe_region", "CriticalConfigurations", "critical_configurations",
-           "contact_limits", "load_plane"]
+           "contact_limits", "load_plane", "limits_along", "check_nonzero"]
 
 
 def contact_limits(grasp, directions, model: str = "linearized", *, mu=None, m_max=None):
@@ -38,17 +38,15 @@ def contact_limits(grasp, directions, model: str = "linearized", *, mu=None, m_m
     setup = grasp_setup(grasp)
     D, _ = check_loads(setup, directions, "directions")
     fr = friction_parameters(grasp, setup, model, mu, m_max)
-    return _limits(setup, fr, D)
+    return limits_along(setup, fr, D)
 
 
-def _limits(setup, fr, D):
-    n_c, d = len(setup.kinds), setup.d
-    delta = (D @ setup.T.reshape(n_c * d, d).T).reshape(D.shape[0], n_c, d)
-    l0, m0, n0, t0 = setup.friction_rows(setup.f0)
-    l1, m1, n1, t1 = setup.friction_rows(delta)
-    load0 = np.stack([l0, m0, t0], -1)
-    load1 = np.stack([l1, m1, t1], -1)
-    return ray_limit(fr.model, load0, load1, n0, n1, fr.mu, fr.a)
+def limits_along(setup, fr, D):
+    """Per-contact ray limits (t, separation), (N, n_c), for a grasp setup, friction data and (N, d) directions."""
+    n_c = len(setup.kinds)
+    d4 = (D @ setup.T4.T).reshape(D.shape[0], 4, n_c)          # f_l, f_m, m_n, f_n per unit load
+    load1 = np.stack([d4[:, 0], d4[:, 1], d4[:, 2]], -1)
+    return ray_limit(fr.model, setup.f4[:3].T, load1, setup.f4[3], d4[:, 3], fr.mu, fr.a)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -117,9 +115,9 @@ def safe_region(grasp, directions, model: str = "linearized", *, mu=None, m_max=
     D, single = check_loads(setup, directions, "directions")
     if D.ndim != 2 or single:
         raise InvalidGraspError(f"directions must be an (N, {setup.d}) array; use max_load for one direction")
-    _check_nonzero(D, "directions")
+    check_nonzero(D, "directions")
     fr = friction_parameters(grasp, setup, model, mu, m_max)
-    t, sep = _limits(setup, fr, D)
+    t, sep = limits_along(setup, fr, D)
     mag, contact, mode = _summarise(t, sep)
     return LoadLimit(model, setup.labels, D, mag, contact, mode, t)
 
@@ -150,15 +148,16 @@ def max_load(grasp, direction, model: str = "linearized", *, mu=None, m_max=None
     D, single = check_loads(setup, direction, "direction")
     if not single:
         raise InvalidGraspError(f"direction must be one wrench of {setup.d} components; use safe_region for many")
-    _check_nonzero(D, "direction")
+    check_nonzero(D, "direction")
     fr = friction_parameters(grasp, setup, model, mu, m_max)
-    t, sep = _limits(setup, fr, D)
+    t, sep = limits_along(setup, fr, D)
     mag, contact, mode = _summarise(t, sep)
     c = int(contact[0])
     return LoadLimit(model, setup.labels, D[0].copy(), float(mag[0]), None if c < 0 else c, str(mode[0]), t[0])
 
 
-def _check_nonzero(D, name):
+def check_nonzero(D, name):
+    """Refuse zero rows of a direction array (a load direction must be non-zero)."""
     zero = np.nonzero(~np.any(D != 0, axis=1))[0]
     if zero.size:
         where = name if D.shape[0] == 1 else f"{name}[{int(zero[0])}]"
@@ -264,7 +263,7 @@ def critical_configurations(grasp, plane=("fx", "fy"), model: str = "linearized"
     def limits(angles):
         D = np.cos(angles)[:, None] * E[0] + np.sin(angles)[:, None] * E[1]
         check_loads(setup, D, "plane directions")
-        return _limits(setup, fr, D)[0]
+        return limits_along(setup, fr, D)[0]
 
     t = limits(th)
     env = t.min(axis=1)

@@ -14,6 +14,15 @@ def plot_safe_region(crit, path, load=None, title: str | None = None, axis_names
     magnitude before the first slip or separation (radius) against the load angle in the plane, coloured by
     the contact that limits it, with the critical angles (eq. 4.26) marked. ``load``: a load (d,) to mark
     (its projection on the plane). No pyplot: the figure is drawn on an Agg canvas (no display needed).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, pingrasp as pg
+    >>> from pingrasp.friction.examples import example_4_1
+    >>> c = pg.critical_configurations(example_4_1(), ("fx", "fy"), model="cone", mu=0.5, samples=90)
+    >>> out = plot_safe_region(c, pathlib.Path(tempfile.mkdtemp()) / "safe.png")
+    >>> out.read_bytes()[1:4]
+    b'PNG'
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

@@ -56,14 +56,15 @@ def contact_maps(grasp) -> np.ndarray:
     """^P_BJᵢ of every contact (eq. 1.4): (n_c, 6, 6), planar (n_c, 3, 3) from [x, y, θz] to [l, n, ω].
 
     For a :class:`~pingrasp.Grasp` it is ``X_BP.inverse().action``; for a grasp from
-    :meth:`~pingrasp.Grasp.from_matrices` the J_B that was passed.
+    :meth:`~pingrasp.Grasp.from_matrices` the J_B that was passed. (The one place that reads a grasp's contact
+    maps: ``grasp.contact_transforms`` where the grasp has it, else the per-contact placements.)
     """
-    if isinstance(grasp, MatrixGrasp):
-        A = np.asarray(grasp.A)
-    elif isinstance(grasp, Grasp):
-        A = np.array([s.X_BP.inverse().action for s in grasp.contacts])
-    else:
+    if not isinstance(grasp, (Grasp, MatrixGrasp)):
         raise InvalidGraspError(f"grasp must be a pingrasp.Grasp (or from Grasp.from_matrices), got {type(grasp).__name__}")
+    A = getattr(grasp, "contact_transforms", None)
+    if A is None:
+        A = grasp.A if isinstance(grasp, MatrixGrasp) else [s.X_BP.inverse().action for s in grasp.contacts]
+    A = np.asarray(A, dtype=float)
     if grasp.planar:
         return PLANAR_CONTACT_ROWS @ A @ np.eye(6)[:, PLANAR_TWIST_ROWS]
     return A
@@ -93,6 +94,15 @@ class _Setup:
     f_tr: np.ndarray         # (n,): stacked transmitted f₀
     splits: np.ndarray       # where each contact's transmitted block starts in the stack (n_c − 1 entries)
     memo: dict               # friction parameters and u per (model, mu, m_max) already evaluated
+
+    def with_forces(self, f0: np.ndarray) -> "_Setup":
+        """The same grasp data with other nominal contact wrenches (n_c, d) (same K_e: K_J is not re-evaluated)."""
+        f4 = np.zeros((4, len(self.kinds)))
+        for k, pos in enumerate((self.idx[0], self.idx[1], self.idx[3], self.idx[2])):
+            if pos is not None:
+                f4[k] = f0[:, pos]
+        f_tr = np.concatenate([f0[i][r] for i, r in enumerate(self.rows)])
+        return dataclasses.replace(self, f0=freeze(np.array(f0, dtype=float)), f4=freeze(f4), f_tr=freeze(f_tr), memo={})
 
     def friction_rows(self, X: np.ndarray) -> tuple:
         """(f_l, f_m, f_n, m_n) of contact-coordinate arrays X (…, n_c, d); absent components are 0."""
