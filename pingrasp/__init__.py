@@ -28,7 +28,10 @@ _EXPORTS = {
     ".errors": ("GraspFileError", "GraspWarning", "InfeasibleError", "InvalidGraspError", "PingraspError",
                 "SingularConfigurationError", "URDFError", "URDFWarning"),
     ".finite_motion": ("NominalConfiguration", "nominal_configuration"),
-    ".friction": ("LimitSurface", "ModelError", "NormalCone", "fitted_ellipse", "limit_surface", "model_error"),
+    ".friction": ("LimitSurface", "ModelError", "NormalCone", "fitted_ellipse", "limit_surface", "model_error",
+                  "SlipAnalysis", "slip_analysis", "CriticalConfigurations", "LoadLimit", "critical_configurations",
+                  "max_load", "safe_region", "Recommendations", "SlipSensitivity", "slip_sensitivity",
+                  "InternalForces", "optimize_internal_forces", "GraspQuality", "grasp_quality"),
     ".grasp": ("ContactState", "Grasp", "MatrixGrasp"),
     ".hand": ("Hand", "LoopClosure", "bundled_hands", "example_robot_data_hands"),
     ".identification": ("IdentificationResult", "identify_joint_stiffness"),
@@ -70,7 +73,10 @@ if TYPE_CHECKING:  # static analysers and IDEs see the names without importing a
     from .errors import (GraspFileError, GraspWarning, InfeasibleError, InvalidGraspError,  # noqa: F401
                          PingraspError, SingularConfigurationError, URDFError, URDFWarning)
     from .finite_motion import NominalConfiguration, nominal_configuration  # noqa: F401
-    from .friction import LimitSurface, ModelError, NormalCone, fitted_ellipse, limit_surface, model_error  # noqa: F401
+    from .friction import (CriticalConfigurations, GraspQuality, InternalForces, LimitSurface,  # noqa: F401
+                           LoadLimit, ModelError, NormalCone, Recommendations, SlipAnalysis, SlipSensitivity,
+                           critical_configurations, fitted_ellipse, grasp_quality, limit_surface, max_load,
+                           model_error, optimize_internal_forces, safe_region, slip_analysis, slip_sensitivity)
     from .grasp import ContactState, Grasp, MatrixGrasp  # noqa: F401
     from .hand import Hand, LoopClosure, bundled_hands, example_robot_data_hands  # noqa: F401
     from .identification import IdentificationResult, identify_joint_stiffness  # noqa: F401

@@ -56,6 +56,9 @@ def _register_commands() -> None:
                 commands.setup_synthesize, commands.run_synthesize)
     add_command("hands", "list the bundled and example-robot-data hands", commands.setup_hands, commands.run_hands)
     add_command("map", map_command.MAP_HELP, map_command.setup_map, map_command.run_map)
+    from ..friction import cli_slip
+    add_command("slip", "slip measures under a load: alpha, deltaV, first contact to slip (thesis ch. 4)",
+                cli_slip.setup, cli_slip.run)
 
 
 class _Parser(argparse.ArgumentParser):
