@@ -20,6 +20,9 @@ from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis
                         synthesize)
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
 from .variation import StiffnessVariation, stiffness_variation
+from .sliding import (GMinimization, PlanarLoadResult, PlanarSlidingResult, RBNRBDecomposition, contact_jacobian,
+                      minimize_g, planar_applied_load, planar_sliding, rbnrb_decomposition, weighted_pseudo_inverse,
+                      weighting_matrix)
 
 __version__ = "0.1.0"
 
@@ -35,4 +38,7 @@ __all__ = [
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
+    "planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
+    "weighting_matrix", "contact_jacobian", "weighted_pseudo_inverse", "rbnrb_decomposition", "RBNRBDecomposition",
+    "minimize_g", "GMinimization",
 ]

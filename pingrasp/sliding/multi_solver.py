@@ -167,22 +167,37 @@ class Solution:
     iterations: int
 
 
-# -------------------------------------------------------------------- affine subspaces and Newton
+# -------------------------------------------------------------------- active sets
+# An active set is a set of (contact, part) with part "lin" (the linear slip (v_x, v_y) held at zero) or
+# "ang" (the rotational slip held at zero); both parts is a sticking contact, and a point finger sticks with
+# "lin" alone. Partial sets are the kinks of the decoupled surface (rotating without linear slip, or the
+# reverse). The loads' components along held parts are Lagrange multipliers, the others come from load(ξ).
+_PART = {"lin": (0, 1), "ang": (2,)}
+
+
+def _parts(prob: Problem, i: int) -> list[str]:
+    return ["lin", "ang"] if prob.full[i] else ["lin"]
+
+
+def _stick_all(prob: Problem, contacts) -> set:
+    return {(int(i), q) for i in contacts for q in _parts(prob, i)}
+
+
 def _constraints(prob: Problem, S) -> tuple[np.ndarray, np.ndarray, list]:
-    """Rows C, right-hand sides d of 'contacts in S do not slip' (plus wᵀt = 1), and each row's owner."""
+    """Rows C and right-hand sides d of the held slips in S (plus wᵀt = 1), and each row's (contact, comp)."""
     rows, rhs, owner = [], [], []
-    for i in S:
-        k = 3 if prob.full[i] else 2
-        rows.append(prob.A[i][:k])
-        rhs.append(prob.u[i][:k])
-        owner += [i] * k
+    for i, q in sorted(S):
+        for c in _PART[q]:
+            rows.append(prob.A[i][c])
+            rhs.append(prob.u[i][c])
+            owner.append((i, c))
     if prob.w is not None:
-        rows.append(prob.w[None])
-        rhs.append(np.ones(1))
-        owner.append(-1)
+        rows.append(prob.w)
+        rhs.append(1.0)
+        owner.append((-1, -1))
     if not rows:
         return np.zeros((0, 3)), np.zeros(0), owner
-    return np.vstack(rows), np.concatenate(rhs), owner
+    return np.array(rows), np.array(rhs), owner
 
 
 def _subspace(C: np.ndarray, d: np.ndarray, t_ref: np.ndarray):
@@ -196,18 +211,21 @@ def _subspace(C: np.ndarray, d: np.ndarray, t_ref: np.ndarray):
         return None
     x = Vt[:rank].T @ (y[:rank] / s[:rank])
     N = Vt[rank:].T
-    t0 = x + N @ (N.T @ (t_ref - x))
-    return t0, N
+    return x + N @ (N.T @ (t_ref - x)), N
 
 
 def _newton(prob: Problem, t0: np.ndarray, N: np.ndarray, eps_schedule, rho: float) -> tuple[np.ndarray, int]:
-    """Damped Newton on the smoothed objective over t0 + span(N); returns t and the iteration count."""
+    """Damped Newton on the smoothed objective over t0 + span(N); returns t and the iteration count.
+
+    A stage ends when the gradient vanishes, the decrease stalls, or the line search fails (a kink the
+    smoothing does not cover: the active-set step that follows deals with it)."""
     z = np.zeros(N.shape[1])
     its = 0
     if N.shape[1] == 0:
         return t0, 0
     for eps in eps_schedule:
-        for _ in range(60):
+        short = 0
+        for _ in range(40):
             t = t0 + N @ z
             val, g, H = prob.objective(t, eps, rho)
             gz, Hz = N.T @ g, N.T @ H @ N
@@ -221,15 +239,18 @@ def _newton(prob: Problem, t0: np.ndarray, N: np.ndarray, eps_schedule, rho: flo
             slope = gz @ step
             if slope >= 0:
                 step, slope = -gz, -gz @ gz
-            a = 1.0
-            while a > 1e-12:
-                if prob.objective(t0 + N @ (z + a * step), eps, rho, hess=False)[0] <= val + 1e-4 * a * slope:
+            a, new = 1.0, None
+            for _ls in range(10):
+                trial = prob.objective(t0 + N @ (z + a * step), eps, rho, hess=False)[0]
+                if trial <= val + 1e-4 * a * slope:
+                    new = trial
                     break
-                a *= 0.5
-            else:
+                a *= 0.3
+            if new is None:
                 break
             z = z + a * step
-            if a * np.linalg.norm(step) <= 1e-15 * (1 + np.linalg.norm(z)):
+            short = short + 1 if a < 1 else 0
+            if short >= 4 or val - new <= 1e-15 * (1 + abs(val)):
                 break
     return t0 + N @ z, its
 
@@ -238,7 +259,7 @@ def _polish(prob: Problem, t0: np.ndarray, N: np.ndarray) -> np.ndarray:
     """A few unregularised Newton steps on D over the non-flat directions of span(N) (removes the bias of
     the regulariser where D is curved, keeps its tie-break where D is flat)."""
     t = t0.copy()
-    for _ in range(8):
+    for _ in range(6):
         val, g, H = prob.objective(t, 0.0, 0.0)
         gz, Hz = N.T @ g, N.T @ H @ N
         ev, Q = np.linalg.eigh(Hz)
@@ -254,62 +275,54 @@ def _polish(prob: Problem, t0: np.ndarray, N: np.ndarray) -> np.ndarray:
 
 
 # -------------------------------------------------------------------- multipliers (sticking loads)
-def _sticking_loads(prob: Problem, t: np.ndarray, S, C: np.ndarray, owner: list):
-    """Loads of the contacts in S (and the constraint multiplier) balancing the sliding contacts at t.
+def _multipliers(prob: Problem, t: np.ndarray, S, C: np.ndarray, owner: list):
+    """Loads at t: load(ξ) on the free parts, multipliers on the held parts (and the constraint's force).
 
-    Solves Cᵀλ = −Σ_{i∉S} A_iᵀ ℓ_i. Where λ is not unique (statically indeterminate sticking contacts) the
-    split with the least Σ gauge² is taken. Returns (loads (n, 3), force, equilibrium residual)."""
+    Solves Cᵀλ = −(resultant of the free parts). Where λ is not unique (statically indeterminate sticking
+    contacts) the split with the least Σ gauge² is taken. Returns (loads (n, 3), force)."""
     xi = prob.slips(t)
     loads = prob.contact_loads(xi)
-    loads[list(S)] = 0.0
+    held = [(i, c) for i, c in owner if i >= 0]
+    for i, c in held:
+        loads[i, c] = 0.0
     w = -prob.wrench(loads)
-    force = 0.0
     if len(C) == 0:
-        return loads, force, float(np.linalg.norm(w))
+        return loads, 0.0
     lam, *_ = np.linalg.lstsq(C.T, w, rcond=None)
-    U, s, Vt = np.linalg.svd(C.T)
+    _, s, Vt = np.linalg.svd(C.T)
     rank = int(np.sum(s > 1e-10 * max(s[0], 1.0)))
     Nl = Vt[rank:].T
-    stick = [i for i in S]
+    who = sorted({i for i, _ in held})
 
-    def unpack(lv):
-        out = np.zeros((len(stick), 3))
-        k = 0
-        for j, i in enumerate(stick):
-            m = 3 if prob.full[i] else 2
-            out[j, :m] = lv[k:k + m]
-            k += m
-        return out, (lv[-1] if prob.w is not None else 0.0)
+    def fill(lv):
+        out = loads.copy()
+        for (i, c), x in zip(owner, lv):
+            if i >= 0:
+                out[i, c] = x
+        return out
 
-    if Nl.shape[1] > 0 and stick:
+    if Nl.shape[1] > 0 and who:
         from scipy.optimize import minimize
 
         def cost(y):
-            ls, _ = unpack(lam + Nl @ y)
-            return sum(float(prob.gauges[i](ls[j][None])[0]) ** 2 for j, i in enumerate(stick))
+            ls = fill(lam + Nl @ y)
+            return sum(float(prob.gauges[i](ls[i][None])[0]) ** 2 for i in who)
 
         res = minimize(cost, np.zeros(Nl.shape[1]), method="BFGS", options={"gtol": 1e-12, "maxiter": 200})
         lam = lam + Nl @ res.x
-    ls, force = unpack(lam)
-    for j, i in enumerate(stick):
-        loads[i] = ls[j]
-    resid = float(np.linalg.norm(prob.wrench(loads) + (force * prob.w if prob.w is not None else 0.0)))
-    return loads, float(force), resid
+    force = float(lam[-1]) if prob.w is not None else 0.0
+    return fill(lam), force
 
 
-def _check(prob: Problem, t: np.ndarray, loads: np.ndarray, force: float) -> tuple[bool, float, float]:
-    """KKT test: equilibrium residual and the largest gauge of the sticking contacts' loads."""
-    xi = prob.slips(t)
-    stick = prob.moving(xi) <= _ZERO
+def _check(prob: Problem, loads: np.ndarray, force: float, S) -> tuple[bool, float, dict]:
+    """KKT test: equilibrium residual, and the gauges of the contacts with held parts (≤ 1)."""
     eq = float(np.linalg.norm(prob.wrench(loads) + (force * prob.w if prob.w is not None else 0.0)))
-    gmax = 0.0
-    for i in np.flatnonzero(stick):
-        gmax = max(gmax, float(prob.gauges[i](loads[i][None])[0]))
-    return (eq <= _TOL_EQ and gmax <= 1 + _TOL_GAUGE), eq, gmax
+    g = {i: float(prob.gauges[i](loads[i][None])[0]) for i in sorted({i for i, _ in S})}
+    return (eq <= _TOL_EQ and all(v <= 1 + _TOL_GAUGE for v in g.values())), eq, g
 
 
 def _active_set(prob: Problem, S, t_ref: np.ndarray):
-    """Minimise D with the contacts in S held sticking; returns (t, loads, force, ok, N, its) or None."""
+    """Minimise D with the slips in S held at zero; returns (t, loads, force, ok, gauges, N, its) or None."""
     C, d, owner = _constraints(prob, S)
     sub = _subspace(C, d, t_ref)
     if sub is None:
@@ -317,11 +330,23 @@ def _active_set(prob: Problem, S, t_ref: np.ndarray):
     t0, N = sub
     its = 0
     if N.shape[1] > 0:
-        t0, its = _newton(prob, t0, N, _EPS_SCHEDULE[-1:] + (0.0,), _RHO)
+        t0, its = _newton(prob, t0, N, (_EPS_SCHEDULE[-1], 0.0), _RHO)
         t0 = _polish(prob, t0, N)
-    loads, force, _ = _sticking_loads(prob, t0, S, C, owner)
-    ok, eq, gmax = _check(prob, t0, loads, force)
-    return t0, loads, force, ok, N, its
+    loads, force = _multipliers(prob, t0, S, C, owner)
+    ok, _, g = _check(prob, loads, force, S)
+    return t0, loads, force, ok, g, N, its
+
+
+def _small_parts(prob: Problem, t: np.ndarray, tol: float) -> set:
+    """(contact, part) whose slip is below tol at t."""
+    xi = prob.slips(t)
+    out = set()
+    for i in range(prob.n):
+        if np.linalg.norm(xi[i, :2]) <= tol:
+            out.add((i, "lin"))
+        if prob.full[i] and abs(xi[i, 2]) <= tol:
+            out.add((i, "ang"))
+    return out
 
 
 def _flat(prob: Problem, t: np.ndarray, N: np.ndarray) -> bool:
@@ -333,136 +358,153 @@ def _flat(prob: Problem, t: np.ndarray, N: np.ndarray) -> bool:
     D0 = prob.dissipation(t)
     for k in np.flatnonzero(ev <= 1e-6 * max(ev.max(), 1.0)):
         dirn = N @ Q[:, k]
-        s = 1e-2
-        rise = max(prob.dissipation(t + s * dirn), prob.dissipation(t - s * dirn)) - D0
+        rise = max(prob.dissipation(t + 1e-2 * dirn), prob.dissipation(t - 1e-2 * dirn)) - D0
         if rise <= 1e-10 * max(1.0, abs(D0)):
             return True
     return False
 
 
 # -------------------------------------------------------------------- cutting planes (fallback)
-def _cutting_plane(prob: Problem, t0: np.ndarray, max_iter: int = 300):
-    """Box-step cutting-plane method on D with LP duals as loads (exact equilibrium inside the surfaces)."""
+def _cutting_plane(prob: Problem, t0: np.ndarray, max_iter: int = 150):
+    """Box-step cutting-plane method on D with LP duals as loads (exact equilibrium inside the surfaces).
+
+    Each contact's cuts ℓ·(u_i − A_i t) ≤ s_i use loads sampled on its surface: a grid of directions, the
+    loads just around t0 (both sides of any kink there) and the load at every iterate. The LP's dual weights
+    give loads in the convex hull of the samples (inside the surface) in exact equilibrium."""
     from scipy.optimize import linprog
 
     n = prob.n
-    dirs = np.vstack([np.eye(3), -np.eye(3), np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T])
-    cuts = [[f(dirs)] for f in prob.loads]        # sampled surface points per contact
+    g = np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1])).reshape(3, -1).T
+    dirs = g[np.any(g != 0, axis=1)]
+    lin = np.any(dirs[:, :2] != 0, axis=1)
+    cuts = [[f(dirs if prob.full[i] else dirs[lin])] for i, f in enumerate(prob.loads)]
+    for delta in (1e-2, 1e-4, 1e-6):
+        around = prob.slips(t0 + delta * np.vstack([dirs, np.zeros((1, 3))]))
+        la = prob.contact_loads(around)
+        mov = prob.moving(around) > _ZERO
+        for i in range(n):
+            cuts[i].append(la[mov[:, i], i])
     centre, Dc = t0.copy(), float(prob.dissipation(t0))
-    radius = 1.0
-    best = None
+    radius, best = 1e-2, None
+    opts = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
     for it in range(max_iter):
         L = [np.vstack(c) for c in cuts]
-        m = [len(x) for x in L]
-        # variables (t, s): minimise Σ s_i with s_i ≥ ℓ_ik·(u_i − A_i t), s_i ≥ 0
-        A_ub = np.zeros((sum(m), 3 + n))
-        b_ub = np.zeros(sum(m))
-        r = 0
+        m = np.array([len(x) for x in L])
+        A_ub = np.zeros((m.sum(), 3 + n))
+        b_ub = np.zeros(m.sum())
+        start = np.concatenate([[0], np.cumsum(m)])
         for i in range(n):
-            A_ub[r:r + m[i], :3] = -L[i] @ prob.A[i]
-            A_ub[r:r + m[i], 3 + i] = -1.0
-            b_ub[r:r + m[i]] = -L[i] @ prob.u[i]
-            r += m[i]
+            sl = slice(start[i], start[i + 1])
+            A_ub[sl, :3] = -L[i] @ prob.A[i]
+            A_ub[sl, 3 + i] = -1.0
+            b_ub[sl] = -L[i] @ prob.u[i]
         bounds = [(c - radius, c + radius) for c in centre] + [(0, None)] * n
-        A_eq = np.concatenate([prob.w, np.zeros(n)])[None] if prob.w is not None else None
-        b_eq = np.ones(1) if prob.w is not None else None
-        res = linprog(np.concatenate([np.zeros(3), np.ones(n)]), A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq,
-                      bounds=bounds, method="highs",
-                      options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10})
+        eq = {} if prob.w is None else {"A_eq": np.concatenate([prob.w, np.zeros(n)])[None], "b_eq": [1.0]}
+        res = linprog(np.concatenate([np.zeros(3), np.ones(n)]), A_ub=A_ub, b_ub=b_ub, bounds=bounds,
+                      method="highs", options=opts, **eq)
         if res.status != 0:
             break
         t, model = res.x[:3], res.fun
         box_active = np.any(np.abs(t - centre) >= radius * (1 - 1e-9))
         Dt = float(prob.dissipation(t))
         lam = -res.ineqlin.marginals
-        loads = np.zeros((n, 3))
-        r = 0
-        for i in range(n):
-            loads[i] = lam[r:r + m[i]] @ L[i]
-            r += m[i]
+        loads = np.array([lam[start[i]:start[i + 1]] @ L[i] for i in range(n)])
         force = float(res.eqlin.marginals[0]) if prob.w is not None else 0.0
         if not box_active:
             best = (t, loads, force, it + 1)
-            if min(Dt, Dc) - model <= 1e-12 * max(1.0, abs(Dc)):
+            if min(Dt, Dc) - model <= 1e-10 * max(1.0, abs(Dc)):
                 break
         xi = prob.slips(t)
         lt = prob.contact_loads(xi)
-        mov = prob.moving(xi) > _ZERO
-        for i in np.flatnonzero(mov):
+        for i in np.flatnonzero(prob.moving(xi) > _ZERO):
             cuts[i].append(lt[i][None])
         if Dt < Dc - 0.1 * (Dc - model):
             centre, Dc = t, Dt
             if box_active:
-                radius *= 2.0
+                radius *= 4.0
         elif box_active:
             radius *= 0.5
     return best
 
 
 # -------------------------------------------------------------------- driver
-def solve(prob: Problem) -> Solution:
-    """Least-dissipation twist and loads of a scaled problem (see the module docstring)."""
-    n = prob.n
-    constrained = prob.w is not None
-    # 1. the object moves with one moment-bearing finger: exact candidates (one batched load call each)
-    cand = []
-    if not constrained:
-        full = np.flatnonzero(prob.full)
-        if len(full):
-            T = prob.u[full].copy()
-            T[:, :2] -= T[:, 2:3] * _perp(prob.p[full])
-            D = prob.dissipation(T)
-            for k in np.argsort(D):
-                if D[k] > D.min() + 1e-12 * max(1.0, D.min()):
-                    break
-                S = list(np.flatnonzero(prob.moving(prob.slips(T[k])) <= _ZERO))
-                out = _active_set(prob, S, T[k])
-                if out is not None and out[3]:
-                    t, loads, force, _, N, its = out
-                    return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, not _flat(prob, t, N),
-                                    "sticking-candidate", its)
-            cand = list(T)
-    # 2. smoothed Newton from the best start, then active sets from the contacts whose slip vanished
-    starts = cand + [np.linalg.lstsq(prob.A.reshape(-1, 3), prob.u.reshape(-1), rcond=None)[0]]
-    C, d, _ = _constraints(prob, [])
-    sub0 = _subspace(C, d, np.zeros(3))
-    t_base, N0 = sub0
-    starts = [t_base + N0 @ (N0.T @ (s - t_base)) for s in starts]
-    Ds = prob.dissipation(np.array(starts))
-    t_start = starts[int(np.argmin(Ds))]
-    t_start = t_start + N0 @ (N0.T @ (1e-3 * np.ones(3)))          # off any sticking kink
-    t, its = _newton(prob, t_start, N0, _EPS_SCHEDULE, _RHO)
-    slip = prob.moving(prob.slips(t))
-    S = [i for i in np.argsort(slip) if slip[i] <= _STICK]
-    tried = set()
-    for _ in range(2 * n + 2):
-        key = tuple(sorted(S))
+def _active_set_moves(prob: Problem, S, t: np.ndarray, tried: set):
+    """Active-set iterations from S: drop the contact whose load left its surface, add slips that vanished."""
+    its = 0
+    for _ in range(prob.n + 2):
+        key = frozenset(S)
         if key in tried:
             break
         tried.add(key)
         out = _active_set(prob, S, t)
         if out is None:
-            if S:
-                S = S[:-1]
-                continue
             break
-        t1, loads, force, ok, N, its1 = out
+        t1, loads, force, ok, g, N, its1 = out
         its += its1
         if ok:
             return Solution(t1, loads, prob.moving(prob.slips(t1)) <= _ZERO, force, not _flat(prob, t1, N),
-                            "active-set", its)
-        # active-set moves: drop a sticking contact whose load left its surface, add one whose slip vanished
-        g = {i: float(prob.gauges[i](loads[i][None])[0]) for i in S}
-        over = [i for i in S if g[i] > 1 + _TOL_GAUGE]
-        slip1 = prob.moving(prob.slips(t1))
-        new = [i for i in np.argsort(slip1) if i not in S and slip1[i] <= _STICK]
+                            "active-set", its), its
+        over = [i for i, v in g.items() if v > 1 + _TOL_GAUGE]
+        new = _small_parts(prob, t1, _STICK) - S
         if over:
-            S = [i for i in S if i != max(over, key=g.get)]
+            drop = max(over, key=g.get)
+            S = {(i, q) for i, q in S if i != drop}
         elif new:
-            S = S + [new[0]]
+            S = S | new
         else:
             break
-    # 3. cutting planes
+    return None, its
+
+
+def _sticking_candidates(prob: Problem):
+    """The object moving with one moment-bearing finger: exact KKT tests, best dissipation first."""
+    full = np.flatnonzero(prob.full)
+    if not len(full):
+        return None, []
+    T = prob.u[full].copy()
+    T[:, :2] -= T[:, 2:3] * _perp(prob.p[full])
+    D = prob.dissipation(T)
+    for k in np.argsort(D):
+        if D[k] > D.min() + 1e-12 * max(1.0, D.min()):
+            break
+        S = _stick_all(prob, np.flatnonzero(prob.moving(prob.slips(T[k])) <= _ZERO))
+        out = _active_set(prob, S, T[k])
+        if out is not None and out[3]:
+            t, loads, force, _, _, N, its = out
+            return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, not _flat(prob, t, N),
+                            "sticking-candidate", its), list(T)
+    return None, list(T)
+
+
+def solve(prob: Problem) -> Solution:
+    """Least-dissipation twist and loads of a scaled problem (see the module docstring)."""
+    n = prob.n
+    cand = []
+    if prob.w is None:
+        sol, cand = _sticking_candidates(prob)
+        if sol is not None:
+            return sol
+    # smoothed Newton from the best start (the candidates, the least-squares rigid fit of the fingers)
+    C, d, _ = _constraints(prob, set())
+    t_base, N0 = _subspace(C, d, np.zeros(3))
+    starts = cand + [np.linalg.lstsq(prob.A.reshape(-1, 3), prob.u.reshape(-1), rcond=None)[0]]
+    starts = np.array([t_base + N0 @ (N0.T @ (s - t_base)) for s in starts])
+    t_start = starts[int(np.argmin(prob.dissipation(starts)))]
+    t_start = t_start + N0 @ (N0.T @ (1e-3 * np.ones(3)))          # off any sticking kink
+    t, its = _newton(prob, t_start, N0, _EPS_SCHEDULE, _RHO)
+    # active sets: first the slips that vanished, then each contact's parts in order of smallness
+    xi = prob.slips(t)
+    size = {(i, q): float(np.linalg.norm(xi[i, list(_PART[q])])) for i in range(n) for q in _parts(prob, i)}
+    seeds = [_small_parts(prob, t, _STICK)]
+    for i in sorted(range(n), key=lambda i: float(prob.moving(xi)[i])):
+        seeds.append(_stick_all(prob, [i]))
+    seeds += [{ip} for ip in sorted(size, key=size.get) if prob.full[ip[0]]]
+    tried = set()
+    for S in seeds[:3 * n + 1]:
+        out, its1 = _active_set_moves(prob, S, t, tried)
+        its += its1
+        if out is not None:
+            return out
     best = _cutting_plane(prob, t)
     if best is None:
         loads = prob.contact_loads(prob.slips(t))

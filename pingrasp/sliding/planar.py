@@ -126,9 +126,13 @@ def _call(ls, method: str, x: np.ndarray, i: int) -> np.ndarray:
     except Exception as exc:  # noqa: BLE001 - a foreign object's failure becomes a clear error
         raise InvalidGraspError(f"limit_surfaces[{i}].{method} failed on a (..., 3) array: {exc}") from None
     want = x.shape if method == "load" else x.shape[:-1]
-    if out.shape != want or not np.all(np.isfinite(out)):
-        raise InvalidGraspError(f"limit_surfaces[{i}].{method} must return finite values of shape {want}, got "
-                                f"shape {out.shape}")
+    if out.shape != want:
+        raise InvalidGraspError(f"limit_surfaces[{i}].{method} must return shape {want} for input of shape "
+                                f"{x.shape}, got shape {out.shape}")
+    if not np.all(np.isfinite(out)):
+        bad = x[~np.all(np.isfinite(out.reshape(len(x), -1)), axis=-1)][0] if x.ndim == 2 else x
+        raise InvalidGraspError(f"limit_surfaces[{i}].{method} returned NaN or infinite values (e.g. for "
+                                f"{np.array2string(np.asarray(bad), precision=4)})")
     return out
 
 
