@@ -13,6 +13,7 @@ from .errors import (GraspFileError, InfeasibleError, InvalidGraspError, Pingras
 from .grasp import Grasp, GraspWarning, MatrixGrasp
 from .hand import Hand, bundled_hands, example_robot_data_hands
 from .gfile import GraspFile, load_grasp, read_grasp_file
+from .friction import LimitSurface, NormalCone, limit_surface
 from .finite_motion import NominalConfiguration, nominal_configuration
 from .maps import StiffnessMap, stiffness_map, write_map
 from .identification import IdentificationResult, identify_joint_stiffness
@@ -38,6 +39,7 @@ __all__ = [
     "bundled_hands", "example_robot_data_hands",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
+    "limit_surface", "LimitSurface", "NormalCone",
     "planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
     "weighting_matrix", "contact_jacobian", "weighted_pseudo_inverse", "rbnrb_decomposition", "RBNRBDecomposition",
     "minimize_g", "GMinimization",
