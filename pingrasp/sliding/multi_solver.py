@@ -127,10 +127,13 @@ class Problem:
             val += 0.5 * rho * x @ x
             if mov[i]:
                 if hess:
-                    d = 1e-6 * np.linalg.norm(x)
-                    pts = np.vstack([x, x + d * np.eye(3), x - d * np.eye(3)])
+                    # steps relative to each part's own size (a point finger's tiny linear slip must not
+                    # be swamped by its irrelevant rotation)
+                    nl, nx = np.linalg.norm(x[:2]), np.linalg.norm(x)
+                    d = 1e-6 * np.array([nl if nl > 1e-3 * nx else nx] * 2 + [nx])
+                    pts = np.vstack([x, x + np.diag(d), x - np.diag(d)])
                     ls = self.loads[i](pts)
-                    li, J = ls[0], (ls[1:4] - ls[4:7]).T / (2 * d)
+                    li, J = ls[0], (ls[1:4] - ls[4:7]).T / (2 * d)[None, :]
                     J = 0.5 * (J + J.T)
                 else:
                     li = self.loads[i](x[None])[0]
@@ -225,7 +228,7 @@ def _newton(prob: Problem, t0: np.ndarray, N: np.ndarray, eps_schedule, rho: flo
         return t0, 0
     for eps in eps_schedule:
         short = 0
-        for _ in range(40):
+        for _ in range(80):
             t = t0 + N @ z
             val, g, H = prob.objective(t, eps, rho)
             gz, Hz = N.T @ g, N.T @ H @ N
@@ -250,7 +253,7 @@ def _newton(prob: Problem, t0: np.ndarray, N: np.ndarray, eps_schedule, rho: flo
                 break
             z = z + a * step
             short = short + 1 if a < 1 else 0
-            if short >= 4 or val - new <= 1e-15 * (1 + abs(val)):
+            if short >= 12 or val - new <= 1e-15 * (1 + abs(val)):
                 break
     return t0 + N @ z, its
 
