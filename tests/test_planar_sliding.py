@@ -416,8 +416,34 @@ def test_applied_load_bad_input():
         pg.planar_applied_load([[0, 0], [0, 1]], LS2[:1], [1, 0, 0])
 
 
-@pytest.mark.parametrize("name", ["planar", "rbnrb", "multi_solver"])
+@pytest.mark.parametrize("name", ["planar", "rbnrb", "multi_solver", "multi_plot"])
 def test_docstring_examples_run(name):
     mod = importlib.import_module(f"pingrasp.sliding.{name}")
     failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert failed == 0
+
+
+# ------------------------------------------------------------------------------------------------ Fig. 6.7
+def test_card_experiment_integrates_to_the_measured_turn():
+    """§6.5 integrated over the whole motion (the contacts move apart on the card as the fingers slide):
+    the card turns 0.282 rad in case I (measured 0.28 rad = 16°; eq. 6.43's instantaneous rate alone gives
+    0.1745·1.7 = 0.297 rad) and 0.107 rad in case II (measured 0.105 rad = 6°)."""
+    from pingrasp.sliding.multi_plot import card_experiment
+    one = card_experiment("I", steps=20)
+    assert one.omega[0] == pytest.approx(one.omega_6_43, rel=1e-9)
+    assert -one.poses[-1, 2] == pytest.approx(0.28, rel=0.02)
+    two = card_experiment("II", steps=10)
+    assert -two.poses[-1, 2] == pytest.approx(0.105, rel=0.03)
+    # with the fingertips' measured rotation the initial rate is the measured one (by construction of λcotψ)
+    rot = card_experiment("I", steps=1, finger_rotation=True)
+    assert rot.omega[0] == pytest.approx(-0.28 / 1.7, rel=1e-9)
+
+
+def test_plot_fig_6_7_writes_a_png(tmp_path):
+    from pingrasp.sliding.multi_plot import plot_fig_6_7
+    out = tmp_path / "fig.png"
+    plot_fig_6_7(out, steps=2)
+    assert out.stat().st_size > 10_000
+    with pytest.raises(pg.InvalidGraspError, match="case must be one of"):
+        from pingrasp.sliding.multi_plot import card_experiment
+        card_experiment("III")
