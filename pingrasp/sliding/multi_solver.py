@@ -460,10 +460,11 @@ def _active_set_moves(prob: Problem, S, t: np.ndarray, tried: set):
 
 
 def _sticking_candidates(prob: Problem):
-    """The object moving with one moment-bearing finger: exact KKT tests, best dissipation first."""
+    """The object moving with one moment-bearing finger (exact KKT tests, best dissipation first), then
+    pivoting about one point finger (a one-dimensional Newton solve each)."""
     full = np.flatnonzero(prob.full)
     if not len(full):
-        return None, []
+        return _pivot_candidates(prob), []
     T = prob.u[full].copy()
     T[:, :2] -= T[:, 2:3] * _perp(prob.p[full])
     D = prob.dissipation(T)
@@ -476,7 +477,19 @@ def _sticking_candidates(prob: Problem):
             t, loads, force, _, _, N, its = out
             return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, not _flat(prob, t, N),
                             "sticking-candidate", its), list(T)
-    return None, list(T)
+    return _pivot_candidates(prob), list(T)
+
+
+def _pivot_candidates(prob: Problem) -> Solution | None:
+    """The object pivoting about one point finger that sticks (its linear slip held at zero)."""
+    lsq = np.linalg.lstsq(prob.A.reshape(-1, 3), prob.u.reshape(-1), rcond=None)[0]
+    for j in np.flatnonzero(~prob.full):
+        out = _active_set(prob, {(int(j), "lin")}, lsq)
+        if out is not None and out[3]:
+            t, loads, force, _, _, N, its = out
+            return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, not _flat(prob, t, N),
+                            "sticking-candidate", its)
+    return None
 
 
 def solve(prob: Problem) -> Solution:

@@ -173,7 +173,6 @@ class _Scaled:
 
 
 def _scale(p: np.ndarray, surfaces: list, u: np.ndarray | None) -> _Scaled:
-    n = len(p)
     full = np.array([_resists_moment(ls, i) for i, ls in enumerate(surfaces)])
     ex, ez = np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 0.0, 1.0]])
     force = np.array([_call(ls, "load", ex, i)[0, 0] for i, ls in enumerate(surfaces)])
