@@ -367,6 +367,30 @@ def _flat(prob: Problem, t: np.ndarray, N: np.ndarray) -> bool:
     return False
 
 
+def _flat_at_boundary(prob: Problem, t: np.ndarray, loads: np.ndarray, S) -> bool:
+    """Whether a held contact whose load is on its surface (gauge 1) can start to slip, along its surface's
+    normal at that load, without changing D: then the minimiser is a segment (e.g. Ex. 6.2 at 60°)."""
+    D0 = float(prob.dissipation(t))
+    for i in sorted({i for i, _ in S}):
+        g0 = float(prob.gauges[i](loads[i][None])[0])
+        if g0 < 1 - 1e-9:
+            continue
+        h = 1e-6 * max(np.linalg.norm(loads[i]), 1e-12)
+        pts = loads[i] + h * np.vstack([np.eye(3), -np.eye(3)])
+        gv = prob.gauges[i](pts)
+        n = (gv[:3] - gv[3:]) / (2 * h)                  # outward normal of the surface at the load
+        if not prob.full[i]:
+            d = np.array([-n[0], -n[1], 0.0])
+        else:
+            d = -np.linalg.solve(prob.A[i], n)
+        d /= max(np.linalg.norm(d), 1e-300)
+        if prob.w is not None:                          # stay on the constraint plane
+            d = d - prob.w * (prob.w @ d) / (prob.w @ prob.w)
+        if float(prob.dissipation(t + 1e-2 * d)) - D0 <= 1e-10 * max(1.0, abs(D0)):
+            return True
+    return False
+
+
 # -------------------------------------------------------------------- cutting planes (fallback)
 def _cutting_plane(prob: Problem, t0: np.ndarray, max_iter: int = 150):
     """Box-step cutting-plane method on D with LP duals as loads (exact equilibrium inside the surfaces).
@@ -445,8 +469,8 @@ def _active_set_moves(prob: Problem, S, t: np.ndarray, tried: set):
         t1, loads, force, ok, g, N, its1 = out
         its += its1
         if ok:
-            return Solution(t1, loads, prob.moving(prob.slips(t1)) <= _ZERO, force, not _flat(prob, t1, N),
-                            "active-set", its), its
+            unique = not (_flat(prob, t1, N) or _flat_at_boundary(prob, t1, loads, S))
+            return Solution(t1, loads, prob.moving(prob.slips(t1)) <= _ZERO, force, unique, "active-set", its), its
         over = [i for i, v in g.items() if v > 1 + _TOL_GAUGE]
         new = _small_parts(prob, t1, _STICK) - S
         if over:
@@ -475,7 +499,8 @@ def _sticking_candidates(prob: Problem):
         out = _active_set(prob, S, T[k])
         if out is not None and out[3]:
             t, loads, force, _, _, N, its = out
-            return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, not _flat(prob, t, N),
+            unique = not (_flat(prob, t, N) or _flat_at_boundary(prob, t, loads, S))
+            return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, unique,
                             "sticking-candidate", its), list(T)
     return _pivot_candidates(prob), list(T)
 
@@ -484,10 +509,12 @@ def _pivot_candidates(prob: Problem) -> Solution | None:
     """The object pivoting about one point finger that sticks (its linear slip held at zero)."""
     lsq = np.linalg.lstsq(prob.A.reshape(-1, 3), prob.u.reshape(-1), rcond=None)[0]
     for j in np.flatnonzero(~prob.full):
-        out = _active_set(prob, {(int(j), "lin")}, lsq)
+        S = {(int(j), "lin")}
+        out = _active_set(prob, S, lsq)
         if out is not None and out[3]:
             t, loads, force, _, _, N, its = out
-            return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, not _flat(prob, t, N),
+            unique = not (_flat(prob, t, N) or _flat_at_boundary(prob, t, loads, S))
+            return Solution(t, loads, prob.moving(prob.slips(t)) <= _ZERO, force, unique,
                             "sticking-candidate", its)
     return None
 
@@ -496,10 +523,12 @@ def solve(prob: Problem) -> Solution:
     """Least-dissipation twist and loads of a scaled problem (see the module docstring)."""
     n = prob.n
     cand = []
+    deferred = None
     if prob.w is None:
         sol, cand = _sticking_candidates(prob)
-        if sol is not None:
+        if sol is not None and sol.unique:
             return sol
+        deferred = sol                  # a tie: let the least-slip regularised path choose among the minimisers
     # smoothed Newton from the best start (the candidates, the least-squares rigid fit of the fingers)
     C, d, _ = _constraints(prob, set())
     t_base, N0 = _subspace(C, d, np.zeros(3))
@@ -520,7 +549,11 @@ def solve(prob: Problem) -> Solution:
         out, its1 = _active_set_moves(prob, S, t, tried)
         its += its1
         if out is not None:
+            if deferred is not None:
+                out.unique = False
             return out
+    if deferred is not None:
+        return deferred
     best = _cutting_plane(prob, t)
     if best is None:
         loads = prob.contact_loads(prob.slips(t))
