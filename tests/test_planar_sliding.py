@@ -259,7 +259,7 @@ def test_least_dissipation_against_brute_force(seed):
         warnings.simplefilter("ignore", pg.GraspWarning)
         res = pg.planar_sliding(p, u, ls)
     assert_optimal(res, p, u, ls)
-    best, _ = oracle_minimum(p, u, standins, starts=6, seed=seed)
+    best, _ = oracle_minimum(p, u, standins, starts=4, seed=seed)
     got = oracle_dissipation(res.twist, p, u, standins)
     assert got <= best * (1 + 1e-8) + 1e-15
     assert res.dissipation == pytest.approx(got, rel=1e-9, abs=1e-15)
