@@ -22,8 +22,13 @@ The method uses only the surfaces' ``load`` (and the caller's ``gauge`` for cert
    regulariser, then an active-set solve on the contacts whose slip vanished: their slip (all of it, or the
    linear part for a point finger) is held at zero and the rest minimised on that affine subspace; the
    sticking loads follow from equilibrium (their multipliers);
-3. if the KKT conditions still fail (kinks of polyhedral surfaces), a cutting-plane LP on loads sampled on
-   the surfaces (column generation) whose dual gives exact-equilibrium loads inside the surfaces.
+3. contacts sliding on an edge of a polyhedral surface (the linearized double cone's generators, the
+   decoupled cylinder's rims) are found by two loads that dissipate equally at their slip; the slip is held
+   on the plane (ℓ_A − ℓ_B)·ξ = 0, re-taken at each new slip, with the load moving along the edge as its
+   multiplier;
+4. if the KKT conditions still fail, a cutting-plane LP on loads sampled on the surfaces
+   (:mod:`pingrasp.sliding.multi_cuts`), whose solution locates the edges for step 3 or, failing that, is
+   returned (exact equilibrium inside the surfaces, twist to ~1e-5).
 
 Everything runs in units scaled by a length L (spread of the contacts and the surfaces' λ), a twist scale V
 and a load scale F, about the contacts' centroid; the caller un-scales. Where the least-dissipation twist is
@@ -37,6 +42,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .multi_cuts import cutting_plane
 
 __all__ = ["Solution", "Problem", "solve"]
 
@@ -187,9 +194,19 @@ def _stick_all(prob: Problem, contacts) -> set:
 
 
 def _constraints(prob: Problem, S) -> tuple[np.ndarray, np.ndarray, list]:
-    """Rows C and right-hand sides d of the held slips in S (plus wᵀt = 1), and each row's (contact, comp)."""
+    """Rows C and right-hand sides d of the held slips in S (plus wᵀt = 1), and each row's (contact, comp).
+
+    A part may also be a face ("face", r): the slip held on the plane r·ξ_i = 0, r = ℓ_A − ℓ_B the
+    difference of two loads that dissipate equally there (an edge of a polyhedral surface); its multiplier
+    moves the load along r, i.e. along the face."""
     rows, rhs, owner = [], [], []
-    for i, q in sorted(S):
+    for i, q in sorted(S, key=lambda iq: (iq[0], str(iq[1]))):
+        if isinstance(q, tuple):
+            r = np.array(q[1])
+            rows.append(r @ prob.A[i])
+            rhs.append(r @ prob.u[i])
+            owner.append((i, q))
+            continue
         for c in _PART[q]:
             rows.append(prob.A[i][c])
             rhs.append(prob.u[i][c])
@@ -287,7 +304,8 @@ def _multipliers(prob: Problem, t: np.ndarray, S, C: np.ndarray, owner: list):
     loads = prob.contact_loads(xi)
     held = [(i, c) for i, c in owner if i >= 0]
     for i, c in held:
-        loads[i, c] = 0.0
+        if not isinstance(c, tuple):
+            loads[i, c] = 0.0
     w = -prob.wrench(loads)
     if len(C) == 0:
         return loads, 0.0
@@ -300,7 +318,9 @@ def _multipliers(prob: Problem, t: np.ndarray, S, C: np.ndarray, owner: list):
     def fill(lv):
         out = loads.copy()
         for (i, c), x in zip(owner, lv):
-            if i >= 0:
+            if i >= 0 and isinstance(c, tuple):
+                out[i] += x * np.array(c[1])
+            elif i >= 0:
                 out[i, c] = x
         return out
 
@@ -352,6 +372,49 @@ def _small_parts(prob: Problem, t: np.ndarray, tol: float) -> set:
     return out
 
 
+def _faces(prob: Problem, t: np.ndarray) -> set:
+    """Sliding contacts whose slip is (nearly) on an edge of their surface: two loads sampled just around the
+    slip dissipate (nearly) the most and differ by a finite amount. Returns {(i, ("face", r))}."""
+    xi = prob.slips(t)
+    out = set()
+    for i in np.flatnonzero(prob.moving(xi) > _STICK):
+        x = xi[i]
+        # tiny steps that keep the slip's direction of linear motion (the meridian of an isotropic surface:
+        # they land on the exact vertices of an edge there), and steps along the axes
+        mer = np.array([[x[0], x[1], 0.0], [0.0, 0.0, x[2]]])
+        ax = 1e-6 * np.linalg.norm(x) * np.eye(3)
+        pts = x + np.vstack([np.zeros((1, 3)), 1e-2 * mer, -1e-2 * mer, ax, -ax])
+        if not prob.full[i]:
+            pts = pts[np.linalg.norm(pts[:, :2], axis=1) > 0]
+        L = prob.loads[i](pts)
+        h0 = float(L[0] @ x)
+        size = float(np.abs(L).max())
+        top = L[L @ x >= h0 - 1e-4 * size * np.linalg.norm(x)]
+        if len(top) < 2:
+            continue
+        d = np.linalg.norm(top[:, None] - top[None], axis=-1)
+        a, b = np.unravel_index(np.argmax(d), d.shape)
+        if d[a, b] > 0.1 * size:
+            out.add((int(i), ("face", tuple(top[a] - top[b]))))
+    return out
+
+
+def _face_refine(prob: Problem, S, t: np.ndarray, max_iter: int = 8):
+    """Active set S plus the edges found at t, the edges' planes re-taken at each new slip (Newton-like on
+    the edge manifold); returns an _active_set tuple that satisfies the KKT conditions, or None."""
+    for _ in range(max_iter):
+        F = _faces(prob, t)
+        if not F:
+            return None
+        out = _active_set(prob, set(S) | F, t)
+        if out is None:
+            return None
+        t = out[0]
+        if out[3]:
+            return out
+    return out if out is not None and out[3] else None
+
+
 def _flat(prob: Problem, t: np.ndarray, N: np.ndarray) -> bool:
     """Whether D is flat (to 1e-10) along some direction of span(N) at t: a non-unique minimiser."""
     if N.shape[1] == 0:
@@ -389,69 +452,6 @@ def _flat_at_boundary(prob: Problem, t: np.ndarray, loads: np.ndarray, S) -> boo
         if float(prob.dissipation(t + 1e-2 * d)) - D0 <= 1e-10 * max(1.0, abs(D0)):
             return True
     return False
-
-
-# -------------------------------------------------------------------- cutting planes (fallback)
-def _cutting_plane(prob: Problem, t0: np.ndarray, max_iter: int = 150):
-    """Box-step cutting-plane method on D with LP duals as loads (exact equilibrium inside the surfaces).
-
-    Each contact's cuts ℓ·(u_i − A_i t) ≤ s_i use loads sampled on its surface: a grid of directions, the
-    loads just around t0 (both sides of any kink there) and the load at every iterate. The LP's dual weights
-    give loads in the convex hull of the samples (inside the surface) in exact equilibrium."""
-    from scipy.optimize import linprog
-
-    n = prob.n
-    g = np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1])).reshape(3, -1).T
-    dirs = g[np.any(g != 0, axis=1)]
-    lin = np.any(dirs[:, :2] != 0, axis=1)
-    cuts = [[f(dirs if prob.full[i] else dirs[lin])] for i, f in enumerate(prob.loads)]
-    for delta in (1e-2, 1e-4, 1e-6):
-        around = prob.slips(t0 + delta * np.vstack([dirs, np.zeros((1, 3))]))
-        la = prob.contact_loads(around)
-        mov = prob.moving(around) > _ZERO
-        for i in range(n):
-            cuts[i].append(la[mov[:, i], i])
-    centre, Dc = t0.copy(), float(prob.dissipation(t0))
-    radius, best = 1e-2, None
-    opts = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-    for it in range(max_iter):
-        L = [np.vstack(c) for c in cuts]
-        m = np.array([len(x) for x in L])
-        A_ub = np.zeros((m.sum(), 3 + n))
-        b_ub = np.zeros(m.sum())
-        start = np.concatenate([[0], np.cumsum(m)])
-        for i in range(n):
-            sl = slice(start[i], start[i + 1])
-            A_ub[sl, :3] = -L[i] @ prob.A[i]
-            A_ub[sl, 3 + i] = -1.0
-            b_ub[sl] = -L[i] @ prob.u[i]
-        bounds = [(c - radius, c + radius) for c in centre] + [(0, None)] * n
-        eq = {} if prob.w is None else {"A_eq": np.concatenate([prob.w, np.zeros(n)])[None], "b_eq": [1.0]}
-        res = linprog(np.concatenate([np.zeros(3), np.ones(n)]), A_ub=A_ub, b_ub=b_ub, bounds=bounds,
-                      method="highs", options=opts, **eq)
-        if res.status != 0:
-            break
-        t, model = res.x[:3], res.fun
-        box_active = np.any(np.abs(t - centre) >= radius * (1 - 1e-9))
-        Dt = float(prob.dissipation(t))
-        lam = -res.ineqlin.marginals
-        loads = np.array([lam[start[i]:start[i + 1]] @ L[i] for i in range(n)])
-        force = float(res.eqlin.marginals[0]) if prob.w is not None else 0.0
-        if not box_active:
-            best = (t, loads, force, it + 1)
-            if min(Dt, Dc) - model <= 1e-10 * max(1.0, abs(Dc)):
-                break
-        xi = prob.slips(t)
-        lt = prob.contact_loads(xi)
-        for i in np.flatnonzero(prob.moving(xi) > _ZERO):
-            cuts[i].append(lt[i][None])
-        if Dt < Dc - 0.1 * (Dc - model):
-            centre, Dc = t, Dt
-            if box_active:
-                radius *= 4.0
-        elif box_active:
-            radius *= 0.5
-    return best
 
 
 # -------------------------------------------------------------------- driver
@@ -554,9 +554,21 @@ def solve(prob: Problem) -> Solution:
             return out
     if deferred is not None:
         return deferred
-    best = _cutting_plane(prob, t)
+    # contacts sliding on an edge of a polyhedral surface: the Newton point is usually close enough
+    out = _face_refine(prob, _small_parts(prob, t, _STICK), t)
+    if out is not None:
+        t1, loads1, force1, _, _, N, its3 = out
+        return Solution(t1, loads1, prob.moving(prob.slips(t1)) <= _ZERO, force1, not _flat(prob, t1, N),
+                        "edge active set", its + its3)
+    best = cutting_plane(prob, t)
     if best is None:
         loads = prob.contact_loads(prob.slips(t))
         return Solution(t, loads, prob.moving(prob.slips(t)) <= _STICK, 0.0, True, "failed", its)
     t, loads, force, its2 = best
+    # the cutting planes locate the edges on which contacts slide; solve exactly on them
+    out = _face_refine(prob, _small_parts(prob, t, 1e-6), t)
+    if out is not None:
+        t1, loads1, force1, _, _, N, its3 = out
+        return Solution(t1, loads1, prob.moving(prob.slips(t1)) <= _ZERO, force1, not _flat(prob, t1, N),
+                        "cutting-plane + edge active set", its + its2 + its3)
     return Solution(t, loads, prob.moving(prob.slips(t)) <= _STICK, force, True, "cutting-plane", its + its2)
