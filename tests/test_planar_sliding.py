@@ -48,7 +48,7 @@ def assert_optimal(res, points, twists, surfaces, tol=1e-8):
             assert g == pytest.approx(1.0, abs=tol)
             h = slip[i] @ s.load(slip[i])
             assert res.loads[i] @ slip[i] == pytest.approx(h, rel=tol, abs=1e-15)
-            if s.model in ("ellipse", "cone"):
+            if s.model in ("ellipse", "cone", "exact"):
                 # the cutting-plane path (a linearized contact sliding on an edge) has loads inside the
                 # convex hull of surface samples: exact equilibrium, normality to ~1e-5 only
                 ntol = 1e-4 if res.method == "cutting-plane" else tol
@@ -277,6 +277,37 @@ def test_least_dissipation_exact_patch_against_brute_force():
     assert res.equilibrium_residual < 1e-8
     best, _ = oracle_minimum(p, u, surf, starts=4)
     assert oracle_dissipation(res.twist, p, u, surf) <= best * (1 + 1e-8)
+
+
+class _Support:
+    """The brute-force oracle's view of a pg surface: its own support function (max ℓ·ξ), nothing else."""
+
+    def __init__(self, ls):
+        self.ls = ls
+
+    def support(self, xi):
+        xi = np.asarray(xi, float)
+        ok = np.linalg.norm(xi[..., :2], axis=-1) > 0 if self.ls.model == "cone" else np.any(xi != 0, axis=-1)
+        out = np.zeros(xi.shape[:-1])
+        if np.any(ok):
+            out[ok] = self.ls.dissipation(xi[ok])
+        return out
+
+
+@pytest.mark.parametrize("seed", [0])
+def test_exact_surfaces_against_brute_force(seed):
+    """pg's exact surfaces (uniform, Hertz, parabolic disks): optimality conditions, and the dissipation
+    against a Nelder-Mead minimisation of the surfaces' own support functions."""
+    rng = np.random.default_rng(300 + seed)
+    ls = [pg.limit_surface("exact", 0.6, rng.uniform(0.5, 2.0), radius=rng.uniform(0.005, 0.015), pressure=pr)
+          for pr in ("uniform", "hertz", "parabolic")]
+    p = rng.uniform(-0.04, 0.04, (3, 2))
+    u = rng.normal(size=(3, 3)) * np.array([1e-3, 1e-3, 0.05])
+    u[rng.integers(3)] = 0.0
+    res = planar_sliding_quiet(p, u, ls)
+    assert_optimal(res, p, u, ls)
+    best, _ = oracle_minimum(p, u, [_Support(s) for s in ls], starts=1, seed=seed)
+    assert oracle_dissipation(res.twist, p, u, [_Support(s) for s in ls]) <= best * (1 + 1e-8) + 1e-15
 
 
 # ------------------------------------------------------------------------------------------------ sticking
