@@ -39,6 +39,8 @@ _EXPORTS = {
     ".kinematics": ("Kinematics",),
     ".maps": ("StiffnessMap", "stiffness_map", "write_map"),
     ".results": ("Result",),
+    ".sliding": ("planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
+                 "rbnrb_decomposition", "RBNRBDecomposition", "minimize_g", "GMinimization"),
     ".stiffness": ("GraspStiffness", "StiffnessTerms", "batch_grasp_stiffness", "grasp_stiffness", "stiffness_terms"),
     ".synthesis": ("ClosedFormResult", "SynthesisResult", "closed_form_synthesis", "controllable_dimension",
                    "synthesize"),
@@ -84,6 +86,8 @@ if TYPE_CHECKING:  # static analysers and IDEs see the names without importing a
     from .kinematics import Kinematics  # noqa: F401
     from .maps import StiffnessMap, stiffness_map, write_map  # noqa: F401
     from .results import Result  # noqa: F401
+    from .sliding import (GMinimization, PlanarLoadResult, PlanarSlidingResult, RBNRBDecomposition,  # noqa: F401
+                          minimize_g, planar_applied_load, planar_sliding, rbnrb_decomposition)
     from .stiffness import (GraspStiffness, StiffnessTerms, batch_grasp_stiffness, grasp_stiffness,  # noqa: F401
                             stiffness_terms)
     from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis,  # noqa: F401
