@@ -24,6 +24,7 @@ from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
 from .loops import LoopClosure, LoopSolver, singular_value_ratio
 from .mimic import MimicCoupling, compose_mimic
+from .detect import detect_fingers
 from .registry import bundled_hands, ERD_HANDS, locate_hand
 from .urdf import build_model, read_urdf
 
@@ -130,7 +131,9 @@ class Hand:
     @classmethod
     def load(cls, name: str) -> "Hand":
         """Load a hand by name: a bundled one (:func:`bundled_hands`) or an example-robot-data hand
-        (``"allegro_right_hand"``, ``"allegro_left_hand"``, ``"finger_edu"``).
+        (:data:`~pingrasp.hand.registry.ERD_HANDS`: ``"allegro_right_hand"``, ``"panda_hand"``,
+        ``"talos_left_gripper"``, ...; ``pingrasp hands`` lists them). Hands on arms and humanoids are loaded with
+        their ``root`` (everything above the palm locked).
 
         Examples
         --------
@@ -143,8 +146,8 @@ class Hand:
         if found is None:
             known = ", ".join(bundled_hands() + list(ERD_HANDS))
             raise URDFError(f"unknown hand {name!r}; known hands: {known}; or give a URDF path")
-        path, tips, dirs = found
-        return cls.from_urdf(path, fingertips=tips, package_dirs=dirs, name=name)
+        return cls.from_urdf(found.path, fingertips=found.fingertips, package_dirs=found.package_dirs, name=name,
+                             root=found.root)
 
     @classmethod
     def from_urdf(cls, path, fingertips: Mapping[str, str] | None = None,
@@ -158,8 +161,9 @@ class Hand:
             The URDF file (closed loops: :mod:`pingrasp.hand.loops`, extension elements:
             :mod:`pingrasp.hand.urdf`).
         fingertips : dict, optional
-            Finger name -> fingertip frame. Default: the file's ``<pingrasp:finger>`` elements, else every leaf
-            link that follows a movable joint, named after the link.
+            Finger name -> fingertip frame. Default: the file's ``<pingrasp:finger>`` elements, else the fingers
+            found in the tree (:mod:`pingrasp.hand.detect`): below ``root`` if given, else those of the robot's
+            hands (:func:`~pingrasp.hand.detect.find_hands`), else the distal links of every branch.
         package_dirs : list of str, optional
             Folders that resolve ``package://`` mesh URIs (visualisation only; the kinematics never loads meshes).
         root : str, optional
@@ -174,21 +178,12 @@ class Hand:
         if root is not None:
             model, defaults = _lock_above(model, desc, root, defaults)
         if fingertips is None:
-            fingertips = desc.fingers or cls._detect_fingertips(model)
+            fingertips = desc.fingers or detect_fingers(desc, model, root)
         if not fingertips:
             raise URDFError(f"{desc.path.name}: no fingertips given and none detected; pass fingertips={{name: frame}}")
         return cls(model, name or model.name or desc.path.stem, fingertips, joint_order=desc.joint_order,
                    loops=desc.loops, defaults=defaults, urdf_path=desc.path, package_dirs=package_dirs,
                    mimic=desc.mimic, planar=desc.planar if planar is None else bool(planar))
-
-    @staticmethod
-    def _detect_fingertips(model: pin.Model) -> dict[str, str]:
-        """Leaf BODY frames (links with no child link) below at least one movable joint."""
-        has_child = {model.frames[f.parentFrame].name for f in model.frames
-                     if f.type == pin.FrameType.BODY and f.parentFrame < len(model.frames)
-                     and model.frames[f.parentFrame].name != f.name}
-        return {f.name: f.name for f in model.frames
-                if f.type == pin.FrameType.BODY and f.parentJoint > 0 and f.name not in has_child}
 
     def _make_loop(self, spec: Mapping, index: int) -> LoopClosure:
         name = spec.get("name") or f"loop{index}"
