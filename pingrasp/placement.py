@@ -229,10 +229,10 @@ def balanced_forces(contact_frames: Sequence[pin.SE3], kinds: Sequence[str], mu=
     """Internal contact forces (zero resultant) deepest inside the friction cones, for a normal-force budget.
 
     Maximises t subject to G f = 0 (G = [^P_BJ_iᵀ H_iᵀ], thesis eqs. 3.12–3.13), Σ f_n = ``grip`` and, for every
-    contact, μ' f_n − ⟨a_j, f_t⟩ ≥ t on the facets a_j of the pyramid inscribed in its cone (μ' = μ cos(π/N),
-    N = :data:`PYRAMID_FACETS`; planar contacts: the two exact edges), f_n ≥ t for frictionless ones, and
-    |m_n| ≤ m_max for soft contacts (m_n = 0 without m_max; moments of complete contacts are 0). scipy's HiGHS
-    solves the LP.
+    contact, μ' f_n − ⟨a_j, f_t⟩ ≥ t on the facets a_j of the pyramid inscribed in its cone
+    (μ' = μ cos(π/N), N = :data:`PYRAMID_FACETS`; planar contacts: the two exact edges), f_n ≥ t for
+    frictionless ones, and |m_n| ≤ m_max for soft contacts (m_n = 0 without m_max; moments of complete contacts
+    are 0). scipy's HiGHS solves the LP.
 
     Parameters
     ----------
@@ -414,7 +414,8 @@ def _joint_stiffness(K, names: tuple) -> np.ndarray:
         try:
             k = float(K)
         except (TypeError, ValueError):
-            raise InvalidGraspError(f"joint_stiffness must be a number, a matrix or an Actuation, got {K!r:.60}") from None
+            raise InvalidGraspError(f"joint_stiffness must be a number, a matrix or an Actuation, got {K!r:.60}") \
+                from None
         if not (np.isfinite(k) and k > 0):
             raise InvalidGraspError(f"joint_stiffness must be positive, got {K!r}")
         return k * np.eye(len(names))

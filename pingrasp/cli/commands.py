@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 from ..errors import GraspFileError
@@ -103,8 +104,30 @@ def setup_hands(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _hand_row(name: str, source: str) -> dict:
+    from ..errors import PingraspError
+    from ..hand import Hand
+    from ..hand.registry import ERD_HANDS
+    entry = ERD_HANDS.get(name) if source == "example-robot-data" else None
+    row = {"name": name, "source": source}
+    if entry is not None:
+        row.update(description=entry.description, urdf=entry.urdf, root=entry.root)
+    try:
+        with warnings.catch_warnings():   # the files' own defects are reported by `pingrasp stiffness`, not here
+            warnings.simplefilter("ignore")
+            h = Hand.load(name)
+    except PingraspError as exc:  # a broken install of one hand should not hide the others
+        row["error"] = str(exc).splitlines()[0]
+        return row
+    row.update(planar=bool(h.planar), actuated_joints=len(h.actuated_joint_names),
+               mimic_joints=len(h.follower_joint_names), loops=len(h.loops),
+               fingers={f: len(h.joint_names(f)) for f in h.finger_names},
+               fingertips=dict(h.fingers))
+    return row
+
+
 def run_hands(args) -> int:
-    """``pingrasp hands``: the bundled and example-robot-data hands with their fingers.
+    """``pingrasp hands``: the bundled and example-robot-data hands and grippers, with their fingers.
 
     Examples
     --------
@@ -115,30 +138,25 @@ def run_hands(args) -> int:
     >>> out.getvalue().splitlines()[0].split()[:2]
     ['five_bar', 'bundled']
     """
-    from ..errors import PingraspError
-    from ..hand import Hand, bundled_hands, example_robot_data_hands
-    rows = []
-    for source, names in (("bundled", bundled_hands()), ("example-robot-data", example_robot_data_hands())):
-        for name in names:
-            try:
-                h = Hand.load(name)
-            except PingraspError as exc:  # a broken install of one hand should not hide the others
-                rows.append({"name": name, "source": source, "error": str(exc).splitlines()[0]})
-                continue
-            rows.append({"name": name, "source": source, "planar": bool(h.planar),
-                         "actuated_joints": len(h.actuated_joint_names), "loops": len(h.loops),
-                         "fingers": {f: len(h.joint_names(f)) for f in h.finger_names}})
+    from ..hand import bundled_hands, example_robot_data_hands
+    rows = [_hand_row(name, source) for source, names in (("bundled", bundled_hands()),
+                                                          ("example-robot-data", example_robot_data_hands()))
+            for name in names]
     if args.json:
         print_json({"hands": rows})
         return 0
     for r in rows:
         if "error" in r:
-            print(f"{r['name']:<20} {r['source']:<19} unavailable: {r['error']}")
+            print(f"{r['name']:<24} {r['source']:<19} unavailable: {r['error']}")
             continue
         fingers = ", ".join(f"{f} ({m})" for f, m in r["fingers"].items())
-        extra = (", planar" if r["planar"] else "") + (f", {r['loops']} closed loops" if r["loops"] else "")
-        print(f"{r['name']:<20} {r['source']:<19} {r['actuated_joints']:>2} actuated joints{extra}; "
+        extra = (", planar" if r["planar"] else "") + (f", {r['loops']} closed loops" if r["loops"] else "") + \
+            (f", {r['mimic_joints']} mimic" if r["mimic_joints"] else "")
+        print(f"{r['name']:<24} {r['source']:<19} {r['actuated_joints']:>2} actuated joints{extra}; "
               f"fingers (joints): {fingers}")
+        if r.get("description"):
+            root = f"; root={r['root']}" if r.get("root") else ""
+            print(f"{'':<24} {r['description']} [{r['urdf'].split('/')[-1]}{root}]")
     if not rows:
         print("no hands found")
     return 0

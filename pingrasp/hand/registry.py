@@ -54,10 +54,10 @@ _ALLEGRO_TIPS = {"index": "link_3.0_tip", "middle": "link_7.0_tip", "ring": "lin
 
 #: example-robot-data hands pingrasp knows by name (``pingrasp hands`` lists them; ``Hand.load(name)``).
 ERD_HANDS: dict[str, HandEntry] = {
-    "allegro_right_hand": HandEntry("allegro_hand_description/urdf/allegro_right_hand.urdf", None, _ALLEGRO_TIPS,
-                                    "Wonik Allegro hand, right (16 joints)"),
-    "allegro_left_hand": HandEntry("allegro_hand_description/urdf/allegro_left_hand.urdf", None, _ALLEGRO_TIPS,
-                                   "Wonik Allegro hand, left (16 joints)"),
+    "allegro_right_hand": HandEntry("allegro_hand_description/urdf/allegro_right_hand.urdf", "palm_link",
+                                    _ALLEGRO_TIPS, "Wonik Allegro hand, right (16 joints)"),
+    "allegro_left_hand": HandEntry("allegro_hand_description/urdf/allegro_left_hand.urdf", "palm_link",
+                                   _ALLEGRO_TIPS, "Wonik Allegro hand, left (16 joints)"),
     "finger_edu": HandEntry("finger_edu_description/robots/finger_edu.urdf", None, {"finger": "finger_tip_link"},
                             "one finger of the TriFinger platform (3 joints)"),
     **_pair("alex_psyonic", "alex_description/urdf/alex_psyonic_hands.urdf", "{Side}_thumb_base", "hand",
