@@ -10,6 +10,7 @@ and ``compliance``, ``grasp`` (read-only grasps), ``stiffness`` (K_p, K_b, K_J, 
 ``cli``.
 """
 
+from .actuation import ActuatedGrasp, Actuation, synthesize_actuators
 from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled
 from .compliance import StructuralCompliance, beam_compliance, transform_compliance
 from .contacts import CONTACT_KINDS, Contact, selection_matrix
@@ -22,6 +23,9 @@ from .identification import IdentificationResult, identify_joint_stiffness
 from .io import GraspFile, Target, load_grasp, read_grasp_file
 from .kinematics import Kinematics
 from .maps import StiffnessMap, stiffness_map, write_map
+from .hand.detect import FoundHand, find_hands
+from .placement import (Box, InternalForces, Sphere, balanced_forces, fingertip_grasp, fingertip_pose,
+                        fingertip_poses, mid_configuration)
 from .results import Result
 from .stiffness import GraspStiffness, StiffnessTerms, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
 from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis, controllable_dimension,
@@ -42,4 +46,6 @@ __all__ = [
     "bundled_hands", "example_robot_data_hands", "Result",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
+    "Actuation", "ActuatedGrasp", "synthesize_actuators", "find_hands", "FoundHand", "fingertip_grasp",
+    "fingertip_pose", "fingertip_poses", "mid_configuration", "balanced_forces", "InternalForces", "Sphere", "Box",
 ]

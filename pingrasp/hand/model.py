@@ -12,6 +12,7 @@ Joint order is always by name: Pinocchio reorders URDF joints (the Allegro hand 
 from __future__ import annotations
 
 import difflib
+import warnings
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping, Sequence
@@ -19,13 +20,14 @@ from typing import Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidGraspError, SingularConfigurationError, URDFError
+from ..errors import InvalidGraspError, SingularConfigurationError, URDFError, URDFWarning
 from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
 from .loops import LoopClosure, LoopSolver, singular_value_ratio
 from .mimic import MimicCoupling, compose_mimic
 from .detect import detect_fingers
 from .registry import bundled_hands, ERD_HANDS, locate_hand
+from .transmissions import unused_transmissions
 from .urdf import build_model, read_urdf
 
 __all__ = ["Hand"]
@@ -181,9 +183,12 @@ class Hand:
             fingertips = desc.fingers or detect_fingers(desc, model, root)
         if not fingertips:
             raise URDFError(f"{desc.path.name}: no fingertips given and none detected; pass fingertips={{name: frame}}")
-        return cls(model, name or model.name or desc.path.stem, fingertips, joint_order=desc.joint_order,
+        hand = cls(model, name or model.name or desc.path.stem, fingertips, joint_order=desc.joint_order,
                    loops=desc.loops, defaults=defaults, urdf_path=desc.path, package_dirs=package_dirs,
                    mimic=desc.mimic, planar=desc.planar if planar is None else bool(planar))
+        for msg in unused_transmissions(desc.transmissions, set(desc.joint_types), hand.actuated_joint_names):
+            warnings.warn(f"{desc.path.name}: {msg}", URDFWarning, stacklevel=2)
+        return hand
 
     def _make_loop(self, spec: Mapping, index: int) -> LoopClosure:
         name = spec.get("name") or f"loop{index}"

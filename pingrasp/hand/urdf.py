@@ -34,6 +34,7 @@ import pinocchio as pin
 from lxml import etree
 
 from ..errors import URDFError
+from .transmissions import read_transmissions
 
 __all__ = ["PINGRASP_URDF_NS", "UrdfDescription", "read_urdf", "build_model", "capture_c_stderr"]
 
@@ -69,6 +70,8 @@ class UrdfDescription:
         Joint name -> (parent link, child link).
     planar : bool
         The file declares ``<pingrasp:planar/>`` (a planar hand in the world xy plane).
+    transmissions : tuple of Transmission
+        The ``<transmission>`` elements (:mod:`pingrasp.hand.transmissions`).
     """
 
     path: Path
@@ -81,6 +84,7 @@ class UrdfDescription:
     defaults: dict = field(default_factory=dict)
     joint_links: dict = field(default_factory=dict)
     planar: bool = False
+    transmissions: tuple = ()
 
     def joints_below(self, link: str) -> set[str]:
         """Names of the joints downstream of ``link`` (in the subtree it is the root of)."""
@@ -219,7 +223,8 @@ def read_urdf(path) -> UrdfDescription:
                            mimic=_mimic_tags(root, path), fingers=fingers, loops=loops, defaults=defaults,
                            joint_links={j.get("name"): (j.find("parent").get("link"), j.find("child").get("link"))
                                         for j in joints},
-                           planar=root.find("pg:planar", _NS) is not None)
+                           planar=root.find("pg:planar", _NS) is not None,
+                           transmissions=read_transmissions(root, path))
 
 
 _STDERR_LOCK = threading.Lock()
