@@ -1,4 +1,4 @@
-"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map``.
+"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map | show FILE``.
 
 Bad input exits with code 2 and one line on stderr (``pingrasp: error: <message>``); an unexpected failure
 exits with 1 and one line suggesting ``--debug`` (which shows the traceback); Ctrl-C exits with 130. Grasp
@@ -46,7 +46,7 @@ class UsageError(Exception):
 
 
 def _register_commands() -> None:
-    from . import commands, map as map_command
+    from . import commands, map as map_command, show
 
     add_command("demo", "run the bundled rivet grasp: stiffness, analysis and a synthesis", commands.setup_demo,
                 commands.run_demo)
@@ -56,6 +56,7 @@ def _register_commands() -> None:
                 commands.setup_synthesize, commands.run_synthesize)
     add_command("hands", "list the bundled and example-robot-data hands", commands.setup_hands, commands.run_hands)
     add_command("map", map_command.MAP_HELP, map_command.setup_map, map_command.run_map)
+    add_command("show", show.HELP, show.setup, show.run)
 
 
 class _Parser(argparse.ArgumentParser):
