@@ -35,6 +35,7 @@ from lxml import etree
 
 from ..errors import URDFError
 from .transmissions import read_transmissions
+from .xacro_input import expand_xacro, is_xacro
 
 __all__ = ["PINGRASP_URDF_NS", "UrdfDescription", "read_urdf", "build_model", "capture_c_stderr"]
 
@@ -196,9 +197,8 @@ def read_urdf(path) -> UrdfDescription:
     (('left_theta1', 'left_psi1'), ['left', 'right'])
     """
     path = Path(path)
-    if path.suffix.lower() == ".xacro" or path.name.lower().endswith(".urdf.xacro"):
-        raise URDFError(f"{path.name} is a xacro file; expand it first (pip install xacro; "
-                        f"xacro {path.name} > {path.stem}.urdf) and load the .urdf")
+    if is_xacro(path):
+        path = expand_xacro(path)      # needs the xacro package; else an error saying how to expand it
     if not path.is_file():
         raise URDFError(f"URDF file not found: {path}")
     size = path.stat().st_size
