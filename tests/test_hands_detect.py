@@ -104,7 +104,8 @@ def test_legs_arms_heads_and_rotors_are_not_hands(tmp_path):
 def test_finger_names():
     assert name_tokens("gripperMover") == ["gripper", "mover"]
     assert finger_names(["link_3.0_tip", "link_11.0_tip"]) == ["finger3", "finger11"]
-    assert finger_names(["f10", "f11"]) == ["finger10", "finger11"]      # not cut through a number
+    assert finger_names(["f10", "f11"]) == ["f10", "f11"]                # not cut through a number
+    assert finger_names(["LeftSakeFingerTip1", "LeftSakeFingerTip2"]) == ["finger1", "finger2"]
     assert finger_names(["gripper_left_fingertip_left_link", "gripper_left_fingertip_right_link"]) == ["left", "right"]
     assert finger_names(["hand_thumb_tip", "hand_index_tip"], [["thumb_j"], ["index_j"]]) == ["thumb", "index"]
     # a word on two chains names neither; names stay unique

@@ -19,7 +19,8 @@ fixed joints form one rigid **body**; movable joints (revolute, continuous, pris
 
 Finger names: an anatomical word (thumb, index, middle, ring, little, pinky) that is found on exactly one
 finger's chain; otherwise what is left of the tip link names without their common prefix and suffix (``l``,
-``r`` become ``left``, ``right``; a number n becomes ``finger<n>``); the tip link name if that is not unique.
+``r`` become ``left``, ``right``; a number n becomes ``finger<n>``, or keeps a one- or two-letter word it is
+glued to, ``f1``); the tip link name if that is not unique.
 Fingers are listed in the URDF order of their last joint. Everything here is deterministic: it depends on the
 file only.
 """
@@ -245,9 +246,10 @@ def finger_names(tips: list[str], chains: list[tuple] | None = None) -> list[str
     for i, w in enumerate(found):
         if w is not None and found.count(w) == 1:
             names[i] = w
-    rest = [i for i, n in enumerate(names) if n is None]
-    for i, stem in zip(rest, _strip_affixes([tips[i] for i in rest])):
-        names[i] = stem
+    stems = _strip_affixes(tips)
+    for i, n in enumerate(names):
+        if n is None:
+            names[i] = stems[i]
     if len(set(names)) != len(names):
         names = [_clean(t) for t in tips]
     if len(set(names)) != len(names):  # names differing only in case or punctuation
@@ -272,8 +274,9 @@ def _strip_affixes(tips: list[str]) -> list[str]:
             stem = {"l": "left", "r": "right"}[stem]
         elif side and len({_clean(x[pre:len(x) - suf]).replace("left", "").replace("right", "") for x in tips}) == 1:
             stem = side.group(1)   # "leftfinger", "rightfinger" -> "left", "right"
-        elif stem.isdigit():
-            stem = f"finger{stem}"
+        elif stem.isdigit():   # a number: keep a short word glued to it ("f1"), else "finger<n>"
+            glued = re.search(r"([A-Z]?[a-z]+|[A-Z]+)$", t[:pre])
+            stem = f"{glued.group(1).lower()}{stem}" if glued and len(glued.group(1)) <= 2 else f"finger{stem}"
         out.append(stem or _clean(t))
     return out
 
@@ -285,7 +288,9 @@ def _word_boundary(name: str, k: int) -> bool:
     a, b = name[k - 1], name[k]
     if not a.isalnum() or not b.isalnum() or a.isdigit() != b.isdigit():
         return True
-    return a.islower() and b.isupper()
+    if a.islower() and b.isupper():
+        return True
+    return a.isupper() and b.isupper() and k + 1 < len(name) and name[k + 1].islower()   # "LFinger" = L|Finger
 
 
 def _common_prefix(names: list[str]) -> str:
