@@ -101,6 +101,18 @@ def test_legs_arms_heads_and_rotors_are_not_hands(tmp_path):
     assert _hands(tree_urdf(tmp_path, far, "far")) == []
 
 
+def test_two_hands_on_one_rigid_base_are_two_hands(tmp_path):
+    joints = [("mount_l", "fixed", "rig", "left_palm", "0 0.1 0"), ("mount_r", "fixed", "rig", "right_palm", "0 -0.1 0")]
+    for side in ("left", "right"):
+        for f in ("thumb", "index", "middle"):
+            joints += _finger(f"{side}_{f}", f"{side}_palm", 2)
+    hands = _hands(tree_urdf(tmp_path, joints, "rig"))
+    assert [(h.palm, h.side, list(h.fingers)) for h in hands] == [
+        ("left_palm", "left", ["thumb", "index", "middle"]), ("right_palm", "right", ["thumb", "index", "middle"])]
+    both = pg.Hand.from_urdf(tmp_path / "rig.urdf")
+    assert both.finger_names[:2] == ["left_thumb", "left_index"] and len(both.fingers) == 6
+
+
 def test_finger_names():
     assert name_tokens("gripperMover") == ["gripper", "mover"]
     assert finger_names(["link_3.0_tip", "link_11.0_tip"]) == ["finger3", "finger11"]

@@ -364,9 +364,9 @@ def _find(tree: _Tree) -> list[FoundHand]:
     pending = list(reversed(tree.roots))
     while pending:
         link = pending.pop()
-        hand = _hand_at(tree, link)
-        if hand is not None:
-            hands.append(hand)
+        found = _hands_at(tree, link)
+        if found:
+            hands += found
             continue
         below = [c for ln in tree.body_links(link) for j, c in tree.children.get(ln, []) if tree.movable(j)]
         pending += reversed(below)
@@ -381,13 +381,25 @@ def _says_gripper(names) -> bool:
     return any(frag in w for w in _words(names) for frag in _GRIPPER_WORDS)
 
 
-def _hand_at(tree: _Tree, body: str) -> FoundHand | None:
-    """The hand whose palm lies in the body of link ``body``, or None."""
+def _hands_at(tree: _Tree, body: str) -> list[FoundHand]:
+    """The hands whose palms lie in the body of link ``body``: one, or one per side where the fingers are mounted
+    on links named for two sides (two hands on one rigid base)."""
     fingers = _fingers_below(tree, body)
     if not fingers:
-        return None
+        return []
     if len(fingers) == 1:
-        return _single_jaw(tree, body, fingers[0])
+        jaw = _single_jaw(tree, body, fingers[0])
+        return [jaw] if jaw is not None else []
+    mount_side = [_side(tree, tree.desc.joint_links[f.joints[0]][0], []) for f in fingers]
+    if len(set(mount_side) - {None}) > 1:
+        groups = [[f for f, sd in zip(fingers, mount_side) if sd == side] for side in ("left", "right", None)]
+        return [h for grp in groups if grp for h in [_hand_of(tree, body, grp)] if h is not None]
+    hand = _hand_of(tree, body, fingers)
+    return [hand] if hand is not None else []
+
+
+def _hand_of(tree: _Tree, body: str, fingers: list[Finger]) -> FoundHand | None:
+    """The hand these fingers (of the body of link ``body``) make, or None (see the module docstring)."""
     if len({f.joints[0] for f in fingers}) < 2:
         return None   # one branch only: the palm is further down
     palm = tree.common_ancestor([f.tip for f in fingers])
