@@ -143,8 +143,8 @@ def mid_configuration(hand: Hand) -> dict[str, float]:
     Examples
     --------
     >>> import pingrasp as pg
-    >>> mid_configuration(pg.Hand.load("five_bar"))["left_theta1"]
-    1.5708
+    >>> mid_configuration(pg.Hand.load("jpl"))["f1_j2"]     # limits (-1.5708, 1.5708)
+    0.0
     """
     model, values, out = hand.model, hand.default_values(), {}
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit

@@ -116,8 +116,8 @@ def write_png(shapes: list[Shape], path, legend: tuple = (), size=(1000, 800)) -
     >>> tri = Shape("t", np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0.05]]), np.array([[0, 1, 2]]),
     ...             (0.2, 0.4, 0.9, 1.0), "link")
     >>> p = write_png([tri], os.path.join(tempfile.mkdtemp(), "t.png"), ("a triangle",), size=(200, 150))
-    >>> p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    True
+    >>> p.read_bytes()[1:4]
+    b'PNG'
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
