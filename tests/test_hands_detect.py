@@ -191,7 +191,8 @@ def test_fingers_of_some_erd_hands():
               "so100_gripper": {"jaw": "jaw", "fixed_jaw": "gripper"}}
     for name, fingers in expect.items():
         assert dict(pg.Hand.load(name).fingers) == fingers, name
-    tiago = pg.Hand.load("tiago_hand")
+    with pytest.warns(pg.errors.URDFWarning, match="transmissions couple"):   # the Hey5's motors (test_actuation)
+        tiago = pg.Hand.load("tiago_hand")
     assert tiago.finger_names == ["thumb", "index", "middle", "ring", "little"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", pg.errors.URDFWarning)
