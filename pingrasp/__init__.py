@@ -22,6 +22,7 @@ __version__ = "0.2.0.dev0"
 
 #: public name -> the module that defines it
 _EXPORTS = {
+    ".actuation": ("Actuation", "ActuatedGrasp", "synthesize_actuators"),
     ".analysis": ("StiffnessAnalysis", "analyze", "center_of_compliance", "scaled", "unscaled"),
     ".compliance": ("StructuralCompliance", "beam_compliance", "transform_compliance"),
     ".contacts": ("CONTACT_KINDS", "Contact", "selection_matrix"),
@@ -34,10 +35,13 @@ _EXPORTS = {
                   "InternalForces", "optimize_internal_forces", "GraspQuality", "grasp_quality"),
     ".grasp": ("ContactState", "Grasp", "MatrixGrasp"),
     ".hand": ("Hand", "LoopClosure", "bundled_hands", "example_robot_data_hands"),
+    ".hand.detect": ("FoundHand", "find_hands"),
     ".identification": ("IdentificationResult", "identify_joint_stiffness"),
     ".io": ("GraspFile", "Target", "load_grasp", "read_grasp_file"),
     ".kinematics": ("Kinematics",),
     ".maps": ("StiffnessMap", "stiffness_map", "write_map"),
+    ".placement": ("Box", "BalancedForces", "Sphere", "balanced_forces", "fingertip_grasp", "fingertip_pose",
+                   "fingertip_poses", "mid_configuration"),
     ".results": ("Result",),
     ".sliding": ("planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
                  "rbnrb_decomposition", "RBNRBDecomposition", "minimize_g", "GMinimization"),
@@ -69,6 +73,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # static analysers and IDEs see the names without importing at run time
+    from .actuation import ActuatedGrasp, Actuation, synthesize_actuators  # noqa: F401
     from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled  # noqa: F401
     from .compliance import StructuralCompliance, beam_compliance, transform_compliance  # noqa: F401
     from .contacts import CONTACT_KINDS, Contact, selection_matrix  # noqa: F401
@@ -81,10 +86,13 @@ if TYPE_CHECKING:  # static analysers and IDEs see the names without importing a
                            model_error, optimize_internal_forces, safe_region, slip_analysis, slip_sensitivity)
     from .grasp import ContactState, Grasp, MatrixGrasp  # noqa: F401
     from .hand import Hand, LoopClosure, bundled_hands, example_robot_data_hands  # noqa: F401
+    from .hand.detect import FoundHand, find_hands  # noqa: F401
     from .identification import IdentificationResult, identify_joint_stiffness  # noqa: F401
     from .io import GraspFile, Target, load_grasp, read_grasp_file  # noqa: F401
     from .kinematics import Kinematics  # noqa: F401
     from .maps import StiffnessMap, stiffness_map, write_map  # noqa: F401
+    from .placement import (BalancedForces, Box, Sphere, balanced_forces, fingertip_grasp,  # noqa: F401
+                            fingertip_pose, fingertip_poses, mid_configuration)
     from .results import Result  # noqa: F401
     from .sliding import (GMinimization, PlanarLoadResult, PlanarSlidingResult, RBNRBDecomposition,  # noqa: F401
                           minimize_g, planar_applied_load, planar_sliding, rbnrb_decomposition)
