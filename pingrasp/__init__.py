@@ -16,7 +16,6 @@ line's heavy imports happen inside its error handling (so that Ctrl-C while star
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING
 
 __version__ = "0.2.0.dev0"
 
@@ -71,33 +70,3 @@ def __getattr__(name: str):
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
-
-if TYPE_CHECKING:  # static analysers and IDEs see the names without importing at run time
-    from .actuation import ActuatedGrasp, Actuation, synthesize_actuators  # noqa: F401
-    from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled  # noqa: F401
-    from .compliance import StructuralCompliance, beam_compliance, transform_compliance  # noqa: F401
-    from .contacts import CONTACT_KINDS, Contact, selection_matrix  # noqa: F401
-    from .errors import (GraspFileError, GraspWarning, InfeasibleError, InvalidGraspError,  # noqa: F401
-                         PingraspError, SingularConfigurationError, URDFError, URDFWarning)
-    from .finite_motion import NominalConfiguration, nominal_configuration  # noqa: F401
-    from .friction import (CriticalConfigurations, GraspQuality, InternalForces, LimitSurface,  # noqa: F401
-                           LoadLimit, ModelError, NormalCone, Recommendations, SlipAnalysis, SlipSensitivity,
-                           critical_configurations, fitted_ellipse, grasp_quality, limit_surface, max_load,
-                           model_error, optimize_internal_forces, safe_region, slip_analysis, slip_sensitivity)
-    from .grasp import ContactState, Grasp, MatrixGrasp  # noqa: F401
-    from .hand import Hand, LoopClosure, bundled_hands, example_robot_data_hands  # noqa: F401
-    from .hand.detect import FoundHand, find_hands  # noqa: F401
-    from .identification import IdentificationResult, identify_joint_stiffness  # noqa: F401
-    from .io import GraspFile, Target, load_grasp, read_grasp_file  # noqa: F401
-    from .kinematics import Kinematics  # noqa: F401
-    from .maps import StiffnessMap, stiffness_map, write_map  # noqa: F401
-    from .placement import (BalancedForces, Box, Sphere, balanced_forces, fingertip_grasp,  # noqa: F401
-                            fingertip_pose, fingertip_poses, mid_configuration)
-    from .results import Result  # noqa: F401
-    from .sliding import (GMinimization, PlanarLoadResult, PlanarSlidingResult, RBNRBDecomposition,  # noqa: F401
-                          minimize_g, planar_applied_load, planar_sliding, rbnrb_decomposition)
-    from .stiffness import (GraspStiffness, StiffnessTerms, batch_grasp_stiffness, grasp_stiffness,  # noqa: F401
-                            stiffness_terms)
-    from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis,  # noqa: F401
-                            controllable_dimension, synthesize)
-    from .variation import StiffnessVariation, stiffness_variation  # noqa: F401
