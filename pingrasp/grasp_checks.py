@@ -7,7 +7,8 @@
   load equal and opposite to their resultant (often a sign that a default normal, the frame's +z, does not point
   at the object; a single contact is taken to push an object held otherwise, as in the thesis's chapter 5);
 * a contact point far from its frame (a typo in the point, or the wrong frame);
-* a near-singular finger (large cond(B_i)): K grows like 1/σ_min² and its domain of validity shrinks;
+* a near-singular finger with a rigid contact (large cond(B_i), C̃_i = 0): K grows like 1/σ_min² and its domain of
+  validity shrinks (with structural compliance the stiffness stays bounded by it, and no warning is given);
 * joint values outside the URDF limits.
 """
 
@@ -68,10 +69,10 @@ def check_far_contacts(labels, offsets: np.ndarray, reaches: np.ndarray) -> None
               f"reaches {reaches[i]:.3g} m); check the point and the frame")
 
 
-def check_conditioning(conditions: dict) -> None:
-    """Fingers near a singular configuration (cond(B_i) > :data:`CONDITION_WARN`)."""
+def check_conditioning(conditions: dict, rigid: dict) -> None:
+    """Fingers near a singular configuration (cond(B_i) > :data:`CONDITION_WARN`) at rigid contacts."""
     for label, cond in conditions.items():
-        if cond > CONDITION_WARN:
+        if cond > CONDITION_WARN and rigid[label]:
             _warn(f"contact {label} is near a singular configuration (cond(B) = {cond:.3g}): its stiffness grows "
                   "like 1/σ_min² and holds only for very small motions")
 
@@ -109,5 +110,5 @@ def check_grasp_physics(grasp, offsets: np.ndarray, reaches: np.ndarray) -> None
         resultant = np.einsum("iab,ia->b", grasp.contact_transforms, wrenches)   # spatial, also for planar grasps
         check_balance(resultant, wrenches, max(lever, 1e-3))
     check_far_contacts([s.label for s in grasp.contacts], offsets, reaches)
-    check_conditioning(grasp.jacobian_condition)
+    check_conditioning(grasp.jacobian_condition, {s.label: not np.any(s.compliance) for s in grasp.contacts})
     check_joint_limits(grasp.hand, grasp.hand.values_from_configuration(grasp.q))

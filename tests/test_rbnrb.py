@@ -123,7 +123,7 @@ def test_minimize_g_recovers_the_solver_twist(seed):
         m = pg.minimize_g(p, u, w.slip, r_c=r_c)
         np.testing.assert_allclose(m.v_b, w.twist, atol=1e-14)
         assert m.compatibility < 1e-15
-        assert m.E == pytest.approx(0.5 * np.sum(m.rb_v.reshape(-1) @ pg.weighting_matrix(p, r_c=r_c)
+        assert m.E == pytest.approx(0.5 * np.sum(m.rb_v.reshape(-1) @ pg.sliding.weighting_matrix(p, r_c=r_c)
                                                   @ m.rb_v.reshape(-1)) + m.g, rel=1e-12)
 
 
@@ -131,7 +131,7 @@ def test_rbnrb_bad_input():
     with pytest.raises(pg.InvalidGraspError, match="kinds must be"):
         pg.rbnrb_decomposition([[0, 1]], [[0, 0, 0]], kinds="complete")
     with pytest.raises(pg.InvalidGraspError, match="r_c must be a positive"):
-        pg.weighting_matrix([[0, 1]], r_c=-1.0)
+        pg.sliding.weighting_matrix([[0, 1]], r_c=-1.0)
     with pytest.raises(pg.InvalidGraspError, match="singular"):
         pg.rbnrb_decomposition([[0, 0]], [[1, 0, 0]])           # D.2 weight |r|² = 0 at the origin
     with pytest.raises(pg.InvalidGraspError, match="singular"):
