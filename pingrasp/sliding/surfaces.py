@@ -1,0 +1,158 @@
+"""Limit surfaces of one sliding contact, scaled to μ f_n = 1 (the sliding code's working form).
+
+The sliding code works with the **unit surface**: loads ℓ̃ = ℓ / (μ f_n), so that the tangential force limit
+is 1 and the torsion limit is λ = m_max/(μ f_n) (eq. 5.11, a length). Every surface of SPEC §6 scales this way
+at fixed μ and λ (the gauge is positively homogeneous: g_{μ,f_n}(ℓ) = g̃(ℓ/(μ f_n))), so one unit surface
+serves the static (μ_s) and kinetic (μ_k) surfaces and any normal force f_n(τ).
+
+These are small private adapters with exactly what the sliding code needs on its hot paths (scalar and
+batched gauge, outward normal, load of a twist) plus, for the two quadratic surfaces, their matrix D₁
+(ℓ̃ᵀ D₁ ℓ̃ ≤ 1) on which the closed forms rest. The public limit-surface objects are
+``pingrasp.limit_surface`` (SPEC §6); :func:`wrap_limit_surface` adapts one of those (e.g. the exact model
+of a pressure distribution) to this interface.
+
+* :class:`Circle` — the Coulomb circle |f̃| ≤ 1 of a point finger (k = 2; eq. 4.1 in the contact plane).
+* :class:`Ellipse` — |f̃|² + (m̃/λ)² ≤ 1 (eq. 4.3 / 5.32), k = 3.
+* :class:`Linearized` — |f̃| + |m̃|/λ ≤ 1 (eq. 4.4), k = 3: a double cone with a rim |f̃| = 1 (an edge)
+  and two apexes (0, 0, ±λ) (vertices), handled by its normal cones (see ``linearized.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "wrap_limit_surface"]
+
+
+class UnitSurface:
+    """Interface: a convex limit surface at μ f_n = 1 in (f_l, f_m[, m_n]) coordinates.
+
+    Attributes: ``k`` (2 or 3), ``lam`` (λ, metres; ``None`` for the circle), ``name``, ``D1`` (the diagonal of
+    D₁ for the quadratic surfaces, else ``None``), ``smooth`` (False for the linearized surface).
+    """
+
+    k: int = 3
+    lam: float | None = None
+    name: str = ""
+    D1: np.ndarray | None = None
+    smooth: bool = True
+
+    def gauge(self, l: np.ndarray) -> np.ndarray:
+        """(..., k) loads -> (...) gauge g̃ (1 on the surface, < 1 inside)."""
+        raise NotImplementedError
+
+    def normal(self, l: np.ndarray) -> np.ndarray:
+        """(..., k) loads (on the surface) -> the outward normal, the gradient of the gauge (the slip twist
+        direction by normality, eqs. 5.8–5.14)."""
+        raise NotImplementedError
+
+    def load(self, twist: np.ndarray) -> np.ndarray:
+        """(..., k) slip twists -> the unit-surface load that slides with that twist (maximum dissipation)."""
+        raise NotImplementedError
+
+
+class _Quadratic(UnitSurface):
+    """ℓ̃ᵀ D₁ ℓ̃ ≤ 1 with D₁ diagonal."""
+
+    def gauge(self, l):
+        l = np.asarray(l, dtype=float)
+        return np.sqrt(np.einsum("...i,i,...i->...", l, self.D1, l))
+
+    def normal(self, l):
+        l = np.asarray(l, dtype=float)
+        g = self.gauge(l)
+        return (l * self.D1) / np.where(g > 0, g, 1.0)[..., None]
+
+    def load(self, twist):
+        xi = np.asarray(twist, dtype=float)
+        w = xi / self.D1                                    # D₁⁻¹ ξ: the load is parallel to it (normality)
+        s = np.sqrt(np.einsum("...i,...i->...", xi, w))
+        return w / np.where(s > 0, s, 1.0)[..., None]
+
+
+class Circle(_Quadratic):
+    """Coulomb circle of a point finger, |f̃| ≤ 1 (k = 2)."""
+
+    k, name = 2, "circle"
+
+    def __init__(self) -> None:
+        self.D1 = np.ones(2)
+
+
+class Ellipse(_Quadratic):
+    """Elliptical limit surface |f̃|² + (m̃/λ)² ≤ 1 (eqs. 4.3, 5.32), k = 3."""
+
+    k, name = 3, "ellipse"
+
+    def __init__(self, lam: float) -> None:
+        self.lam = float(lam)
+        self.D1 = np.array([1.0, 1.0, 1.0 / self.lam ** 2])
+
+
+class Linearized(UnitSurface):
+    """Linearized limit surface |f̃| + |m̃|/λ ≤ 1 (eq. 4.4), k = 3.
+
+    Its outward normal is (f̂, ±1/λ) on the two conical faces; on the rim |f̃| = 1, m̃ = 0 the normal cone is
+    the fan {(s f̂, ω): |ω| ≤ s/λ} and at the apexes (0, 0, ±λ) the cone {±ω λ ≥ |v|}. :meth:`normal` returns
+    the face normal (the rim and apexes are dealt with in ``linearized.py``).
+    """
+
+    k, name, smooth = 3, "linearized", False
+
+    def __init__(self, lam: float) -> None:
+        self.lam = float(lam)
+
+    def gauge(self, l):
+        l = np.asarray(l, dtype=float)
+        return np.hypot(l[..., 0], l[..., 1]) + np.abs(l[..., 2]) / self.lam
+
+    def normal(self, l):
+        l = np.asarray(l, dtype=float)
+        f = np.hypot(l[..., 0], l[..., 1])
+        safe = np.where(f > 0, f, 1.0)
+        return np.stack([l[..., 0] / safe, l[..., 1] / safe, np.sign(l[..., 2]) / self.lam], axis=-1)
+
+    def load(self, twist):
+        """Maximum dissipation max_ℓ ξᵀℓ = max(|v|, λ|ω|): the rim point (v̂, 0) when |v| > λ|ω|, the apex
+        (0, 0, λ sgn ω) when λ|ω| > |v|; on the tie |v| = λ|ω| every point of the face's generator
+        dissipates the same, and the midpoint (v̂/2, λ sgn(ω)/2) is returned."""
+        xi = np.asarray(twist, dtype=float)
+        v = np.hypot(xi[..., 0], xi[..., 1])
+        w = self.lam * np.abs(xi[..., 2])
+        vhat = xi[..., :2] / np.where(v > 0, v, 1.0)[..., None]
+        sg = np.sign(xi[..., 2])
+        rim = np.concatenate([vhat, np.zeros_like(v)[..., None]], axis=-1)
+        apex = np.stack([np.zeros_like(v), np.zeros_like(v), self.lam * sg], axis=-1)
+        tie = 0.5 * (rim + apex)
+        scale = np.maximum(v, w)
+        close = np.abs(v - w) <= 1e-12 * np.where(scale > 0, scale, 1.0)
+        return np.where(close[..., None], tie, np.where((v > w)[..., None], rim, apex))
+
+
+class _Wrapped(UnitSurface):
+    """A ``pingrasp.limit_surface`` object seen at μ f_n = 1 (its gauge is homogeneous of degree 1)."""
+
+    def __init__(self, ls, mu_fn: float) -> None:
+        self.ls, self.s0 = ls, float(mu_fn)
+        self.k, self.name = 3, str(getattr(ls, "model", "surface"))
+        self.lam = float(ls.lam)
+        self.smooth = self.name not in ("linearized", "decoupled")
+
+    def gauge(self, l):
+        return np.asarray(self.ls.gauge(np.asarray(l, dtype=float) * self.s0), dtype=float)
+
+    def normal(self, l):
+        l = np.asarray(l, dtype=float)
+        xi = np.asarray(self.ls.twist(l * self.s0), dtype=float)
+        # scale the unit twist to the gradient of the gauge: ∇g̃ · ℓ̃ = g̃ = 1 on the surface (Euler)
+        dot = np.einsum("...i,...i->...", xi, l)
+        return xi / np.where(np.abs(dot) > 0, dot, 1.0)[..., None]
+
+    def load(self, twist):
+        return np.asarray(self.ls.load(np.asarray(twist, dtype=float)), dtype=float) / self.s0
+
+
+def wrap_limit_surface(ls, mu: float, f_n: float) -> UnitSurface:
+    """Adapt a limit-surface object built for (``mu``, ``f_n``) (SPEC §6: ``gauge``, ``twist``, ``load``,
+    ``lam``) to the unit-surface interface."""
+    return _Wrapped(ls, mu * f_n)
