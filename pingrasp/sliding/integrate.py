@@ -10,19 +10,28 @@ and dr/dU = μ n: the slip twist is along the outward normal n. The contact keep
 frame pushes the load outward); the zero crossing of nᵀz is a "stick" event. With t̂ = 0 and ċ < 0, (B) is the
 μ_s → μ_k drop at a fixed frame (the surface shrinking from the static to the kinetic one).
 
-(B) is integrated by scipy's Radau IIA (order 5, stiffly accurate, L-stable: anisotropic stiffnesses make (B)
-stiff) with the state projected radially onto the surface (ℓ̃/g̃(ℓ̃), exact for a gauge) where the right-hand
-side is evaluated and at the output. The error is estimated a posteriori by a second integration with a
-hundred times tighter tolerances; the finer solution is returned and the difference, mapped to r
-(Δr = K⁻¹ c Δℓ̃), is reported as its error estimate (an over-estimate of the returned solution's error).
+At a constant normal force (ċ = 0) no stick event can occur inside a straight stretch once the load slides:
+on the boundary nᵀz = 0 of the sliding region (B) reduces to ℓ̃' = z and d(nᵀz)/dU = zᵀ(∇n)z ≥ 0 (the gauge's
+Hessian is positive semi-definite) — the region is forward invariant. Those stretches are integrated by LSODA
+(ODEPACK: Adams, switching to the stiff BDF methods when the stiffness — strongly anisotropic K in the surface's
+normalised coordinates, e.g. a small patch with λ² k_xy ≪ k_φ — demands it). Stretches with a varying normal
+force, where the contact may stop, use scipy's Radau IIA (order 5, stiffly accurate) with the stick event, or
+its explicit DOP853 when the stretch is not stiff. The state is projected radially onto the surface wherever the
+right-hand side is evaluated and at the output (ℓ̃/g̃(ℓ̃), exact for a gauge; for the quadratic surfaces the
+state is y = D₁^½ ℓ̃ on the unit sphere: y' = w − μ M y, w = M S⁻¹t̂ − (ċ/c) y, M = S K S / c).
+
+The error is estimated a posteriori by a second integration with a hundred times tighter tolerances; the finer
+solution is returned, and the difference mapped to r (Δr = K⁻¹ c Δℓ̃) is reported as its error estimate (an
+over-estimate of the returned solution's error).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import odeint, solve_ivp
 
 from .surfaces import UnitSurface
 
@@ -31,9 +40,9 @@ __all__ = ["SmoothSlide", "integrate_smooth", "drop_smooth"]
 
 @dataclass
 class SmoothSlide:
-    """Result of :func:`integrate_smooth`: loads ``lt`` (m, k) at the first m evaluation points (those before
-    a stick event), ``U_stop`` (the stick event, or None), ``lt_end`` (at U_stop or U_end), ``error`` (m,) the
-    estimated error of r, ``error_end``, ``ok`` and ``message`` (integrator failure)."""
+    """Result of an integration: loads ``lt`` (m, k) at the first m evaluation points (those before a stick
+    event), ``U_stop`` (the stick event, or None), ``lt_end`` (at U_stop or U_end), ``error`` (m,) the estimated
+    error of r, ``error_end``, ``ok`` and ``message``; ``rates`` (m, k) dr/dU when the integrator provides them."""
 
     lt: np.ndarray
     U_stop: float | None
@@ -42,82 +51,114 @@ class SmoothSlide:
     error_end: float
     ok: bool = True
     message: str = ""
+    rates: np.ndarray | None = field(default=None)
 
 
-def _rhs_factory(surf: UnitSurface, K: np.ndarray, t: np.ndarray, c0: float, dc: float):
-    def project(y):
-        g = float(surf.gauge(y))
-        return y / g if g > 0 else y
+class _Flow:
+    """(B) in the coordinates of the integration, with its projection, stick event and load map."""
 
-    def terms(U, y):
-        lt = project(y)
-        c = c0 + dc * U
-        Kt = K / c
-        n = surf.normal(lt)
-        z = Kt @ t - (dc / c) * lt
-        Kn = Kt @ n
-        return lt, n, z, Kn
+    def __init__(self, surf: UnitSurface, K: np.ndarray, t: np.ndarray, c0: float, dc: float):
+        self.surf, self.c0, self.dc, self.k = surf, c0, dc, surf.k
+        if surf.D1 is not None:
+            self.S = np.sqrt(surf.D1)
+            M1 = self.S[:, None] * K * self.S[None, :]
+            self.M1, self.Mc1 = M1.tolist(), (M1 @ (t / self.S)).tolist()
+        else:
+            self.S, self.K, self.Kt = None, K, K @ t
 
-    def rhs(U, y):
-        lt, n, z, Kn = terms(U, y)
-        mu = max(float(n @ z), 0.0) / float(n @ Kn)
-        return z - mu * Kn
+    def to_state(self, lt):
+        return self.S * lt if self.S is not None else np.asarray(lt, dtype=float)
 
+    def to_load(self, y):
+        if self.S is not None:
+            return np.asarray(y) / math.sqrt(float(np.dot(y, y))) / self.S
+        g = float(self.surf.gauge(y))
+        return np.asarray(y) / g if g > 0 else np.asarray(y)
+
+    def terms(self, U, y):
+        """(n, w, Mn) as Python sequences: normal, trial rate, stiffness times normal."""
+        c = self.c0 + self.dc * U
+        if self.S is not None:               # y on the unit sphere; n = y, w = Mc/c − (ċ/c) y, Mn = M y / c
+            k = self.k
+            nrm = math.sqrt(sum(v * v for v in y))
+            n = [v / nrm for v in y]
+            w = [self.Mc1[i] / c - self.dc / c * n[i] for i in range(k)]
+            Mn = [sum(self.M1[i][j] * n[j] for j in range(k)) / c for i in range(k)]
+            return n, w, Mn
+        lt = self.to_load(y)
+        n = self.surf.normal(lt)
+        return n, self.Kt / c - (self.dc / c) * lt, self.K @ n / c
+
+    def rhs(self, U, y):
+        n, w, Mn = self.terms(U, y)
+        nw = sum(a * b for a, b in zip(n, w))
+        mu = max(nw, 0.0) / sum(a * b for a, b in zip(n, Mn))
+        return [w[i] - mu * Mn[i] for i in range(self.k)]
+
+    def push(self, U, y):
+        n, w, Mn = self.terms(U, y)
+        nw = sum(a * b for a, b in zip(n, w))
+        return nw / (math.sqrt(sum(a * a for a in n)) * (math.sqrt(sum(a * a for a in w)) + 1e-300))
+
+
+def _method(flow: _Flow, K, t, c, U_end):
+    """Radau IIA when the stretch spans many fast relaxation lengths of a stiffness ratio above 100 in the
+    surface's normalised coordinates, else DOP853."""
+    S = flow.S if flow.S is not None else np.array([1.0, 1.0, flow.surf.lam])[: flow.k]
+    ev = np.linalg.eigvalsh(S[:, None] * K * S[None, :])
+    fast = ev[-1] / c * np.linalg.norm(t / S) * U_end
+    return "Radau" if ev[-1] > 100 * ev[0] and fast > 300 else "DOP853"
+
+
+def _solve(flow: _Flow, K, t, U_end, U_eval, lt0, rtol, stop):
+    """One integration: (lt at U_eval before any stop, U_stop, lt_end) or (None, message)."""
+    y0 = flow.to_state(np.asarray(lt0, dtype=float))
+    grid = np.concatenate([[0.0], U_eval, [] if (len(U_eval) and U_eval[-1] >= U_end) else [U_end]])
+    if not stop:
+        ys, info = odeint(flow.rhs, y0, grid, rtol=rtol, atol=rtol, tfirst=True, full_output=True, mxstep=100000)
+        if info["message"] != "Integration successful.":
+            return None, f"LSODA: {info['message']}"
+        lt = np.array([flow.to_load(y) for y in ys[1:]]).reshape(-1, flow.k)
+        return (lt[: len(U_eval)], None, lt[-1] if len(lt) else flow.to_load(y0)), ""
     def push(U, y):
-        lt, n, z, Kn = terms(U, y)
-        return float(n @ z) / (np.linalg.norm(n) * (np.linalg.norm(z) + 1e-300))
+        return flow.push(U, y)
 
-    push.terminal = True
-    push.direction = -1
-    return rhs, push, project
-
-
-def _solve(surf, K, t, c0, dc, U_end, U_eval, lt0, rtol, stop):
-    rhs, push, project = _rhs_factory(surf, K, t, c0, dc)
-    scale = np.ones(surf.k) if surf.lam is None else np.array([1.0, 1.0, surf.lam])
-    extra = len(U_eval) == 0 or U_eval[-1] < U_end
-    t_eval = np.append(U_eval, U_end) if extra else U_eval
-    sol = solve_ivp(rhs, (0.0, U_end), np.asarray(lt0, dtype=float), method="Radau", t_eval=t_eval,
-                    events=push if stop else None, rtol=rtol, atol=rtol * scale)
+    push.terminal, push.direction = True, -1
+    method = _method(flow, K, t, min(flow.c0, flow.c0 + flow.dc * U_end), U_end)
+    sol = solve_ivp(flow.rhs, (0.0, U_end), y0, method=method, t_eval=grid[1:], events=push, rtol=rtol,
+                    atol=rtol)
     if sol.status == -1:
-        return None, sol.message
-    lt = np.array([project(y) for y in sol.y.T]).reshape(-1, surf.k)
-    if stop and sol.t_events[0].size:
+        return None, f"{method}: {sol.message}"
+    ys = np.asarray(sol.y, dtype=float).reshape(len(y0), -1).T
+    lt = np.array([flow.to_load(y) for y in ys]).reshape(-1, flow.k)
+    if sol.t_events[0].size:
         U_stop = float(sol.t_events[0][0])
-        lt_end = project(sol.y_events[0][0])
-        lt = lt[t_eval[: lt.shape[0]] <= U_stop]
-        lt = lt[: len(U_eval)]
-    else:
-        U_stop = None
-        lt_end = lt[-1]
-        lt = lt[: len(U_eval)]
-    return (lt, U_stop, lt_end), ""
+        return (lt[grid[1: lt.shape[0] + 1] <= U_stop][: len(U_eval)], U_stop, flow.to_load(sol.y_events[0][0])), ""
+    return (lt[: len(U_eval)], None, lt[-1]), ""
 
 
 def integrate_smooth(surf: UnitSurface, K: np.ndarray, t: np.ndarray, c0: float, dc: float, U_end: float,
                      U_eval: np.ndarray, lt0: np.ndarray, tol: float = 1e-8, stop: bool = True) -> SmoothSlide:
     """Integrate (B) from U = 0 (load ``lt0`` on the unit surface) to ``U_end``; loads at ``U_eval``
-    (increasing, within [0, U_end]). ``stop``: end at a stick event (nᵀz ↓ 0)."""
+    (increasing, within (0, U_end]). ``stop``: watch for a stick event (only needed when ``dc`` ≠ 0)."""
     U_eval = np.asarray(U_eval, dtype=float)
-    coarse, msg = _solve(surf, K, t, c0, dc, U_end, U_eval, lt0, tol, stop)
-    fine, msg2 = _solve(surf, K, t, c0, dc, U_end, U_eval, lt0, tol * 1e-2, stop)
+    stop = stop and dc != 0.0
+    flow = _Flow(surf, K, t, c0, dc)
+    coarse, msg = _solve(flow, K, t, U_end, U_eval, lt0, tol, stop)
+    fine, msg2 = _solve(flow, K, t, U_end, U_eval, lt0, tol * 1e-2, stop)
     if fine is None:
-        k = surf.k
-        return SmoothSlide(np.zeros((0, k)), None, np.asarray(lt0, dtype=float), np.zeros(0), np.inf, False,
-                           f"Radau integration failed: {msg2}")
+        return SmoothSlide(np.zeros((0, surf.k)), None, np.asarray(lt0, dtype=float), np.zeros(0), np.inf, False,
+                           f"integration failed ({msg2})")
     lt, U_stop, lt_end = fine
     Kinv = np.linalg.inv(K)
     c = c0 + dc * U_eval[: lt.shape[0]]
-    if coarse is not None and coarse[0].shape == lt.shape:
-        err = np.linalg.norm((coarse[0] - lt) @ Kinv.T, axis=1) * c
-    else:                                   # the two runs disagree on the stick event: report the whole jump
-        err = np.full(lt.shape[0], np.nan)
+    if coarse is None or coarse[0].shape != lt.shape or (coarse[1] is None) != (U_stop is None):
+        # the two tolerances disagree on the stick event: no error estimate
+        return SmoothSlide(lt, U_stop, lt_end, np.full(lt.shape[0], np.inf), np.inf, True,
+                           "the stick event moved between the two tolerances (no error estimate)")
+    err = np.linalg.norm((coarse[0] - lt) @ Kinv.T, axis=1) * c
     c_end = c0 + dc * (U_stop if U_stop is not None else U_end)
-    err_end = (float(np.linalg.norm(Kinv @ (coarse[2] - lt_end)) * c_end)
-               if coarse is not None and (coarse[1] is None) == (U_stop is None) else np.nan)
-    if np.isnan(err_end) or np.isnan(err).any():
-        return SmoothSlide(lt, U_stop, lt_end, np.nan_to_num(err, nan=np.inf), np.inf, True,
-                           "the stick event moved between the two tolerances")
+    err_end = float(np.linalg.norm(Kinv @ (coarse[2] - lt_end)) * c_end)
     return SmoothSlide(lt, U_stop, lt_end, err, err_end)
 
 

@@ -28,12 +28,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import GraspWarning, InvalidGraspError
+from ..errors import GraspWarning
 from ..results import Result, freeze
-from ..validation import check_array, check_positive_definite, check_vector
 from . import closed_form as cf
 from .integrate import drop_smooth, integrate_smooth
-from .surfaces import Circle, Ellipse, Linearized, UnitSurface
+from .inputs import check_slide_inputs, positive
 
 __all__ = ["slide", "SlideResult", "SlideEvent"]
 
@@ -90,69 +89,6 @@ class SlideResult(Result):
     lam: float | None
     status: str
     message: str
-
-
-# --------------------------------------------------------------------------------------------
-# input checking
-# --------------------------------------------------------------------------------------------
-
-def _positive(value, name: str) -> float:
-    if isinstance(value, (bool, np.bool_)) or not np.isscalar(value) and np.ndim(value) != 0:
-        raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}") from None
-    if not np.isfinite(v) or v <= 0.0:
-        raise InvalidGraspError(f"{name} must be a positive finite number, got {v!r}")
-    return v
-
-
-def _check_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start):
-    K = check_positive_definite(stiffness, "stiffness")
-    k = K.shape[0]
-    if k not in (2, 3):
-        raise InvalidGraspError(f"stiffness must be 2x2 (point finger: x, y) or 3x3 (soft finger: x, y, phi), "
-                                f"got {k}x{k}")
-    ref = check_array(reference, "reference")
-    if ref.ndim != 2 or ref.shape[0] < 1:
-        raise InvalidGraspError(f"reference must be an (N, {k}) array of samples of r_e, got shape {ref.shape}")
-    if ref.shape[1] != k:
-        raise InvalidGraspError(f"reference has {ref.shape[1]} columns but stiffness is {k}x{k}: both must be "
-                                f"2 (point finger) or 3 (soft finger)")
-    N = ref.shape[0]
-    if np.ndim(f_n) == 0:
-        fn = np.full(N, _positive(f_n, "f_n"))
-    else:
-        fn = check_array(f_n, "f_n", (N,))
-        if (fn <= 0).any():
-            i = int(np.argmax(fn <= 0))
-            raise InvalidGraspError(f"f_n must be positive (pressing) at every sample; f_n[{i}] = {fn[i]:.6g}")
-    mus = _positive(mu, "mu")
-    muk = mus if mu_k is None else _positive(mu_k, "mu_k")
-    if muk > mus * (1 + 1e-12):
-        raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
-    muk = min(muk, mus)
-    r0 = ref[0].copy() if start is None else check_vector(start, "start", k)
-    if k == 2:
-        if m_max is not None:
-            warnings.warn("m_max is ignored for a point finger (k = 2: Coulomb circle)", GraspWarning,
-                          stacklevel=3)
-        return K, ref, fn, mus, muk, None, Circle(), r0
-    if m_max is None:
-        raise InvalidGraspError("m_max is required for a soft finger (k = 3: x, y, phi); it sets the torsion "
-                                "limit lambda = m_max/(mu f_n) of the limit surface")
-    lam = _positive(m_max, "m_max") / (mus * fn[0])
-    return K, ref, fn, mus, muk, lam, _surface(model, lam, mus, fn[0]), r0
-
-
-def _surface(model, lam: float, mu: float, fn0: float) -> UnitSurface:
-    if isinstance(model, str):
-        if model == "ellipse":
-            return Ellipse(lam)
-        if model == "linearized":
-            return Linearized(lam)
-    raise InvalidGraspError(f"model must be 'ellipse' or 'linearized' for a soft finger, got {model!r}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -267,7 +203,7 @@ class _Slide:
             if m.fun >= -tol:
                 return u0
             lo = m.x
-        return brentq(H, lo, 1.0, xtol=1e-15, rtol=4e-16)
+        return brentq(H, lo, 1.0, xtol=1e-15, rtol=1e-15)
 
     def onset(self, s, u):
         fn_here = self.fn_at(s, u)
@@ -304,16 +240,26 @@ class _Slide:
 
     def rates(self, lt, c, dc, t, dU):
         """Slip twists dr/dτ at unit loads ``lt`` (m, k): μ n · dU/dτ (eq. (B) of ``integrate.py``)."""
-        if not self.surf.smooth:
-            from .linearized import slip_rates
-            return slip_rates(self.surf, self.K, lt, c, dc, t) * dU[:, None]
         n = self.surf.normal(lt)
         z = (self.K @ t)[None, :] / c[:, None] - (dc / c)[:, None] * lt
         Kn = (n @ self.K.T) / c[:, None]
         mu = np.maximum(np.einsum("ij,ij->i", n, z), 0.0) / np.einsum("ij,ij->i", n, Kn)
         return mu[:, None] * n * dU[:, None]
 
-    def slide_run(self, seg, u0):
+    def nudge(self, seg, u0):
+        """A slip whose onset is tangent to the surface (the frame pushes the load out only to second order,
+        e.g. a right-angle corner with μ_k = μ_s): take one tiny catching-up step (frame moved by 1e-9 of the
+        segment, load brought back onto the kinetic surface at that fixed frame) and slide on from there."""
+        u = min(u0 + 1e-9, 0.5 * (u0 + 1.0))
+        l = self.K @ (self.re_at(seg, u) - self.r)
+        l_k, err = self.drop(l, self.fn_at(seg, u))
+        self.r = self.re_at(seg, u) - self.Kinv @ l_k
+        lt = l_k / (self.muk * self.fn_at(seg, u))
+        self.lt = lt / float(self.surf.gauge(lt))
+        self.pending_error += err
+        return seg, u
+
+    def slide_run(self, seg, u0, fresh=False):
         """Slide from (seg, u0) over the run of collinear segments; return the new position."""
         e = int(self.run_end[seg])
         js = np.arange(seg + 1, e + 2)
@@ -325,7 +271,7 @@ class _Slide:
             dU = self.L[seg: e + 1]
         U_end = float(Useg_end[-1])
         Kt, z, c0, dc, t = self.trial(seg, u0)
-        lt_stop = U_stop = None
+        lt_stop = U_stop = engine_rates = None
         analytic, err = True, np.zeros(js.size)
         if self.pause[seg] and self.quad:
             c1 = c0 + dc * U_end
@@ -348,6 +294,9 @@ class _Slide:
             if res.message:
                 self.notes.append(f"at tau = {seg + u0:.6g}: {res.message}")
             lt, err, U_stop, lt_stop = res.lt, res.error, res.U_stop, res.lt_end
+            engine_rates = getattr(res, "rates", None)
+            if fresh and U_stop is not None and U_stop <= 1e-12 * max(U_end, 1e-300):
+                return self.nudge(seg, u0)
         m = lt.shape[0]
         c = c0 + dc * Useg_end[:m]
         loads = lt * c[:, None]
@@ -355,7 +304,10 @@ class _Slide:
         self.R[jm] = self.ref[jm] - loads @ self.Kinv.T
         self.Lo[jm], self.S[jm], self.A[jm] = loads, True, analytic
         self.E[jm] = err[:m] + self.pending_error
-        self.T[jm] = self.rates(lt, c, dc, t, dU[:m])
+        if engine_rates is not None:
+            self.T[jm] = engine_rates[:m] * dU[:m, None]
+        else:
+            self.T[jm] = self.rates(lt, c, dc, t, dU[:m])
         self.n_closed += analytic
         self.n_integrated += not analytic
         if U_stop is None:
@@ -471,8 +423,8 @@ class _Slide:
                 fresh = False
                 self.pending_error = 0.0
                 continue
+            pos = self.slide_run(seg, u, fresh)
             fresh = False
-            pos = self.slide_run(seg, u)
             if pos is None:
                 break
             self.pending_error = 0.0
@@ -517,8 +469,8 @@ def slide(stiffness, reference, f_n, mu, mu_k=None, m_max=None, model="ellipse",
     >>> np.round(1e3 * tr.events[0].r_e[1], 3), np.round(1e3 * tr.r[1, 1], 3), np.round(tr.event_load[2], 4)
     (np.float64(26.765), np.float64(10.794), array([ 0.651 , -0.9175]))
     """
-    K, ref, fn, mus, muk, lam, surf, r0 = _check_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
-    tol = _positive(tol, "tol")
+    K, ref, fn, mus, muk, lam, surf, r0 = check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
+    tol = positive(tol, "tol")
     sim = _Slide(K, ref, fn, mus, muk, surf, r0, tol).run()
     n_slip = sum(e.kind == "slip" for e in sim.events)
     msg = (f"{sim.N} samples, {len(sim.events)} events ({n_slip} slip, {len(sim.events) - n_slip} stick); "

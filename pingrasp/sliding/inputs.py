@@ -1,0 +1,97 @@
+"""Input checking of the sliding functions (clear ``InvalidGraspError`` messages naming the argument)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ..errors import GraspWarning, InvalidGraspError
+from ..validation import check_array, check_positive_definite, check_vector
+from .surfaces import Circle, Ellipse, Linearized, UnitSurface, wrap_limit_surface
+
+__all__ = ["check_slide_inputs", "positive", "soft_surface"]
+
+
+# --------------------------------------------------------------------------------------------
+
+def positive(value, name: str) -> float:
+    if isinstance(value, (bool, np.bool_)) or not np.isscalar(value) and np.ndim(value) != 0:
+        raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}") from None
+    if not np.isfinite(v) or v <= 0.0:
+        raise InvalidGraspError(f"{name} must be a positive finite number, got {v!r}")
+    return v
+
+
+def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start):
+    K = check_positive_definite(stiffness, "stiffness")
+    k = K.shape[0]
+    if k not in (2, 3):
+        raise InvalidGraspError(f"stiffness must be 2x2 (point finger: x, y) or 3x3 (soft finger: x, y, phi), "
+                                f"got {k}x{k}")
+    ref = check_array(reference, "reference")
+    if ref.ndim != 2 or ref.shape[0] < 1:
+        raise InvalidGraspError(f"reference must be an (N, {k}) array of samples of r_e, got shape {ref.shape}")
+    if ref.shape[1] != k:
+        raise InvalidGraspError(f"reference has {ref.shape[1]} columns but stiffness is {k}x{k}: both must be "
+                                f"2 (point finger) or 3 (soft finger)")
+    N = ref.shape[0]
+    if np.ndim(f_n) == 0:
+        fn = np.full(N, positive(f_n, "f_n"))
+    else:
+        fn = check_array(f_n, "f_n", (N,))
+        if (fn <= 0).any():
+            i = int(np.argmax(fn <= 0))
+            raise InvalidGraspError(f"f_n must be positive (pressing) at every sample; f_n[{i}] = {fn[i]:.6g}")
+    mus = positive(mu, "mu")
+    muk = mus if mu_k is None else positive(mu_k, "mu_k")
+    if muk > mus * (1 + 1e-12):
+        raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
+    muk = min(muk, mus)
+    r0 = ref[0].copy() if start is None else check_vector(start, "start", k)
+    if k == 2:
+        if m_max is not None:
+            warnings.warn("m_max is ignored for a point finger (k = 2: Coulomb circle)", GraspWarning,
+                          stacklevel=3)
+        return K, ref, fn, mus, muk, None, Circle(), r0
+    from ..friction import LimitSurface
+    if isinstance(model, LimitSurface):
+        if m_max is not None:
+            raise InvalidGraspError("give either m_max or a limit-surface object as model, not both (the object "
+                                    "carries its own lambda = m_max/(mu f_n))")
+        return K, ref, fn, mus, muk, float(model.lam), _surface_of(model), r0
+    if m_max is None:
+        raise InvalidGraspError("m_max is required for a soft finger (k = 3: x, y, phi); it sets the torsion "
+                                "limit lambda = m_max/(mu f_n) of the limit surface")
+    lam = positive(m_max, "m_max") / (mus * fn[0])
+    return K, ref, fn, mus, muk, lam, soft_surface(model, lam, mus, fn[0]), r0
+
+
+_MODELS = ("ellipse", "linearized", "exact")
+
+
+def soft_surface(model, lam: float, mu: float, fn0: float) -> UnitSurface:
+    if model == "ellipse":
+        return Ellipse(lam)
+    if model == "linearized":
+        return Linearized(lam)
+    if model == "exact":        # uniform pressure on the disk whose first polar moment is m_max: a = 3λ/2
+        from ..friction import limit_surface
+        return _surface_of(limit_surface("exact", mu, fn0, radius=1.5 * lam, pressure="uniform"))
+    raise InvalidGraspError(f"model must be one of {', '.join(map(repr, _MODELS))} or a pg.limit_surface "
+                            f"object for a soft finger, got {model!r}")
+
+
+def _surface_of(ls) -> UnitSurface:
+    if ls.model == "ellipse":
+        return Ellipse(ls.lam)
+    if ls.model == "linearized":
+        return Linearized(ls.lam)
+    if ls.model == "exact":
+        return wrap_limit_surface(ls, ls.mu, ls.f_n)
+    raise InvalidGraspError(f"a soft finger slides on an 'ellipse', 'linearized' or 'exact' limit surface; "
+                            f"model {ls.model!r} is not supported by slide")
