@@ -21,6 +21,7 @@ from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis
                         synthesize)
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
 from .variation import StiffnessVariation, stiffness_variation
+from .sliding import SlideEvent, SlideResult, slide
 
 __version__ = "0.1.0"
 
@@ -37,4 +38,5 @@ __all__ = [
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
     "limit_surface", "LimitSurface", "NormalCone",
+    "slide", "SlideResult", "SlideEvent",
 ]

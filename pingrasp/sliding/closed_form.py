@@ -116,9 +116,9 @@ def is_normalized_isotropic(D1: np.ndarray, K: np.ndarray, rtol: float = 1e-12) 
 
 
 def pursuit_normalized(D1: np.ndarray, Kt: np.ndarray, t: np.ndarray, lt0: np.ndarray,
-                       U: np.ndarray) -> np.ndarray:
-    """Unit-surface loads ℓ̃(U) (n, k) of the normalised pursuit (module docstring), K̃ = ``Kt`` with
-    S K̃ S = m I; ``lt0`` on the surface with the frame pushing (yᵀc ≥ 0)."""
+                       U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-surface loads ℓ̃(U) (n, k) of the normalised pursuit (module docstring) and the slip rates dr/dU
+    (n, k) = (yᵀc) S y; K̃ = ``Kt`` with S K̃ S = m I, ``lt0`` on the surface with the frame pushing."""
     S = np.sqrt(D1)
     m = float(np.trace(S[:, None] * Kt * S[None, :])) / len(D1)
     cvec = t / S
@@ -131,51 +131,60 @@ def pursuit_normalized(D1: np.ndarray, Kt: np.ndarray, t: np.ndarray, lt0: np.nd
     sa = np.linalg.norm(w)
     U = np.asarray(U, dtype=float)
     if sa <= 1e-300:
-        return np.broadcast_to(lt0, (U.size, len(D1))).copy()
-    what = w / sa
-    a0 = np.arctan2(sa, ca)
-    alpha = 2.0 * np.arctan(np.tan(0.5 * a0) * np.exp(-m * cn * U))
-    y = np.cos(alpha)[:, None] * chat + np.sin(alpha)[:, None] * what
-    return y / S
+        what, a0 = np.zeros_like(chat), 0.0
+    else:
+        what, a0 = w / sa, np.arctan2(sa, ca)
+    q = np.tan(0.5 * a0) * np.exp(-m * cn * U)                # q = tan(α/2)
+    q2 = q * q
+    ca = (1.0 - q2) / (1.0 + q2)
+    sa = 2.0 * q / (1.0 + q2)
+    y = ca[:, None] * chat + sa[:, None] * what
+    return y / S, (cn * ca)[:, None] * (y * S)
 
 
-def pursuit_planar(Kt: np.ndarray, t: np.ndarray, lt0: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """Unit-circle loads ℓ̃(U) (n, 2) for a point finger with any symmetric PD K̃ = ``Kt`` (module docstring);
-    ``lt0`` on the circle with the frame pushing (ℓ̃ᵀK̃t̂ ≥ 0)."""
+def pursuit_planar(Kt: np.ndarray, t: np.ndarray, lt0: np.ndarray,
+                   U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-circle loads ℓ̃(U) (n, 2) for a point finger with any symmetric PD K̃ = ``Kt`` (module docstring)
+    and the slip rates dr/dU = (eᵀK̃t̂ / eᵀK̃e) e; ``lt0`` on the circle with the frame pushing."""
     U = np.asarray(U, dtype=float)
     th_t = np.arctan2(t[1], t[0])
     phi0 = float(np.arctan2(t[0] * lt0[1] - t[1] * lt0[0], t[0] * lt0[0] + t[1] * lt0[1]))
-    if phi0 == 0.0:
-        return np.broadcast_to(np.array([np.cos(th_t), np.sin(th_t)]), (U.size, 2)).copy()
     R = np.array([[t[0], -t[1]], [t[1], t[0]]])
     Kr = R.T @ Kt @ R
     k11, k22, k12 = Kr[0, 0], Kr[1, 1], Kr[0, 1]
-    beta, s = 0.5 * (k11 - k22), np.sign(phi0)
-    det = k11 * k22 - k12 * k12
-    ev = np.linalg.eigvalsh(Kr)
+    if phi0 == 0.0:
+        phi = np.zeros_like(U)
+    else:
+        beta, s = 0.5 * (k11 - k22), np.sign(phi0)
+        det = k11 * k22 - k12 * k12
+        ev = np.linalg.eigvalsh(Kr)
 
-    def G(w):
-        return k11 * w - 2.0 * beta * np.tanh(w) + 2.0 * k12 * s / np.cosh(w)
+        def G(w):
+            return k11 * w - 2.0 * beta * np.tanh(w) + 2.0 * k12 * s / np.cosh(w)
 
-    w0 = np.log(np.tan(0.5 * abs(phi0)))
-    drop = det * U
-    target = G(w0) - drop
-    lo, hi = w0 - drop / ev[0], w0 - drop / ev[1] + 0.0 * U    # G' ∈ [λmin, λmax] brackets w
-    w = np.clip(w0 - drop / k11, lo, hi)
-    for _ in range(100):
-        sech = 1.0 / np.cosh(w)
-        g = G(w) - target
-        lo = np.where(g < 0, w, lo)
-        hi = np.where(g > 0, w, hi)
-        gp = k11 - 2.0 * beta * sech * sech - 2.0 * k12 * s * sech * np.tanh(w)
-        wn = w - g / gp
-        wn = np.where((wn < lo) | (wn > hi), 0.5 * (lo + hi), wn)
-        done = np.abs(wn - w) <= 1e-15 * (1.0 + np.abs(w))
-        w = wn
-        if done.all():
-            break
-    phi = s * 2.0 * np.arctan(np.exp(w))
-    return np.stack([np.cos(th_t + phi), np.sin(th_t + phi)], axis=1)
+        w0 = np.log(np.tan(0.5 * abs(phi0)))
+        drop = det * U
+        target = G(w0) - drop
+        lo, hi = w0 - drop / ev[0], w0 - drop / ev[1] + 0.0 * U    # G' ∈ [λmin, λmax] brackets w
+        w = np.clip(w0 - drop / k11, lo, hi)
+        for _ in range(100):
+            sech = 1.0 / np.cosh(w)
+            g = G(w) - target
+            lo = np.where(g < 0, w, lo)
+            hi = np.where(g > 0, w, hi)
+            gp = k11 - 2.0 * beta * sech * sech - 2.0 * k12 * s * sech * np.tanh(w)
+            wn = w - g / gp
+            wn = np.where((wn < lo) | (wn > hi), 0.5 * (lo + hi), wn)
+            done = np.abs(wn - w) <= 1e-15 * (1.0 + np.abs(w))
+            w = wn
+            if done.all():
+                break
+        phi = s * 2.0 * np.arctan(np.exp(w))
+    cp, sp = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(th_t), np.sin(th_t)
+    e = np.stack([ct * cp - st * sp, st * cp + ct * sp], axis=1)
+    mu = (k11 * cp + k12 * sp) / (k11 * cp * cp + 2.0 * k12 * cp * sp + k22 * sp * sp)
+    return e, mu[:, None] * e
 
 
 def planar_step(k11: float, k22: float, k12: float, lmin: float, lmax: float, phi0: float, U: float) -> float:

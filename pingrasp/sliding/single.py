@@ -33,6 +33,7 @@ from ..results import Result, freeze
 from . import closed_form as cf
 from .integrate import drop_smooth, integrate_smooth
 from .inputs import check_slide_inputs, positive
+from .surfaces import rowdot
 
 __all__ = ["slide", "SlideResult", "SlideEvent"]
 
@@ -108,25 +109,37 @@ class _Slide:
         self.quad = surf.D1 is not None
         self.d = np.diff(ref, axis=0)
         self.dfn = np.diff(fn)
-        L = np.linalg.norm(self.d, axis=1)
+        L2 = rowdot(self.d, self.d)
+        L = np.sqrt(L2)
         scale = max(float(np.abs(ref).max()), float(L.max()) if L.size else 0.0, 1e-300)
         self.pause = L <= 1e-13 * scale
+        Ls = np.where(self.pause, 1.0, L)
         self.L = np.where(self.pause, 0.0, L)
-        self.tu = np.where(self.pause[:, None], 0.0, self.d / np.where(self.pause, 1.0, L)[:, None])
-        slope = np.where(self.pause, 0.0, self.dfn / np.where(self.pause, 1.0, L))
-        same = (~self.pause[1:] & ~self.pause[:-1]
-                & (np.linalg.norm(self.tu[1:] - self.tu[:-1], axis=1) <= 1e-9)
-                & np.isclose(slope[1:], slope[:-1], rtol=1e-9, atol=1e-12 * fn.max() / scale))
-        ids = np.concatenate([[0], np.cumsum(~same)])
-        self.run_end = np.searchsorted(ids, ids, side="right") - 1     # last segment of each segment's run
+        # consecutive segments are collinear when |d_i × d_i+1| ≤ 1e-9 |d_i| |d_i+1| and they point the same way
+        a, b = self.d[:-1], self.d[1:]
+        cross2 = (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) ** 2
+        if self.k == 3:
+            cross2 += (a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]) ** 2 + (a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]) ** 2
+        same = (rowdot(a, b) > 0) & (cross2 <= 1e-18 * L2[:-1] * L2[1:]) & ~self.pause[1:] & ~self.pause[:-1]
+        if self.dfn.any():                      # a normal force affine along the whole run
+            slope = np.where(self.pause, 0.0, self.dfn / Ls)
+            same &= np.isclose(slope[1:], slope[:-1], rtol=1e-9, atol=1e-12 * fn.max() / scale)
+        else:
+            slope = np.zeros_like(L)
+        last = np.append(np.flatnonzero(~same), len(L) - 1)             # the last segment of every run
+        marker = np.full(len(L), len(L))
+        marker[last] = last
+        self.run_end = np.minimum.accumulate(marker[::-1])[::-1]       # last segment of each segment's run
         self.slope = slope
         N, k = self.N, self.k
-        self.R = np.full((N, k), np.nan)
-        self.Lo = np.full((N, k), np.nan)
+        self.R = np.empty((N, k))
+        self.Lo = np.empty((N, k))
+        self.R[1:] = self.Lo[1:] = np.nan
         self.S = np.zeros(N, dtype=bool)
         self.T = np.zeros((N, k))
         self.E = np.zeros(N)
         self.A = np.ones(N, dtype=bool)
+        self.G = np.empty(N)                 # gauge of the load on the static surface (alpha)
         self.events, self.ev_tau, self.ev_load = [], [], []
         self.r = np.array(r0, dtype=float)
         self.lt = None                       # unit kinetic-surface load while sliding
@@ -147,9 +160,10 @@ class _Slide:
         self.ev_tau.append(seg + u)
         self.ev_load.append(np.array(load, dtype=float))
 
-    def fill_stuck(self, js, loads):
+    def fill_stuck(self, js, loads, gauges=None):
         self.R[js], self.Lo[js] = self.r, loads
         self.S[js], self.T[js], self.E[js], self.A[js] = False, 0.0, 0.0, True
+        self.G[js] = self.surf.gauge(loads) if gauges is None else gauges
 
     def drop(self, l_on, fn_here, c_start=None):
         """Load after the μ_s → μ_k drop (or from any load outside the kinetic surface) at a fixed frame."""
@@ -173,13 +187,14 @@ class _Slide:
             j1 = min(self.N, j0 + chunk)
             loads = (self.ref[j0:j1] - self.r) @ self.K.T
             c = self.mus * self.fn[j0:j1]
-            out = np.flatnonzero(self.surf.gauge(loads) - c > 1e-12 * c)
+            g = self.surf.gauge(loads)
+            out = np.flatnonzero(g - c > 1e-12 * c)
             if out.size:
                 first = j0 + int(out[0])
-                self.fill_stuck(slice(j0, first), loads[: first - j0])
+                self.fill_stuck(slice(j0, first), loads[: first - j0], g[: first - j0])
                 s = first - 1
                 return s, self.locate_onset(s, u if s == seg else 0.0)
-            self.fill_stuck(slice(j0, j1), loads)
+            self.fill_stuck(slice(j0, j1), loads, g)
             j0, chunk = j1, chunk * 4
         return None
 
@@ -225,7 +240,7 @@ class _Slide:
         if self.pause[seg]:
             t, dc = np.zeros(self.k), self.muk * self.dfn[seg]
         else:
-            t, dc = self.tu[seg], self.muk * self.slope[seg]
+            t, dc = self.d[seg] / self.L[seg], self.muk * self.slope[seg]
         Kt = self.K / c
         return Kt, Kt @ t - (dc / c) * self.lt, c, dc, t
 
@@ -243,7 +258,7 @@ class _Slide:
         n = self.surf.normal(lt)
         z = (self.K @ t)[None, :] / c[:, None] - (dc / c)[:, None] * lt
         Kn = (n @ self.K.T) / c[:, None]
-        mu = np.maximum(np.einsum("ij,ij->i", n, z), 0.0) / np.einsum("ij,ij->i", n, Kn)
+        mu = np.maximum(rowdot(n, z), 0.0) / rowdot(n, Kn)
         return mu[:, None] * n * dU[:, None]
 
     def nudge(self, seg, u0):
@@ -262,7 +277,7 @@ class _Slide:
     def slide_run(self, seg, u0, fresh=False):
         """Slide from (seg, u0) over the run of collinear segments; return the new position."""
         e = int(self.run_end[seg])
-        js = np.arange(seg + 1, e + 2)
+        n_js = e + 1 - seg
         if self.pause[seg]:
             Useg_end = np.array([1.0 - u0])
             dU = np.ones(1)
@@ -272,14 +287,14 @@ class _Slide:
         U_end = float(Useg_end[-1])
         Kt, z, c0, dc, t = self.trial(seg, u0)
         lt_stop = U_stop = engine_rates = None
-        analytic, err = True, np.zeros(js.size)
+        analytic, err = True, np.zeros(n_js)
         if self.pause[seg] and self.quad:
             c1 = c0 + dc * U_end
             lt = (cf.drop_quadratic(self.surf.D1, self.K, c0 * self.lt, c1) / c1)[None, :]
         elif self.quad and dc == 0.0 and cf.is_normalized_isotropic(self.surf.D1, self.K):
-            lt = cf.pursuit_normalized(self.surf.D1, Kt, t, self.lt, Useg_end)
+            lt, engine_rates = cf.pursuit_normalized(self.surf.D1, Kt, t, self.lt, Useg_end)
         elif self.quad and dc == 0.0 and self.k == 2:
-            lt = cf.pursuit_planar(Kt, t, self.lt, Useg_end)
+            lt, engine_rates = cf.pursuit_planar(Kt, t, self.lt, Useg_end)
         else:
             analytic = False
             if self.surf.smooth:
@@ -300,9 +315,9 @@ class _Slide:
         m = lt.shape[0]
         c = c0 + dc * Useg_end[:m]
         loads = lt * c[:, None]
-        jm = js[:m]
-        self.R[jm] = self.ref[jm] - loads @ self.Kinv.T
-        self.Lo[jm], self.S[jm], self.A[jm] = loads, True, analytic
+        jm = slice(seg + 1, seg + 1 + m)
+        np.subtract(self.ref[jm], loads @ self.Kinv.T, out=self.R[jm])
+        self.Lo[jm], self.S[jm], self.A[jm], self.G[jm] = loads, True, analytic, c
         self.E[jm] = err[:m] + self.pending_error
         if engine_rates is not None:
             self.T[jm] = engine_rates[:m] * dU[:m, None]
@@ -340,7 +355,7 @@ class _Slide:
         while the segments are short runs at constant f_n; return the new position."""
         import math
         if not hasattr(self, "_theta"):
-            self._theta = np.arctan2(self.tu[:, 1], self.tu[:, 0]).tolist()
+            self._theta = np.arctan2(self.d[:, 1], self.d[:, 0]).tolist()
             self._Ll, self._dfl, self._fnl = self.L.tolist(), self.dfn.tolist(), self.fn.tolist()
             self._pl, self._rel = self.pause.tolist(), self.run_end.tolist()
         K = self.K
@@ -379,6 +394,7 @@ class _Slide:
             loads = e * np.array(cs)[:, None]
             self.R[jj] = self.ref[jj] - loads @ self.Kinv.T
             self.Lo[jj], self.S[jj], self.A[jj] = loads, True, True
+            self.G[jj] = cs
             self.E[jj] = self.pending_error
             self.T[jj] = e * (np.array(mus) * np.array(Ls))[:, None]
             self.lt = e[-1]
@@ -434,7 +450,8 @@ class _Slide:
         return self
 
     def alpha(self):
-        return self.surf.gauge(self.Lo) / (self.mus * self.fn)
+        self.G[0] = self.surf.gauge(self.Lo[0])
+        return self.G / (self.mus * self.fn)
 
 
 def slide(stiffness, reference, f_n, mu, mu_k=None, m_max=None, model="ellipse", start=None, *,

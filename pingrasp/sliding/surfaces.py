@@ -21,7 +21,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "wrap_limit_surface"]
+__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "wrap_limit_surface", "rowdot"]
+
+
+def rowdot(a: np.ndarray, b: np.ndarray, w=None) -> np.ndarray:
+    """Σᵢ wᵢ aᵢ bᵢ over the last axis, column by column (for k ≤ 3 this is several times faster than einsum)."""
+    a, b = np.asarray(a), np.asarray(b)
+    out = a[..., 0] * b[..., 0] * (1.0 if w is None else w[0])
+    for i in range(1, a.shape[-1]):
+        out = out + a[..., i] * b[..., i] * (1.0 if w is None else w[i])
+    return out
 
 
 class UnitSurface:
@@ -56,7 +65,7 @@ class _Quadratic(UnitSurface):
 
     def gauge(self, l):
         l = np.asarray(l, dtype=float)
-        return np.sqrt(np.einsum("...i,i,...i->...", l, self.D1, l))
+        return np.sqrt(rowdot(l, l, self.D1))
 
     def normal(self, l):
         l = np.asarray(l, dtype=float)
@@ -66,7 +75,7 @@ class _Quadratic(UnitSurface):
     def load(self, twist):
         xi = np.asarray(twist, dtype=float)
         w = xi / self.D1                                    # D₁⁻¹ ξ: the load is parallel to it (normality)
-        s = np.sqrt(np.einsum("...i,...i->...", xi, w))
+        s = np.sqrt(rowdot(xi, w))
         return w / np.where(s > 0, s, 1.0)[..., None]
 
 
@@ -145,7 +154,7 @@ class _Wrapped(UnitSurface):
         l = np.asarray(l, dtype=float)
         xi = np.asarray(self.ls.twist(l * self.s0), dtype=float)
         # scale the unit twist to the gradient of the gauge: ∇g̃ · ℓ̃ = g̃ = 1 on the surface (Euler)
-        dot = np.einsum("...i,...i->...", xi, l)
+        dot = rowdot(xi, l)
         return xi / np.where(np.abs(dot) > 0, dot, 1.0)[..., None]
 
     def load(self, twist):
