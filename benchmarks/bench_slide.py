@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     diff = float(np.abs(tr.r - r_loop).max())
     ratio = t_loop / t_fast
     print(f"Ex. 5.3, {args.samples} frame positions ({tr.message})")
-    print(f"  events: " + ", ".join(f"{e.kind} at r_e = ({1e3 * e.r_e[0]:.3f}, {1e3 * e.r_e[1]:.3f}) mm"
+    print("  events: " + ", ".join(f"{e.kind} at r_e = ({1e3 * e.r_e[0]:.3f}, {1e3 * e.r_e[1]:.3f}) mm"
                                     for e in tr.events))
     print(f"  pg.slide          {1e3 * t_fast:9.2f} ms  (first call {1e3 * t_first:.2f} ms)")
     print(f"  per-sample loop   {1e3 * t_loop:9.2f} ms")
