@@ -7,18 +7,19 @@ obeys (eq. 5.21 with normality and the consistency condition that ℓ̃ stays on
     dℓ̃/dU = z − μ K̃ n(ℓ̃),   z = K̃ t̂ − (ċ/c) ℓ̃,   μ = nᵀz / (nᵀK̃n) ≥ 0,   K̃ = K/c,        (B)
 
 and dr/dU = μ n: the slip twist is along the outward normal n. The contact keeps sliding while nᵀz > 0 (the
-frame pushes the load outward); the zero crossing of nᵀz is a "stick" event. With t̂ = 0 and ċ < 0, (B) is the
+frame pushes the load outward) and sticks where that fails. With t̂ = 0 and ċ < 0, (B) is the
 μ_s → μ_k drop at a fixed frame (the surface shrinking from the static to the kinetic one).
 
-At a constant normal force (ċ = 0) no stick event can occur inside a straight stretch once the load slides:
-on the boundary nᵀz = 0 of the sliding region (B) reduces to ℓ̃' = z and d(nᵀz)/dU = zᵀ(∇n)z ≥ 0 (the gauge's
-Hessian is positive semi-definite) — the region is forward invariant. Those stretches are integrated by LSODA
-(ODEPACK: Adams, switching to the stiff BDF methods when the stiffness — strongly anisotropic K in the surface's
-normalised coordinates, e.g. a small patch with λ² k_xy ≪ k_φ — demands it). Stretches with a varying normal
-force, where the contact may stop, use scipy's Radau IIA (order 5, stiffly accurate) with the stick event, or
-its explicit DOP853 when the stretch is not stiff. The state is projected radially onto the surface wherever the
-right-hand side is evaluated and at the output (ℓ̃/g̃(ℓ̃), exact for a gauge; for the quadratic surfaces the
-state is y = D₁^½ ℓ̃ on the unit sphere: y' = w − μ M y, w = M S⁻¹t̂ − (ċ/c) y, M = S K S / c).
+No stick event can occur inside a straight stretch once the load slides (for a normal force affine in U):
+on the boundary nᵀz = 0 of the sliding region, (B) reduces to ℓ̃' = z, and with K̃' = −(ċ/c)K̃, (ċ/c)' = −(ċ/c)²
+one finds z' = −2(ċ/c) z, so d(nᵀz)/dU = zᵀ(∇n)z − 2(ċ/c) nᵀz = zᵀ(∇n)z ≥ 0 (the gauge's Hessian ∇n is positive
+semi-definite): the region is forward invariant. A contact stops only where the frame turns or the slope of
+f_n changes, i.e. at samples, where ``single.py`` checks the push. The stretches are therefore integrated
+without event location by LSODA (ODEPACK: Adams methods, switching to the stiff BDF methods when the stiffness
+— strongly anisotropic K in the surface's normalised coordinates, e.g. a small patch with λ² k_xy ≪ k_φ —
+demands it), with the state projected radially onto the surface wherever the right-hand side is evaluated and
+at the output (ℓ̃/g̃(ℓ̃), exact for a gauge; for the quadratic surfaces the state is y = D₁^½ ℓ̃ on the unit
+sphere: y' = w − μ M y, w = M S⁻¹t̂ − (ċ/c) y, M = S K S / c).
 
 The error is estimated a posteriori by a second integration with a hundred times tighter tolerances; the finer
 solution is returned, and the difference mapped to r (Δr = K⁻¹ c Δℓ̃) is reported as its error estimate (an
@@ -31,7 +32,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import odeint, solve_ivp
+from scipy.integrate import odeint
 
 from .surfaces import UnitSurface
 
@@ -41,8 +42,9 @@ __all__ = ["SmoothSlide", "integrate_smooth", "drop_smooth"]
 @dataclass
 class SmoothSlide:
     """Result of an integration: loads ``lt`` (m, k) at the first m evaluation points (those before a stick
-    event), ``U_stop`` (the stick event, or None), ``lt_end`` (at U_stop or U_end), ``error`` (m,) the estimated
-    error of r, ``error_end``, ``ok`` and ``message``; ``rates`` (m, k) dr/dU when the integrator provides them."""
+    event, which only the linearized surface's rim reports), ``U_stop`` (that event, or None), ``lt_end`` (at
+    U_stop or U_end), ``error`` (m,) the estimated error of r, ``error_end``, ``ok`` and ``message``; ``rates``
+    (m, k) dr/dU when the integrator provides them."""
 
     lt: np.ndarray
     U_stop: float | None
@@ -55,7 +57,7 @@ class SmoothSlide:
 
 
 class _Flow:
-    """(B) in the coordinates of the integration, with its projection, stick event and load map."""
+    """(B) in the coordinates of the integration, with its projection and load map."""
 
     def __init__(self, surf: UnitSurface, K: np.ndarray, t: np.ndarray, c0: float, dc: float):
         self.surf, self.c0, self.dc, self.k = surf, c0, dc, surf.k
@@ -95,71 +97,38 @@ class _Flow:
         mu = max(nw, 0.0) / sum(a * b for a, b in zip(n, Mn))
         return [w[i] - mu * Mn[i] for i in range(self.k)]
 
-    def push(self, U, y):
-        n, w, Mn = self.terms(U, y)
-        nw = sum(a * b for a, b in zip(n, w))
-        return nw / (math.sqrt(sum(a * a for a in n)) * (math.sqrt(sum(a * a for a in w)) + 1e-300))
 
-
-def _method(flow: _Flow, K, t, c, U_end):
-    """Radau IIA when the stretch spans many fast relaxation lengths of a stiffness ratio above 100 in the
-    surface's normalised coordinates, else DOP853."""
-    S = flow.S if flow.S is not None else np.array([1.0, 1.0, flow.surf.lam])[: flow.k]
-    ev = np.linalg.eigvalsh(S[:, None] * K * S[None, :])
-    fast = ev[-1] / c * np.linalg.norm(t / S) * U_end
-    return "Radau" if ev[-1] > 100 * ev[0] and fast > 300 else "DOP853"
-
-
-def _solve(flow: _Flow, K, t, U_end, U_eval, lt0, rtol, stop):
-    """One integration: (lt at U_eval before any stop, U_stop, lt_end) or (None, message)."""
+def _solve(flow: _Flow, U_end, U_eval, lt0, rtol):
+    """One LSODA integration: (lt at U_eval, lt at U_end) or (None, message)."""
     y0 = flow.to_state(np.asarray(lt0, dtype=float))
     grid = np.concatenate([[0.0], U_eval, [] if (len(U_eval) and U_eval[-1] >= U_end) else [U_end]])
-    if not stop:
-        ys, info = odeint(flow.rhs, y0, grid, rtol=rtol, atol=rtol, tfirst=True, full_output=True, mxstep=100000)
-        if info["message"] != "Integration successful.":
-            return None, f"LSODA: {info['message']}"
-        lt = np.array([flow.to_load(y) for y in ys[1:]]).reshape(-1, flow.k)
-        return (lt[: len(U_eval)], None, lt[-1] if len(lt) else flow.to_load(y0)), ""
-    def push(U, y):
-        return flow.push(U, y)
-
-    push.terminal, push.direction = True, -1
-    method = _method(flow, K, t, min(flow.c0, flow.c0 + flow.dc * U_end), U_end)
-    sol = solve_ivp(flow.rhs, (0.0, U_end), y0, method=method, t_eval=grid[1:], events=push, rtol=rtol,
-                    atol=rtol)
-    if sol.status == -1:
-        return None, f"{method}: {sol.message}"
-    ys = np.asarray(sol.y, dtype=float).reshape(len(y0), -1).T
-    lt = np.array([flow.to_load(y) for y in ys]).reshape(-1, flow.k)
-    if sol.t_events[0].size:
-        U_stop = float(sol.t_events[0][0])
-        return (lt[grid[1: lt.shape[0] + 1] <= U_stop][: len(U_eval)], U_stop, flow.to_load(sol.y_events[0][0])), ""
-    return (lt[: len(U_eval)], None, lt[-1]), ""
+    ys, info = odeint(flow.rhs, y0, grid, rtol=rtol, atol=rtol, tfirst=True, full_output=True, mxstep=100000)
+    if info["message"] != "Integration successful.":
+        return None, f"LSODA: {info['message']}"
+    lt = np.array([flow.to_load(y) for y in ys[1:]]).reshape(-1, flow.k)
+    return (lt[: len(U_eval)], lt[-1] if len(lt) else flow.to_load(y0)), ""
 
 
 def integrate_smooth(surf: UnitSurface, K: np.ndarray, t: np.ndarray, c0: float, dc: float, U_end: float,
-                     U_eval: np.ndarray, lt0: np.ndarray, tol: float = 1e-8, stop: bool = True) -> SmoothSlide:
+                     U_eval: np.ndarray, lt0: np.ndarray, tol: float = 1e-8) -> SmoothSlide:
     """Integrate (B) from U = 0 (load ``lt0`` on the unit surface) to ``U_end``; loads at ``U_eval``
-    (increasing, within (0, U_end]). ``stop``: watch for a stick event (only needed when ``dc`` ≠ 0)."""
+    (increasing, within (0, U_end])."""
     U_eval = np.asarray(U_eval, dtype=float)
-    stop = stop and dc != 0.0
     flow = _Flow(surf, K, t, c0, dc)
-    coarse, msg = _solve(flow, K, t, U_end, U_eval, lt0, tol, stop)
-    fine, msg2 = _solve(flow, K, t, U_end, U_eval, lt0, tol * 1e-2, stop)
+    coarse, msg = _solve(flow, U_end, U_eval, lt0, tol)
+    fine, msg2 = _solve(flow, U_end, U_eval, lt0, tol * 1e-2)
     if fine is None:
         return SmoothSlide(np.zeros((0, surf.k)), None, np.asarray(lt0, dtype=float), np.zeros(0), np.inf, False,
                            f"integration failed ({msg2})")
-    lt, U_stop, lt_end = fine
+    lt, lt_end = fine
     Kinv = np.linalg.inv(K)
-    c = c0 + dc * U_eval[: lt.shape[0]]
-    if coarse is None or coarse[0].shape != lt.shape or (coarse[1] is None) != (U_stop is None):
-        # the two tolerances disagree on the stick event: no error estimate
-        return SmoothSlide(lt, U_stop, lt_end, np.full(lt.shape[0], np.inf), np.inf, True,
-                           "the stick event moved between the two tolerances (no error estimate)")
+    c = c0 + dc * U_eval
+    if coarse is None:
+        return SmoothSlide(lt, None, lt_end, np.full(lt.shape[0], np.inf), np.inf, True,
+                           f"no error estimate ({msg})")
     err = np.linalg.norm((coarse[0] - lt) @ Kinv.T, axis=1) * c
-    c_end = c0 + dc * (U_stop if U_stop is not None else U_end)
-    err_end = float(np.linalg.norm(Kinv @ (coarse[2] - lt_end)) * c_end)
-    return SmoothSlide(lt, U_stop, lt_end, err, err_end)
+    err_end = float(np.linalg.norm(Kinv @ (coarse[1] - lt_end)) * (c0 + dc * U_end))
+    return SmoothSlide(lt, None, lt_end, err, err_end)
 
 
 def drop_smooth(surf: UnitSurface, K: np.ndarray, l0: np.ndarray, c_start: float, c_end: float,
@@ -167,6 +136,5 @@ def drop_smooth(surf: UnitSurface, K: np.ndarray, l0: np.ndarray, c_start: float
     """The μ_s → μ_k drop at a fixed frame on a smooth surface: (B) with t̂ = 0 while the scale falls from
     ``c_start`` (ℓ₀ on that surface) to ``c_end``. Returns (ℓ at the end, its error estimate in r)."""
     lt0 = np.asarray(l0, dtype=float) / c_start
-    res = integrate_smooth(surf, K, np.zeros(surf.k), c_start, c_end - c_start, 1.0, np.zeros(0), lt0, tol,
-                           stop=False)
+    res = integrate_smooth(surf, K, np.zeros(surf.k), c_start, c_end - c_start, 1.0, np.zeros(0), lt0, tol)
     return res.lt_end * c_end, res.error_end
