@@ -267,7 +267,7 @@ def _rim_closed(pb, U0, x0, U_end, U_eval):
 
     def state(U):
         U = np.atleast_1d(np.asarray(U, dtype=float))
-        e = pursuit_planar(Ms, that, e0, (U - U0) * speed)
+        e, _ = pursuit_planar(Ms, that, e0, (U - U0) * speed)
         Ke = e @ Ms.T
         s = (Ke @ tf) / np.einsum("ij,ij->i", e, Ke)
         w = t3 + (M[2, :2] @ (tf[:, None] - s * e.T)) / M[2, 2]
