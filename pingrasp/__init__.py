@@ -21,7 +21,8 @@ from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis
                         synthesize)
 from .stiffness import GraspStiffness, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
 from .variation import StiffnessVariation, stiffness_variation
-from .sliding import SlideEvent, SlideResult, slide
+from .sliding import (ForceSlide, SlideEvent, SlidePlan, SlideResult, SpherePlan, plan_slide, plan_sphere_slide,
+                      slide, slide_under_force)
 
 __version__ = "0.1.0"
 
@@ -38,5 +39,6 @@ __all__ = [
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",
     "limit_surface", "LimitSurface", "NormalCone",
-    "slide", "SlideResult", "SlideEvent",
+    "slide", "SlideResult", "SlideEvent", "plan_slide", "SlidePlan", "slide_under_force", "ForceSlide",
+    "plan_sphere_slide", "SpherePlan",
 ]

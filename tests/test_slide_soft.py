@@ -120,7 +120,7 @@ def test_linearized_against_catching_up(K):
     ls = pg.limit_surface("linearized", MU, FN, m_max=MMAX)
     s = tr.sliding
     assert ls.gauge(tr.load[s]) == pytest.approx(1.0, abs=1e-9)
-    kinds = ls.normal_cone(tr.load[s])
+    assert np.isfinite(ls.normal_cone(tr.load[s]).psi_min).all()
     assert s.sum() >= 6
 
 

@@ -78,24 +78,40 @@ class _Flow:
         return np.asarray(y) / g if g > 0 else np.asarray(y)
 
     def terms(self, U, y):
-        """(n, w, Mn) as Python sequences: normal, trial rate, stiffness times normal."""
+        """(n, w, Mn): normal, trial rate and stiffness times normal (general surfaces)."""
         c = self.c0 + self.dc * U
-        if self.S is not None:               # y on the unit sphere; n = y, w = Mc/c − (ċ/c) y, Mn = M y / c
-            k = self.k
-            nrm = math.sqrt(sum(v * v for v in y))
-            n = [v / nrm for v in y]
-            w = [self.Mc1[i] / c - self.dc / c * n[i] for i in range(k)]
-            Mn = [sum(self.M1[i][j] * n[j] for j in range(k)) / c for i in range(k)]
-            return n, w, Mn
         lt = self.to_load(y)
         n = self.surf.normal(lt)
         return n, self.Kt / c - (self.dc / c) * lt, self.K @ n / c
 
     def rhs(self, U, y):
+        if self.S is not None:
+            return self._rhs_sphere(U, y)
         n, w, Mn = self.terms(U, y)
-        nw = sum(a * b for a, b in zip(n, w))
-        mu = max(nw, 0.0) / sum(a * b for a, b in zip(n, Mn))
-        return [w[i] - mu * Mn[i] for i in range(self.k)]
+        mu = max(float(n @ w), 0.0) / float(n @ Mn)
+        return w - mu * Mn
+
+    def _rhs_sphere(self, U, y):
+        """y' = w − μ M y on the unit sphere, unrolled in Python floats (k = 2 or 3; called very often)."""
+        c = self.c0 + self.dc * U
+        M, Mc, e = self.M1, self.Mc1, self.dc / c
+        if self.k == 2:
+            a, b = y
+            nrm = math.sqrt(a * a + b * b)
+            a, b = a / nrm, b / nrm
+            w0, w1 = Mc[0] / c - e * a, Mc[1] / c - e * b
+            m0, m1 = (M[0][0] * a + M[0][1] * b) / c, (M[1][0] * a + M[1][1] * b) / c
+            mu = max(a * w0 + b * w1, 0.0) / (a * m0 + b * m1)
+            return [w0 - mu * m0, w1 - mu * m1]
+        a, b, g = y
+        nrm = math.sqrt(a * a + b * b + g * g)
+        a, b, g = a / nrm, b / nrm, g / nrm
+        w0, w1, w2 = Mc[0] / c - e * a, Mc[1] / c - e * b, Mc[2] / c - e * g
+        m0 = (M[0][0] * a + M[0][1] * b + M[0][2] * g) / c
+        m1 = (M[1][0] * a + M[1][1] * b + M[1][2] * g) / c
+        m2 = (M[2][0] * a + M[2][1] * b + M[2][2] * g) / c
+        mu = max(a * w0 + b * w1 + g * w2, 0.0) / (a * m0 + b * m1 + g * m2)
+        return [w0 - mu * m0, w1 - mu * m1, w2 - mu * m2]
 
 
 def _solve(flow: _Flow, U_end, U_eval, lt0, rtol):
