@@ -448,6 +448,8 @@ def _run_map(args) -> int:
 
 
 add_command("map", "stiffness map of a finger's workspace (PNG + NPZ/CSV)", _setup_map, _run_map)
+from .sliding import cli_slide as _cli_slide  # noqa: E402
+add_command("slide", "quasistatic stick/slip of one contact driven through a stiffness (thesis ch. 5)", _cli_slide.setup, _cli_slide.run)
 
 
 # --------------------------------------------------------------------------------------------
