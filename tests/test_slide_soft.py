@@ -166,3 +166,19 @@ def test_exact_surface_when_available():
     assert ls.with_mu(MU).gauge(tr.load[s]) == pytest.approx(1.0, abs=1e-7)
     tw = tr.twist[s] / np.linalg.norm(tr.twist[s], axis=1, keepdims=True)
     assert np.abs(tw - ls.twist(tr.load[s])).max() < 1e-6
+
+
+@pytest.mark.parametrize("model", ["ellipse", "linearized"])
+def test_unit_surfaces_agree_with_limit_surface(model):
+    """The sliding code's private unit surfaces (scaled to μ f_n = 1) against pg.limit_surface."""
+    from pingrasp.sliding.surfaces import Ellipse, Linearized, wrap_limit_surface
+    ls = pg.limit_surface(model, 0.8, 2.0, m_max=5e-3)
+    mine = (Ellipse if model == "ellipse" else Linearized)(ls.lam)
+    wrapped = wrap_limit_surface(ls, 0.8, 2.0)
+    rng = np.random.default_rng(11)
+    l = rng.normal(size=(50, 3)) * [1, 1, ls.lam]
+    assert mine.gauge(l) == pytest.approx(ls.gauge(l * 1.6), rel=1e-14)
+    on = l / mine.gauge(l)[:, None]
+    assert np.abs(mine.normal(on) - wrapped.normal(on)).max() < 1e-12 * np.abs(mine.normal(on)).max()
+    xi = rng.normal(size=(50, 3))
+    assert np.abs(mine.load(xi) - ls.load(xi) / 1.6).max() < 1e-14

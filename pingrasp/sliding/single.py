@@ -265,6 +265,12 @@ class _Slide:
         """A slip whose onset is tangent to the surface (the frame pushes the load out only to second order,
         e.g. a right-angle corner with μ_k = μ_s): take one tiny catching-up step (frame moved by 1e-9 of the
         segment, load brought back onto the kinetic surface at that fixed frame) and slide on from there."""
+        self.n_nudges = getattr(self, "n_nudges", 0) + 1
+        if self.n_nudges > 10_000:
+            self.status = "failed"
+            self.notes.append(f"at tau = {seg + u0:.6g}: the contact keeps stopping and restarting (10000 "
+                              f"tangent onsets); giving up")
+            return None
         u = min(u0 + 1e-9, 0.5 * (u0 + 1.0))
         l = self.K @ (self.re_at(seg, u) - self.r)
         l_k, err = self.drop(l, self.fn_at(seg, u))

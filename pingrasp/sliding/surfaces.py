@@ -151,11 +151,8 @@ class _Wrapped(UnitSurface):
         return np.asarray(self.ls.gauge(np.asarray(l, dtype=float) * self.s0), dtype=float)
 
     def normal(self, l):
-        l = np.asarray(l, dtype=float)
-        xi = np.asarray(self.ls.twist(l * self.s0), dtype=float)
-        # scale the unit twist to the gradient of the gauge: ∇g̃ · ℓ̃ = g̃ = 1 on the surface (Euler)
-        dot = rowdot(xi, l)
-        return xi / np.where(np.abs(dot) > 0, dot, 1.0)[..., None]
+        # the gradient of g̃(ℓ̃) = g(s₀ ℓ̃) is s₀ ∇g (``LimitSurface.normal`` is the gauge's gradient)
+        return np.asarray(self.ls.normal(np.asarray(l, dtype=float) * self.s0), dtype=float) * self.s0
 
     def load(self, twist):
         return np.asarray(self.ls.load(np.asarray(twist, dtype=float)), dtype=float) / self.s0
