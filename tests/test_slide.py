@@ -214,6 +214,36 @@ def test_start_outside_the_static_surface_warns_and_slips():
     assert np.linalg.norm(tr.load[1]) == pytest.approx(0.367 * 2.5, rel=1e-12)
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_random_references_keep_the_invariants(seed):
+    """Random stiffnesses, references (with pauses and straight runs), normal forces and coefficients, point
+    and soft fingers: the result is finite, sliding samples are on the kinetic surface, sticking ones inside
+    the static one, and the load is the spring's pull."""
+    rng = np.random.default_rng(seed)
+    k = 2 if seed % 3 else 3
+    A = rng.normal(size=(k, k))
+    S = np.diag([1.0, 1.0, 0.03][:k])
+    K = S @ (A @ A.T + 0.2 * np.eye(k)) @ S * 1000.0
+    N = int(rng.integers(2, 30))
+    steps = rng.normal(size=(N - 1, k)) * [0.005, 0.005, 0.1][:k]
+    if rng.random() < 0.4:
+        steps[rng.integers(0, N - 1)] = 0.0
+    if rng.random() < 0.4:
+        steps[: N // 2] = steps[0]
+    ref = np.concatenate([np.zeros((1, k)), np.cumsum(steps, axis=0)])
+    fn = 2.0 if rng.random() < 0.5 else rng.uniform(0.5, 4.0, N)
+    mus = rng.uniform(0.2, 1.0)
+    muk = mus * rng.uniform(0.6, 1.0)
+    kw = dict(m_max=7e-3, model=("ellipse", "linearized")[seed % 2]) if k == 3 else {}
+    tr = pg.slide(K, ref, fn, mus, mu_k=muk, **kw)
+    assert tr.status == "ok" and np.isfinite(tr.r).all()
+    s = tr.sliding
+    assert tr.alpha[s] == pytest.approx(muk / mus, rel=1e-7)
+    assert (tr.alpha[~s] <= 1 + 1e-9).all()
+    assert np.abs(tr.load - (ref - tr.r) @ K.T).max() < 1e-9 * max(1.0, np.abs(tr.load).max())
+    assert np.all(np.diff(tr.event_tau) >= 0)
+
+
 # --------------------------------------------------------------------------------------------
 # result contract and bad input
 # --------------------------------------------------------------------------------------------

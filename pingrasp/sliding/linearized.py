@@ -16,8 +16,9 @@ remainder is the slip twist in the normal cone N). The surface has three kinds o
   η = M⁻¹z, while that twist is in the cone — for a straight frame motion at an affine f_n its direction is
   constant, so an apex holds for the whole stretch.
 
-Each mode is integrated by Radau IIA with events (stick: the push nᵀz or the rim rate s falls to 0; rim and
-apex arrivals; leaving the rim); at each event the next mode is the tangent-cone projection of z there
+Each mode is integrated by LSODA (Adams/BDF switching on stiffness) with events (stick: the push nᵀz or the
+rim rate s falls to 0; rim and apex arrivals; leaving the rim) — at a constant normal force the rim is in closed
+form; at each event the next mode is the tangent-cone projection of z there
 (:func:`decide`). An apex is "reached" within a distance 1e-9 (normalised) of it. The error estimate repeats
 the integration with a hundred times tighter tolerances (as in ``integrate.py``).
 """
@@ -129,11 +130,18 @@ def pushes(surf: Linearized, Kt: np.ndarray, z: np.ndarray, lt: np.ndarray) -> b
 
 
 class _Problem:
+    """The normalised data of one straight stretch (as Python floats for the right-hand sides)."""
+
     def __init__(self, surf, K, t, c0, dc):
         self.p = np.array([1.0, 1.0, 1.0 / surf.lam])
         self.PKP = self.p[:, None] * K * self.p[None, :]
         self.tau = t / self.p
         self.c0, self.dc = c0, dc
+        self.P = self.PKP.tolist()
+        self.Pt = (self.PKP @ self.tau).tolist()
+        Ms = self.PKP[:2, :2] - np.outer(self.PKP[:2, 2], self.PKP[2, :2]) / self.PKP[2, 2]
+        self.Ms = Ms.tolist()                                   # Schur complement at c = 1 (the rim)
+        self.Mst = (Ms @ self.tau[:2]).tolist()
 
     def M(self, U):
         return self.PKP / (self.c0 + self.dc * U)
@@ -143,11 +151,11 @@ class _Problem:
 
 
 def _ivp(rhs, U0, y0, U_end, U_eval, events, rtol):
-    """Radau with events: (U and y at the ``U_eval`` reached, the final state, the event times/states)."""
+    """LSODA with events: (U and y at the ``U_eval`` reached, the final state, the event times/states)."""
     y0 = np.asarray(y0, dtype=float)
     U_eval = np.asarray(U_eval, dtype=float)
     grid = np.append(U_eval, U_end) if not len(U_eval) or U_eval[-1] < U_end else U_eval
-    sol = solve_ivp(rhs, (U0, U_end), y0, method="Radau", t_eval=grid, events=events, rtol=rtol, atol=rtol)
+    sol = solve_ivp(rhs, (U0, U_end), y0, method="LSODA", t_eval=grid, events=events, rtol=rtol, atol=rtol)
     if sol.status == -1:
         raise RuntimeError(sol.message)
     ts = np.asarray(sol.t, dtype=float)
@@ -163,76 +171,87 @@ def _ivp(rhs, U0, y0, U_end, U_eval, events, rtol):
 
 
 def _face(pb, sg, U0, x0, U_end, U_eval, rtol):
-    def proj(y):
-        return y / (math.hypot(y[0], y[1]) + abs(y[2]))
+    P, Pt, c0, dc = pb.P, pb.Pt, pb.c0, pb.dc
 
     def parts(U, y):
-        x = proj(y)
-        f = math.hypot(x[0], x[1])
-        n = np.array([x[0] / f, x[1] / f, sg])
-        z = pb.z(U, x)
-        Mn = pb.M(U) @ n
-        return x, n, z, Mn
+        """(x, n, z, Mn) in Python floats: x on the face, n = (x̂_f, ±1), z, M n."""
+        g = math.hypot(y[0], y[1]) + abs(y[2])
+        x0_, x1, x2 = y[0] / g, y[1] / g, y[2] / g
+        f = math.hypot(x0_, x1)
+        n = (x0_ / f, x1 / f, sg)
+        c = c0 + dc * U
+        z = ((Pt[0] - dc * x0_) / c, (Pt[1] - dc * x1) / c, (Pt[2] - dc * x2) / c)
+        Mn = tuple((P[i][0] * n[0] + P[i][1] * n[1] + P[i][2] * n[2]) / c for i in range(3))
+        return (x0_, x1, x2), n, z, Mn
+
+    def rate(n, z, Mn):
+        return max(n[0] * z[0] + n[1] * z[1] + n[2] * z[2], 0.0) / (n[0] * Mn[0] + n[1] * Mn[1] + n[2] * Mn[2])
 
     def rhs(U, y):
         x, n, z, Mn = parts(U, y)
-        return z - max(float(n @ z), 0.0) / float(n @ Mn) * Mn
+        mu = rate(n, z, Mn)
+        return [z[0] - mu * Mn[0], z[1] - mu * Mn[1], z[2] - mu * Mn[2]]
 
     def ev_push(U, y):
         x, n, z, Mn = parts(U, y)
-        return float(n @ z) / float(np.linalg.norm(z) + 1e-300)
+        return (n[0] * z[0] + n[1] * z[1] + n[2] * z[2]) / (math.sqrt(z[0] ** 2 + z[1] ** 2 + z[2] ** 2) + 1e-300)
 
     def ev_rim(U, y):
-        return sg * proj(y)[2]
+        return sg * y[2] / (math.hypot(y[0], y[1]) + abs(y[2]))
 
     def ev_apex(U, y):
-        x = proj(y)
-        return math.hypot(x[0], x[1]) - _APEX_REACH
+        g = math.hypot(y[0], y[1]) + abs(y[2])
+        return math.hypot(y[0], y[1]) / g - _APEX_REACH
 
     for ev in (ev_push, ev_rim, ev_apex):
         ev.terminal, ev.direction = True, -1
     ts, ys, y_end, sol = _ivp(rhs, U0, x0, U_end, U_eval, (ev_push, ev_rim, ev_apex), rtol)
-    xs = np.array([proj(y) for y in ys.T]).reshape(-1, 3)
-    rates = []
-    for U, x in zip(ts, xs):
-        _, n, z, Mn = parts(U, x)
-        rates.append(max(float(n @ z), 0.0) / float(n @ Mn) * n)
+    xs, rates = [], []
+    for U, y in zip(ts, ys.T):
+        x, n, z, Mn = parts(U, y)
+        xs.append(x)
+        rates.append(np.array(n) * rate(n, z, Mn))
+    xs, rates = np.array(xs).reshape(-1, 3), np.array(rates).reshape(-1, 3)
     for i, name in enumerate(("stick", "rim", "apex")):
         if sol.t_events[i].size:
-            xe = proj(sol.y_events[i][0])
+            xe = np.array(parts(sol.t_events[i][0], sol.y_events[i][0])[0])
             if name == "rim":
                 xe = np.array([xe[0], xe[1], 0.0]) / math.hypot(xe[0], xe[1])
             if name == "apex":
                 xe = np.array([0.0, 0.0, sg])
-            return ts, xs, np.array(rates).reshape(-1, 3), float(sol.t_events[i][0]), xe, name
-    return ts, xs, np.array(rates).reshape(-1, 3), U_end, proj(y_end), "end"
+            return ts, xs, rates, float(sol.t_events[i][0]), xe, name
+    return ts, xs, rates, U_end, np.array(parts(U_end, y_end)[0]), "end"
 
 
-def _rim_solve(pb, U, th):
-    e = np.array([math.cos(th), math.sin(th), 0.0])
-    ep = np.array([-math.sin(th), math.cos(th), 0.0])
-    M = pb.M(U)
-    A = np.column_stack([M @ e, M[:, 2], ep])
-    s, w, dth = np.linalg.solve(A, pb.z(U, e))
-    return e, s, w, dth
+def _rim_terms(pb, U, th):
+    """On the rim at angle θ: (ê, s, w, θ') from the Schur-reduced point finger (see :func:`_rim_closed`):
+    êᵀM_s(τ_f − sê) = ċ/c (the radial balance), θ' = ê⊥ᵀM_s(τ_f − sê), w = τ₃ + M₃f(τ_f − sê)/M₃₃."""
+    c = pb.c0 + pb.dc * U
+    ce, se = math.cos(th), math.sin(th)
+    Ms, Mst, P, tau = pb.Ms, pb.Mst, pb.P, pb.tau
+    Me = (Ms[0][0] * ce + Ms[0][1] * se, Ms[1][0] * ce + Ms[1][1] * se)
+    s = (ce * Mst[0] + se * Mst[1] - pb.dc) / (ce * Me[0] + se * Me[1])
+    dth = (-se * (Mst[0] - s * Me[0]) + ce * (Mst[1] - s * Me[1])) / c
+    w = tau[2] + (P[2][0] * (tau[0] - s * ce) + P[2][1] * (tau[1] - s * se)) / P[2][2]
+    return ce, se, s, w, dth
 
 
 def _rim(pb, U0, x0, U_end, U_eval, rtol):
     th0 = math.atan2(x0[1], x0[0])
 
     def rhs(U, y):
-        return [_rim_solve(pb, U, y[0])[3]]
+        return [_rim_terms(pb, U, y[0])[4]]
 
     def ev_stick(U, y):
-        return _rim_solve(pb, U, y[0])[1]
+        return _rim_terms(pb, U, y[0])[2]
 
     def ev_up(U, y):
-        e, s, w, _ = _rim_solve(pb, U, y[0])
-        return w - s
+        t = _rim_terms(pb, U, y[0])
+        return t[3] - t[2]
 
     def ev_down(U, y):
-        e, s, w, _ = _rim_solve(pb, U, y[0])
-        return -w - s
+        t = _rim_terms(pb, U, y[0])
+        return -t[3] - t[2]
 
     ev_stick.terminal, ev_stick.direction = True, -1
     ev_up.terminal, ev_up.direction = True, 1
@@ -240,9 +259,9 @@ def _rim(pb, U0, x0, U_end, U_eval, rtol):
     ts, ys, y_end, sol = _ivp(rhs, U0, [th0], U_end, U_eval, (ev_stick, ev_up, ev_down), rtol)
     xs, rates = [], []
     for U, th in zip(ts, ys[0]):
-        e, s, w, _ = _rim_solve(pb, U, th)
-        xs.append(e)
-        rates.append(s * e + np.array([0.0, 0.0, w]))
+        ce, se, s, w, _ = _rim_terms(pb, U, th)
+        xs.append((ce, se, 0.0))
+        rates.append((s * ce, s * se, w))
     xs, rates = np.array(xs).reshape(-1, 3), np.array(rates).reshape(-1, 3)
     for i, name in enumerate(("stick", "leave", "leave")):
         if sol.t_events[i].size:

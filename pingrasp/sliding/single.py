@@ -126,7 +126,7 @@ class _Slide:
             same &= np.isclose(slope[1:], slope[:-1], rtol=1e-9, atol=1e-12 * fn.max() / scale)
         else:
             slope = np.zeros_like(L)
-        last = np.append(np.flatnonzero(~same), len(L) - 1)             # the last segment of every run
+        last = np.append(np.flatnonzero(~same), len(L) - 1)[: len(L)]   # the last segment of every run
         marker = np.full(len(L), len(L))
         marker[last] = last
         self.run_end = np.minimum.accumulate(marker[::-1])[::-1]       # last segment of each segment's run
@@ -177,7 +177,12 @@ class _Slide:
         if self.surf.smooth:
             return drop_smooth(self.surf, self.K, l_on, c_start, c_end, self.tol)
         from .linearized import drop_linearized
-        return drop_linearized(self.surf, self.K, l_on, c_start, c_end, self.tol)
+        try:
+            return drop_linearized(self.surf, self.K, l_on, c_start, c_end, self.tol)
+        except RuntimeError as exc:
+            self.status = "failed"
+            self.notes.append(f"the μ_s → μ_k drop could not be integrated ({exc}); taken radially")
+            return l_on * (c_end / c_start), np.inf
 
     # ---- sticking ----------------------------------------------------------------------------
     def stick_scan(self, seg, u):
@@ -438,7 +443,7 @@ class _Slide:
                 continue
             if not fresh and not self.pushing(seg, u):
                 self.event(seg, u, "stick", self.lt * self.muk * self.fn_at(seg, u))
-                self.sliding = False
+                self.sliding, self.pending_error = False, 0.0
                 continue
             if self.chainable(seg):            # the push at (seg, u) is established: the chain moves on
                 seg, u = self.chain(seg, u, True)
