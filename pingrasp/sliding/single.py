@@ -14,8 +14,9 @@ samples; the load is ℓ = K (r_e − r) (eqs. 5.16–5.19). The contact
 
 Between events: closed forms where they exist (``closed_form.py``: the pursuit curve of an isotropic point
 finger, its exact anisotropic counterpart, the soft finger with K ∝ diag(1, 1, λ²), the onset as a quadratic
-root, the drop by a matrix exponential), else the stiffly accurate Radau IIA integration of ``integrate.py``
-(reporting its error) or, for the linearized surface, the normal-cone integration of ``linearized.py``.
+root, the drop by a matrix exponential), else the LSODA integration of ``integrate.py`` (Adams/BDF, switching
+to the stiff methods when needed; reporting its error) or, for the linearized surface, the normal-cone
+integration of ``linearized.py``.
 Straight runs of collinear segments are evaluated in bulk, and sticking stretches are scanned vectorised over
 samples, so that the Python-level work grows with the number of events and of direction changes, not samples.
 """
