@@ -138,8 +138,14 @@ def pursuit_normalized(D1: np.ndarray, Kt: np.ndarray, t: np.ndarray, lt0: np.nd
     q2 = q * q
     ca = (1.0 - q2) / (1.0 + q2)
     sa = 2.0 * q / (1.0 + q2)
-    y = ca[:, None] * chat + sa[:, None] * what
-    return y / S, (cn * ca)[:, None] * (y * S)
+    k = len(D1)
+    lt, rate = np.empty((U.size, k)), np.empty((U.size, k))
+    cc = cn * ca
+    for i in range(k):                                        # column by column (see surfaces.scale_rows)
+        y = ca * chat[i] + sa * what[i]
+        np.divide(y, S[i], out=lt[:, i])
+        np.multiply(cc, y * S[i], out=rate[:, i])
+    return lt, rate
 
 
 def pursuit_planar(Kt: np.ndarray, t: np.ndarray, lt0: np.ndarray,
@@ -182,9 +188,13 @@ def pursuit_planar(Kt: np.ndarray, t: np.ndarray, lt0: np.ndarray,
         phi = s * 2.0 * np.arctan(np.exp(w))
     cp, sp = np.cos(phi), np.sin(phi)
     ct, st = np.cos(th_t), np.sin(th_t)
-    e = np.stack([ct * cp - st * sp, st * cp + ct * sp], axis=1)
+    e, rate = np.empty((U.size, 2)), np.empty((U.size, 2))
+    e[:, 0] = ct * cp - st * sp
+    e[:, 1] = st * cp + ct * sp
     mu = (k11 * cp + k12 * sp) / (k11 * cp * cp + 2.0 * k12 * cp * sp + k22 * sp * sp)
-    return e, mu[:, None] * e
+    np.multiply(mu, e[:, 0], out=rate[:, 0])
+    np.multiply(mu, e[:, 1], out=rate[:, 1])
+    return e, rate
 
 
 def planar_step(k11: float, k22: float, k12: float, lmin: float, lmax: float, phi0: float, U: float) -> float:

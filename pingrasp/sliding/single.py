@@ -34,7 +34,7 @@ from ..results import Result, freeze
 from . import closed_form as cf
 from .integrate import drop_smooth, integrate_smooth
 from .inputs import check_slide_inputs, positive
-from .surfaces import rowdot
+from .surfaces import rows_times, rowdot, scale_rows
 
 __all__ = ["slide", "SlideResult", "SlideEvent"]
 
@@ -112,10 +112,12 @@ class _Slide:
         self.dfn = np.diff(fn)
         L2 = rowdot(self.d, self.d)
         L = np.sqrt(L2)
-        scale = max(float(np.abs(ref).max()), float(L.max()) if L.size else 0.0, 1e-300)
+        scale = max(float(ref.max()), -float(ref.min()), float(L.max()) if L.size else 0.0, 1e-300)
         self.pause = L <= 1e-13 * scale
-        Ls = np.where(self.pause, 1.0, L)
-        self.L = np.where(self.pause, 0.0, L)
+        if self.pause.any():
+            Ls, self.L = np.where(self.pause, 1.0, L), np.where(self.pause, 0.0, L)
+        else:
+            Ls = self.L = L
         # consecutive segments are collinear when |d_i × d_i+1| ≤ 1e-9 |d_i| |d_i+1| and they point the same way
         a, b = self.d[:-1], self.d[1:]
         cross2 = (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) ** 2
@@ -133,9 +135,9 @@ class _Slide:
         self.run_end = np.minimum.accumulate(marker[::-1])[::-1]       # last segment of each segment's run
         self.slope = slope
         N, k = self.N, self.k
-        self.R = np.empty((N, k))
+        self.R = np.empty((N, k))             # samples past a failure are set to NaN in finish()
         self.Lo = np.empty((N, k))
-        self.R[1:] = self.Lo[1:] = np.nan
+        self.reached = 0                      # the last sample filled
         self.S = np.zeros(N, dtype=bool)
         self.T = np.zeros((N, k))
         self.E = np.zeros(N)
@@ -161,10 +163,15 @@ class _Slide:
         self.ev_tau.append(seg + u)
         self.ev_load.append(np.array(load, dtype=float))
 
-    def fill_stuck(self, js, loads, gauges=None):
-        self.R[js], self.Lo[js] = self.r, loads
-        self.S[js], self.T[js], self.E[js], self.A[js] = False, 0.0, 0.0, True
-        self.G[js] = self.surf.gauge(loads) if gauges is None else gauges
+    def fill_stuck(self, js, loads=None, gauges=None):
+        """Sticking samples ``js`` (a slice; each sample is filled once, so S, T, E, A keep their initial
+        sticking values); ``loads`` already in ``self.Lo[js]`` when None."""
+        self.reached = max(self.reached, js.stop - 1)
+        for i in range(self.k):
+            self.R[js, i] = self.r[i]
+        if loads is not None:
+            self.Lo[js] = loads
+        self.G[js] = self.surf.gauge(self.Lo[js]) if gauges is None else gauges
 
     def drop(self, l_on, fn_here, c_start=None):
         """Load after the μ_s → μ_k drop (or from any load outside the kinetic surface) at a fixed frame."""
@@ -191,16 +198,17 @@ class _Slide:
         j0, chunk = seg + 1, 64
         while j0 < self.N:
             j1 = min(self.N, j0 + chunk)
-            loads = (self.ref[j0:j1] - self.r) @ self.K.T
+            loads = self.Lo[j0:j1]                       # written in place; later samples overwrite the rest
+            rows_times(self.ref[j0:j1], self.K, self.r, out=loads)
             c = self.mus * self.fn[j0:j1]
             g = self.surf.gauge(loads)
             out = np.flatnonzero(g - c > 1e-12 * c)
             if out.size:
                 first = j0 + int(out[0])
-                self.fill_stuck(slice(j0, first), loads[: first - j0], g[: first - j0])
+                self.fill_stuck(slice(j0, first), None, g[: first - j0])
                 s = first - 1
                 return s, self.locate_onset(s, u if s == seg else 0.0)
-            self.fill_stuck(slice(j0, j1), loads, g)
+            self.fill_stuck(slice(j0, j1), None, g)
             j0, chunk = j1, chunk * 4
         return None
 
@@ -325,14 +333,18 @@ class _Slide:
             if fresh and U_stop is not None and U_stop <= 1e-12 * max(U_end, 1e-300):
                 return self.nudge(seg, u0)
         m = lt.shape[0]
-        c = c0 + dc * Useg_end[:m]
-        loads = lt * c[:, None]
+        c = c0 + dc * Useg_end[:m] if dc else np.full(m, c0)
         jm = slice(seg + 1, seg + 1 + m)
-        np.subtract(self.ref[jm], loads @ self.Kinv.T, out=self.R[jm])
-        self.Lo[jm], self.S[jm], self.A[jm], self.G[jm] = loads, True, analytic, c
-        self.E[jm] = err[:m] + self.pending_error
+        loads = scale_rows(lt, c, out=self.Lo[jm])
+        self.reached = max(self.reached, seg + m)
+        np.subtract(self.ref[jm], rows_times(loads, self.Kinv), out=self.R[jm])
+        self.S[jm], self.G[jm] = True, c
+        if not analytic:
+            self.A[jm] = False
+        if not analytic or self.pending_error:
+            self.E[jm] = err[:m] + self.pending_error
         if engine_rates is not None:
-            self.T[jm] = engine_rates[:m] * dU[:m, None]
+            scale_rows(engine_rates[:m], dU[:m], out=self.T[jm])
         else:
             self.T[jm] = self.rates(lt, c, dc, t, dU[:m])
         self.n_closed += analytic
@@ -402,6 +414,7 @@ class _Slide:
             s, u = s + 1, 0.0
         if js:
             jj = np.array(js)
+            self.reached = max(self.reached, js[-1])
             e = np.stack([np.cos(psis), np.sin(psis)], axis=1)
             loads = e * np.array(cs)[:, None]
             self.R[jj] = self.ref[jj] - loads @ self.Kinv.T
@@ -461,6 +474,13 @@ class _Slide:
                 seg, u = seg + 1, 0.0
         return self
 
+    def finish(self):
+        """NaN in the samples a failure left unreached; the static gauge α."""
+        if self.reached < self.N - 1:
+            self.R[self.reached + 1:] = self.Lo[self.reached + 1:] = np.nan
+            self.G[self.reached + 1:] = np.nan
+        return self
+
     def alpha(self):
         self.G[0] = self.surf.gauge(self.Lo[0])
         return self.G / (self.mus * self.fn)
@@ -500,7 +520,7 @@ def slide(stiffness, reference, f_n, mu, mu_k=None, m_max=None, model="ellipse",
     """
     K, ref, fn, mus, muk, lam, surf, r0 = check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
     tol = positive(tol, "tol")
-    sim = _Slide(K, ref, fn, mus, muk, surf, r0, tol).run()
+    sim = _Slide(K, ref, fn, mus, muk, surf, r0, tol).run().finish()
     n_slip = sum(e.kind == "slip" for e in sim.events)
     msg = (f"{sim.N} samples, {len(sim.events)} events ({n_slip} slip, {len(sim.events) - n_slip} stick); "
            f"{sim.n_closed} sliding stretches in closed form, {sim.n_integrated} integrated")

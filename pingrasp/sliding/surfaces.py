@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "wrap_limit_surface", "rowdot"]
+__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "wrap_limit_surface", "rowdot", "scale_rows",
+           "rows_times"]
 
 
 def rowdot(a: np.ndarray, b: np.ndarray, w=None) -> np.ndarray:
@@ -30,6 +31,28 @@ def rowdot(a: np.ndarray, b: np.ndarray, w=None) -> np.ndarray:
     out = a[..., 0] * b[..., 0] * (1.0 if w is None else w[0])
     for i in range(1, a.shape[-1]):
         out = out + a[..., i] * b[..., i] * (1.0 if w is None else w[i])
+    return out
+
+
+def scale_rows(a: np.ndarray, s, out=None) -> np.ndarray:
+    """a * s[:, None] for (n, k) a and (n,) or scalar s, column by column (numpy's broadcasting over a
+    trailing axis of 2 or 3 is an order of magnitude slower than same-shape arithmetic)."""
+    out = np.empty_like(a) if out is None else out
+    for i in range(a.shape[1]):
+        np.multiply(a[:, i], s, out=out[:, i])
+    return out
+
+
+def rows_times(a: np.ndarray, M: np.ndarray, shift=None, out=None) -> np.ndarray:
+    """(a − shift) @ Mᵀ for (n, k) a, (k, k) M and an optional (k,) shift, column by column."""
+    k = a.shape[1]
+    cols = [a[:, j] - shift[j] for j in range(k)] if shift is not None else [a[:, j] for j in range(k)]
+    out = np.empty((a.shape[0], M.shape[0])) if out is None else out
+    for i in range(M.shape[0]):
+        o = out[:, i]
+        np.multiply(cols[0], M[i, 0], out=o)
+        for j in range(1, k):
+            o += cols[j] * M[i, j]
     return out
 
 
