@@ -155,17 +155,58 @@ def test_linearized_visits_faces_rim_and_apex():
     assert np.abs(ls.project_twist(tr.load[s], tw) - tw).max() <= 1e-7 * np.abs(tw).max()
 
 
-def test_exact_surface_when_available():
-    try:
-        ls = pg.limit_surface("exact", MU, FN, radius=1.5 * LAM, pressure="uniform")
-    except pg.InvalidGraspError:
-        pytest.skip("pressure-based limit surfaces are not available yet (friction branch)")
-    ref = loop(9)
-    tr = pg.slide(K_JPL, ref, FN, MU, model=ls)
-    s = tr.sliding
-    assert ls.with_mu(MU).gauge(tr.load[s]) == pytest.approx(1.0, abs=1e-7)
-    tw = tr.twist[s] / np.linalg.norm(tr.twist[s], axis=1, keepdims=True)
-    assert np.abs(tw - ls.twist(tr.load[s])).max() < 1e-6
+@pytest.mark.parametrize("pressure", ["uniform", "hertz", "parabolic"])
+def test_meridian_table_matches_the_exact_surface(pressure):
+    """The sliding code tabulates an axisymmetric exact surface along its meridian (surfaces.Meridian): its
+    gauge, normal and load against the exact model's own."""
+    import warnings
+    from pingrasp.sliding.surfaces import Meridian
+    ls = pg.limit_surface("exact", MU, FN, radius=1.5 * LAM, pressure=pressure)
+    M = Meridian(ls)
+    assert M.max_error < 1e-8
+    rng = np.random.default_rng(5)
+    l = rng.normal(size=(40, 3)) * [1, 1, ls.lam]
+    s0 = MU * FN
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        assert M.gauge(l) == pytest.approx(ls.gauge(l * s0), rel=1e-8)
+        on = l / M.gauge(l)[:, None]
+        n_exact = ls.normal(on * s0) * s0
+        assert np.abs(M.normal(on) - n_exact).max() < 1e-7 * np.abs(n_exact).max()
+        xi = rng.normal(size=(40, 3)) * [1, 1, 1 / ls.lam]
+        assert np.abs(M.load(xi) - ls.load(xi) / s0).max() < 1e-9
+        assert np.abs(np.array([M.normal(x) for x in on]) - M.normal(on)).max() < 1e-12
+
+
+def test_exact_surface_against_the_independent_integrator():
+    """model='exact' (uniform pressure on the disk whose first polar moment is m_max: a = 3λ/2) against the
+    direct integration with the exact model's own gauge and normal."""
+    import warnings
+    ls = pg.limit_surface("exact", MU, FN, radius=1.5 * LAM, pressure="uniform")
+    assert ls.m_max == pytest.approx(MMAX, rel=1e-9)
+    ref = np.array([[0.0, 0.0, 0.0], [0.004, 0.0015, 0.04]])
+    tr = pg.slide(K_JPL, ref, FN, MU, m_max=MMAX, model="exact")
+    assert tr.model == "exact" and tr.status == "ok"
+    same = pg.slide(K_JPL, ref, FN, MU, model=ls)
+    assert np.abs(same.r - tr.r).max() < 1e-13
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        r, ev = ode_slide(K_JPL, ref, FN, MU, MU, lambda l: float(ls.gauge(l)) * MU * FN,
+                          lambda l: ls.normal(l), rtol=1e-8)
+        assert [k for _, k in ev] == [e.kind for e in tr.events]
+        assert np.abs(tr.r[:, :2] - r[:, :2]).max() < 1e-9 and np.abs(tr.r[:, 2] - r[:, 2]).max() < 1e-7
+        kin = ls
+        s = tr.sliding
+        assert kin.gauge(tr.load[s]) == pytest.approx(1.0, abs=1e-8)
+        tw = tr.twist[s] / np.linalg.norm(tr.twist[s], axis=1, keepdims=True)
+        assert np.abs(tw - kin.twist(tr.load[s])).max() < 1e-6
+        # with a kinetic drop, around a loop: loads on the μ_k surface, twists along its normal
+        tk = pg.slide(K_JPL, loop(13), FN, MU, MUK, model=ls)
+        s = tk.sliding
+        kin = ls.with_mu(MUK)
+        assert s.sum() > 6 and kin.gauge(tk.load[s]) == pytest.approx(1.0, abs=1e-8)
+        tw = tk.twist[s] / np.linalg.norm(tk.twist[s], axis=1, keepdims=True)
+        assert np.abs(tw - kin.twist(tk.load[s])).max() < 1e-6
 
 
 @pytest.mark.parametrize("model", ["ellipse", "linearized"])

@@ -92,6 +92,9 @@ def _surface_of(ls) -> UnitSurface:
     if ls.model == "linearized":
         return Linearized(ls.lam)
     if ls.model == "exact":
+        if getattr(ls, "points", None) is None:              # axisymmetric pressure: tabulate its meridian
+            from .surfaces import Meridian
+            return Meridian(ls)
         return wrap_limit_surface(ls, ls.mu, ls.f_n)
     raise InvalidGraspError(f"a soft finger slides on an 'ellipse', 'linearized' or 'exact' limit surface; "
                             f"model {ls.model!r} is not supported by slide")

@@ -19,10 +19,12 @@ of a pressure distribution) to this interface.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "wrap_limit_surface", "rowdot", "scale_rows",
-           "rows_times"]
+__all__ = ["UnitSurface", "Circle", "Ellipse", "Linearized", "Meridian", "wrap_limit_surface", "rowdot",
+           "scale_rows", "rows_times"]
 
 
 def rowdot(a: np.ndarray, b: np.ndarray, w=None) -> np.ndarray:
@@ -181,7 +183,129 @@ class _Wrapped(UnitSurface):
         return np.asarray(self.ls.load(np.asarray(twist, dtype=float)), dtype=float) / self.s0
 
 
+class _Piecewise:
+    """Cubic splines on consecutive intervals, evaluated piece by piece (a function smooth on each piece);
+    :meth:`scalar` evaluates one point in plain Python (the integrators call it one load at a time)."""
+
+    def __init__(self, pieces):
+        from scipy.interpolate import CubicSpline
+        self.edges = np.array([p[0][0] for p in pieces[1:]])
+        self.splines = [CubicSpline(x, y) for x, y in pieces]
+        self._edges = self.edges.tolist()
+        self._knots = [sp.x.tolist() for sp in self.splines]
+        self._coef = [sp.c.T.tolist() for sp in self.splines]
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        idx = np.searchsorted(self.edges, x)
+        out = np.empty_like(x)
+        for i, sp in enumerate(self.splines):
+            m = idx == i
+            if m.any():
+                out[m] = sp(x[m])
+        return out
+
+    def scalar(self, x: float) -> float:
+        from bisect import bisect_right
+        p = bisect_right(self._edges, x)
+        knots = self._knots[p]
+        j = min(max(bisect_right(knots, x) - 1, 0), len(knots) - 2)
+        a, b, c, d = self._coef[p][j]
+        h = x - knots[j]
+        return ((a * h + b) * h + c) * h + d
+
+
+class Meridian(UnitSurface):
+    """An axisymmetric limit surface (the exact model of an axisymmetric pressure) through its meridian.
+
+    The sliding integrator evaluates the gauge and the normal thousands of times per stretch, one load at a
+    time; the exact model computes them by iteration (about a millisecond each). An axisymmetric surface is
+    fixed by one curve: the meridian load (a, b) = (|f̃|, m̃/λ) of the normalised twist (cos ψ, sin ψ),
+    ψ ∈ [−π/2, π/2]. It is tabulated once from the surface's own ``load`` (Chebyshev-spaced in ψ) and
+    interpolated by cubic splines in the polar angle β = atan2(b, a) of the load: the radius ρ(β) gives the
+    gauge |x|/ρ(β), and ψ(β) the normal (normality: the twist angle of the surface point). For a pressure on a
+    disk of radius a the meridian is less smooth where the centre of rotation crosses the rim of the patch,
+    ψ = ±atan(λ/a); the splines are split there. ``max_error`` is the largest gauge error of the table against
+    ``ls.gauge`` at the midpoints between nodes.
+    """
+
+    name, k = "exact", 3
+
+    def __init__(self, ls, n: int = 400) -> None:
+        self.lam = float(ls.lam)
+        s0 = ls.mu * ls.f_n
+        cut = [] if getattr(ls, "radius", None) is None else [float(np.arctan(self.lam / ls.radius))]
+        knots = [-0.5 * np.pi] + [-c for c in cut] + cut + [0.5 * np.pi]
+        pieces_beta, pieces_psi, mids = [], [], []
+        for lo, hi in zip(knots[:-1], knots[1:]):
+            # Chebyshev-spaced, stopping 1e-4² of the piece short of its ends: the exact model's load is NaN
+            # exactly where the rotation centre is on the rim for Hertz and parabolic pressures (friction-ls)
+            psi = lo + (hi - lo) * 0.5 * (1.0 - np.cos(np.linspace(1e-4, np.pi - 1e-4, n)))
+            tw = np.stack([np.cos(psi), np.zeros(n), np.sin(psi) / self.lam], axis=1)
+            L = np.asarray(ls.load(tw), dtype=float) / s0
+            a, b = np.abs(L[:, 0]), L[:, 2] / self.lam
+            beta = np.arctan2(b, a)
+            pieces_beta.append((beta, np.stack([np.hypot(a, b), psi], axis=1)))
+            pieces_psi.append((psi, np.stack([a, b], axis=1)))
+            mids.append(0.5 * (beta[1:] + beta[:-1]))
+        self._by_beta = [_Piecewise([(x, y[:, i]) for x, y in pieces_beta]) for i in range(2)]
+        self._by_psi = [_Piecewise([(x, y[:, i]) for x, y in pieces_psi]) for i in range(2)]
+        mid = np.concatenate(mids)
+        x = np.stack([np.cos(mid), np.zeros_like(mid), self.lam * np.sin(mid)], axis=1) * self._rho(mid)[:, None]
+        self.max_error = float(np.abs(np.asarray(ls.gauge(x * s0)) - 1.0).max())
+
+    def _rho(self, beta):
+        return self._by_beta[0](beta)
+
+    def _polar(self, l):
+        l = np.asarray(l, dtype=float)
+        t = np.hypot(l[..., 0], l[..., 1])
+        s = l[..., 2] / self.lam
+        return l, t, s, np.arctan2(s, t)
+
+    def gauge(self, l):
+        if np.ndim(l) == 1:
+            t, s = math.hypot(l[0], l[1]), l[2] / self.lam
+            return math.hypot(t, s) / self._by_beta[0].scalar(math.atan2(s, t))
+        l, t, s, beta = self._polar(l)
+        return np.hypot(t, s) / self._rho(beta)
+
+    def normal(self, l):
+        if np.ndim(l) == 1:
+            return self._normal1(l)
+        l, t, s, beta = self._polar(l)
+        psi = self._by_beta[1](beta)
+        safe = np.where(t > 0, t, 1.0)
+        e0, e1 = np.where(t > 0, l[..., 0] / safe, 1.0), np.where(t > 0, l[..., 1] / safe, 0.0)
+        eta = np.stack([np.cos(psi) * e0, np.cos(psi) * e1, np.sin(psi)], axis=-1)    # normalised normal
+        g = np.hypot(t, s) / self._rho(beta)
+        xdot = t * np.cos(psi) + s * np.sin(psi)
+        grad_x = eta * (g / xdot)[..., None]                   # ∇_x g with x = (f̃, m̃/λ); ∇_ℓ̃ = P ∇_x
+        grad_x[..., 2] /= self.lam
+        return grad_x
+
+    def _normal1(self, l):
+        t, s = math.hypot(l[0], l[1]), l[2] / self.lam
+        beta = math.atan2(s, t)
+        psi = self._by_beta[1].scalar(beta)
+        g = math.hypot(t, s) / self._by_beta[0].scalar(beta)
+        e0, e1 = (l[0] / t, l[1] / t) if t > 0 else (1.0, 0.0)
+        cp, sp = math.cos(psi), math.sin(psi)
+        q = g / (t * cp + s * sp)
+        return np.array([cp * e0 * q, cp * e1 * q, sp * q / self.lam])
+
+    def load(self, twist):
+        xi = np.asarray(twist, dtype=float)
+        v = np.hypot(xi[..., 0], xi[..., 1])
+        psi = np.arctan2(self.lam * xi[..., 2], v)
+        safe = np.where(v > 0, v, 1.0)
+        a, b = self._by_psi[0](np.atleast_1d(psi)).reshape(psi.shape), self._by_psi[1](
+            np.atleast_1d(psi)).reshape(psi.shape)
+        return np.stack([a * np.where(v > 0, xi[..., 0] / safe, 1.0), a * np.where(v > 0, xi[..., 1] / safe, 0.0),
+                         self.lam * b], axis=-1)
+
+
 def wrap_limit_surface(ls, mu: float, f_n: float) -> UnitSurface:
-    """Adapt a limit-surface object built for (``mu``, ``f_n``) (SPEC §6: ``gauge``, ``twist``, ``load``,
+    """Adapt a limit-surface object built for (``mu``, ``f_n``) (SPEC §6: ``gauge``, ``normal``, ``load``,
     ``lam``) to the unit-surface interface."""
     return _Wrapped(ls, mu * f_n)
