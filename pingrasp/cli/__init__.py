@@ -1,4 +1,4 @@
-"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map | show FILE``.
+"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map | slip FILE | slide FILE | show FILE``.
 
 Bad input exits with code 2 and one line on stderr (``pingrasp: error: <message>``); an unexpected failure
 exits with 1 and one line suggesting ``--debug`` (which shows the traceback); Ctrl-C exits with 130. Grasp
@@ -59,6 +59,9 @@ def _register_commands() -> None:
     from ..friction import cli_slip
     add_command("slip", "slip measures under a load: alpha, deltaV, first contact to slip (thesis ch. 4)",
                 cli_slip.setup, cli_slip.run)
+    from ..sliding import cli_slide
+    add_command("slide", "quasistatic sliding of one contact under a frame motion (thesis ch. 5)",
+                cli_slide.setup, cli_slide.run)
     add_command("show", show.HELP, show.setup, show.run)
 
 
