@@ -121,7 +121,10 @@ class ChainKinematics:
             j = self.joints[c]
             a = oR[j] @ self.axis[j]
             if self.revolute[c]:
-                out[:, :3, k] = np.cross(a, p - op[j])
+                d = p - op[j]   # a × d written out: np.cross costs tens of µs of axis handling per call
+                out[:, 0, k] = a[:, 1] * d[:, 2] - a[:, 2] * d[:, 1]
+                out[:, 1, k] = a[:, 2] * d[:, 0] - a[:, 0] * d[:, 2]
+                out[:, 2, k] = a[:, 0] * d[:, 1] - a[:, 1] * d[:, 0]
                 out[:, 3:, k] = a
             else:
                 out[:, :3, k] = a
