@@ -429,3 +429,17 @@ def test_docstring_examples_run():
         mod = importlib.import_module(f"pingrasp.friction.{name}")
         failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert failed == 0, f"doctest failures in pingrasp.friction.{name}"
+
+
+@pytest.mark.parametrize("pressure", ["uniform", "hertz", "parabolic"])
+def test_rotation_centre_on_the_rim_is_finite(pressure):
+    """Regression (found by the sliding work): a twist whose rotation centre lies on the patch's rim gave NaN
+    for Hertz and parabolic pressures (a quadrature node on the centre's ring, K(1) = inf)."""
+    import warnings
+    ls = pg.limit_surface("exact", 1.0, 2.0, radius=5.25e-3, pressure=pressure)
+    psi = np.arctan(ls.lam / 5.25e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        loads = np.array([ls.load([np.cos(psi + d), 0.0, np.sin(psi + d) / ls.lam]) for d in (-1e-12, 0.0, 1e-12)])
+    assert np.all(np.isfinite(loads)) and np.allclose(loads, loads[0], rtol=1e-9, atol=0)
+    assert abs(float(ls.gauge(loads[1])) - 1.0) < 1e-9

@@ -106,6 +106,10 @@ def ring_integrals(r: np.ndarray, d_sin: np.ndarray, d_cos: np.ndarray) -> tuple
     w = d_cos * inv
     y = (d_cos - num_u) * inv
     y *= y                                    # 1 − m, exact even where ρ ≈ d
+    # a node on the rotation centre's ring (ρ = d in floating point: the centre on the rim, where the second
+    # piece of the radial split has zero length) would give K(1) = inf and inf − inf; its weight is zero there,
+    # so any finite value does: K at 1 − m = 1e-300 is 347
+    np.maximum(y, 1e-300, out=y)
     m = np.minimum(4.0 * u * w, 1.0)
     k = special.ellipkm1(y)
     dm = _d_of_m(m, k)
