@@ -563,7 +563,9 @@ def _lock_above(model: pin.Model, desc, root: str, defaults: dict):
         raise URDFError(f"{desc.path.name}: root={root!r} is not a link of the URDF"
                         + (f" (did you mean {', '.join(close)}?)" if close else ""))
     keep = desc.joints_below(root)
-    relations = compose_mimic(desc.mimic, set(model.names[1:]), desc.path.name)
+    with warnings.catch_warnings():   # the Hand built from this model warns about dangling tags, once
+        warnings.simplefilter("ignore", URDFWarning)
+        relations = compose_mimic(desc.mimic, set(model.names[1:]), desc.path.name)
     keep -= {f for f, (leader, _, _) in relations.items() if leader not in keep}  # its leader is locked
     lock = [model.getJointId(n) for n in model.names[1:] if n not in keep]
     if not lock:
