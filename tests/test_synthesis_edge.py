@@ -5,7 +5,7 @@ Two groups:
 * passing invariant tests for edge cases that work (tiny time limits, ``regularization=0``, ``effort_rounds=0``,
   targets equal to the start point's K_e, zero weights, ``r_c=None``, a large ``pd_margin``, non-block coupling
   masks, rigid (affine) grasps, bounds active during the tie-break), and checks of the second-order terms the new
-  code relies on (``_Objective.second_order``, ``_CutQP.curvature``, proxsuite's dual sign convention);
+  code relies on (``Objective.second_order``, ``CutPool.curvature``, proxsuite's dual sign convention);
 * regression tests for defects found in review (each comment says what went wrong).
 
 Every result is checked for: symmetric K_θ, zero outside the pattern, λ_min ≥ pd_margin, diag within the bounds,
@@ -23,10 +23,12 @@ import pytest
 import scipy.linalg
 
 import pingrasp as pg
-import pingrasp.synthesis as syn
 from grasps import allegro_grasp, five_bar_grasp, jpl_rivet_grasp
 from pingrasp.analysis import scaling_matrix
 from pingrasp.synthesis import coupling_mask, synthesize
+from pingrasp.synthesis.cut_qp import CutPool
+from pingrasp.synthesis.objective import Objective
+from pingrasp.synthesis.pattern import FreeEntries
 
 warnings.filterwarnings("ignore", category=pg.GraspWarning)
 
@@ -228,7 +230,7 @@ def test_rigid_locked_contacts_do_not_return_an_indefinite_or_nan_k_theta():
 # --------------------------------------------------------------------------------------------------------
 
 def test_proxsuite_dual_is_negative_on_an_active_lower_bound():
-    """_CutQP.curvature takes μ = −z·hs: proxsuite's z is ≤ 0 on an active lower inequality bound."""
+    """CutPool.curvature takes μ = −z·hs: proxsuite's z is ≤ 0 on an active lower inequality bound."""
     import proxsuite
     qp = proxsuite.proxqp.dense.QP(3, 0, 1, False)
     qp.init(np.eye(3), -np.array([1.0, -2.0, 0.5]), None, None, np.array([[0.0, 1.0, 0.0]]), np.zeros(1),
@@ -239,21 +241,21 @@ def test_proxsuite_dual_is_negative_on_an_active_lower_bound():
 
 @pytest.mark.parametrize("coupling", ["full", "intra"])
 def test_second_order_term_matches_finite_differences(coupling):
-    """Σ r_k ∇²r_k (_Objective.second_order, weights and r_c included) = FD of Aᵀr minus AᵀA."""
+    """Σ r_k ∇²r_k (Objective.second_order, weights and r_c included) = FD of Aᵀr minus AᵀA."""
     g = _jpl_soft()
     rng = np.random.default_rng(0)
     kap = float(np.mean(np.diag(g.joint_stiffness)))
     K_d = 1.3 * _forward(g, _random_pd(rng, 6, kap))
     mask = coupling_mask(g, coupling)
-    p = syn._Param(mask)
-    ob = syn._Objective(g, K_d, 0.05, rng.uniform(0.0, 2.0, (6, 6)))
+    p = FreeEntries(mask)
+    ob = Objective(g, K_d, 0.05, rng.uniform(0.0, 2.0, (6, 6)))
     K = np.where(mask, _random_pd(rng, 6, kap), 0.0)
     x = p.vech(K)
 
     def grad(xx):
         ev = ob.evaluate(p.unvech(xx))
-        A = ob.jacobian(ev[2], p)
-        return A.T @ ev[1], A
+        A = ob.jacobian(ev.joint_motion, p)
+        return A.T @ ev.residual, A
 
     _, A0 = grad(x)
     H = np.zeros((p.n, p.n))
@@ -262,30 +264,30 @@ def test_second_order_term_matches_finite_differences(coupling):
         dx[k] = 1e-6 * max(1.0, abs(x[k]))
         H[:, k] = (grad(x + dx)[0] - grad(x - dx)[0]) / (2 * dx[k])
     H_fd = 0.5 * (H + H.T) - A0.T @ A0
-    H_an = syn._Objective.second_order(ob, K, ob.evaluate(K), p)
+    H_an = ob.second_order(K, ob.evaluate(K), p)
     assert np.abs(H_an).max() > 0.1 * np.abs(A0.T @ A0).max()        # not a trivially small term here
     assert np.abs(H_fd - H_an).max() <= 1e-6 * np.abs(H_an).max()
 
 
 @pytest.mark.parametrize("k_face", [1, 2])
 def test_cut_curvature_is_the_sdp_second_order_term(k_face):
-    """_CutQP.curvature = Hessian in z of −Σ μ_j λ_j: the SDP term 2 Σ_l (Δv_l)ᵀ M (Δv_l)/(λ_l − ε), M = Σ μ_j u_j u_jᵀ
+    """CutPool.curvature = Hessian in z of −Σ μ_j λ_j: the SDP term 2 Σ_l (Δv_l)ᵀ M (Δv_l)/(λ_l − ε), M = Σ μ_j u_j u_jᵀ
     /(κ‖c_j‖), in the QP's z units; for a single face eigenvalue it equals the FD Hessian of −μ λ_min/(κ‖c‖)."""
     rng = np.random.default_rng(k_face)
     m, kappa, eps = 5, 3.0, 0.01
-    p = syn._Param(np.ones((m, m), bool))
-    qp = syn._CutQP(p, kappa, eps)
+    p = FreeEntries(np.ones((m, m), bool))
+    qp = CutPool(p, kappa, eps)
     Q, _ = np.linalg.qr(rng.normal(size=(m, m)))
     lam = np.r_[[eps] * k_face, rng.uniform(1.0, 3.0, m - k_face)]
     K = (Q * lam) @ Q.T
-    qp.add_cuts(K, 2 * eps)
-    nc = qp.cut_vecs.shape[0]
+    qp.add(K, 2 * eps)
+    nc = qp.vectors.shape[0]
     assert nc == (1 if k_face == 1 else 4)                  # two eigenvector cuts + two pair cuts
     mu = rng.uniform(0.5, 2.0, nc)
-    qp.last_hs = 7.0
-    qp.last_duals = -mu / qp.last_hs
+    qp.scale = 7.0
+    qp.duals = -mu / qp.scale
     H = qp.curvature(K)
-    M = sum(mu[j] * np.outer(qp.cut_vecs[j], qp.cut_vecs[j]) / (kappa * qp.cut_norms[j]) for j in range(nc))
+    M = sum(mu[j] * np.outer(qp.vectors[j], qp.vectors[j]) / (kappa * qp.norms[j]) for j in range(nc))
     lk, V = np.linalg.eigh(K)
     P = sum(np.outer(V[:, l], V[:, l]) / (lk[l] - eps) for l in range(k_face, m))
 
@@ -300,7 +302,7 @@ def test_cut_curvature_is_the_sdp_second_order_term(k_face):
         z0 = p.vech(K) / kappa
 
         def f(z):
-            return -mu[0] / (kappa * qp.cut_norms[0]) * np.linalg.eigvalsh(p.unvech(z * kappa))[0]
+            return -mu[0] / (kappa * qp.norms[0]) * np.linalg.eigvalsh(p.unvech(z * kappa))[0]
         h = 1e-4
         H_fd = np.array([[(f(z0 + h * E[i] + h * E[j]) - f(z0 + h * E[i] - h * E[j]) - f(z0 - h * E[i] + h * E[j])
                            + f(z0 - h * E[i] - h * E[j])) / (4 * h * h) for j in range(p.n)] for i in range(p.n)])

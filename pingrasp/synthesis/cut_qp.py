@@ -1,0 +1,550 @@
+"""Convex QPs with positive-definiteness cutting planes, solved by proxsuite (shared by synthesis and identification).
+
+Two layers, with building separate from solving (as in qpsolvers):
+
+* :class:`QPProblem` (min ½ xᵀHx + gᵀx s.t. E x = e, C x ≥ l, lb ≤ x ≤ ub), :class:`QPSettings`, and
+  :func:`solve_qp`, which runs one proxsuite dense solve and returns a :class:`QPSolution` with a ``status``
+  and its KKT residuals (:func:`kkt_residuals`);
+* the PD cuts: the constraint λ_min(K) ≥ ε on a symmetric K = unvech(x) is approximated from outside by the
+  half-spaces vᵀ K v ≥ ε for unit vectors v (each is implied by K ⪰ ε I, so no admissible K is cut off).
+  :func:`cut_rows` gives the rows c(v) with c(v)·x = vᵀ K v; :class:`CutPool` keeps the cuts of a synthesis
+  run (eigenvector cuts, pair cuts, pruning, the curvature of the PD face from the cut multipliers); and
+  :class:`CutQP` solves the synthesis's QP subproblems over the pool, adding cuts on the eigenvectors of
+  violated eigenvalues until λ_min ≥ ε (``docs/synthesis.md``).
+
+Examples
+--------
+>>> prob = QPProblem(H=np.eye(2), g=np.array([-1.0, 1.0]), C=np.array([[0.0, 1.0]]), l=np.zeros(1))
+>>> sol = solve_qp(prob, QPSettings(eps_abs=1e-12, max_iter=100))
+>>> sol.status, (np.round(sol.x, 9) + 0.0).tolist()      # min ½‖x‖² − x₀ + x₁ with x₁ ≥ 0
+('solved', [1.0, 0.0])
+>>> stationarity, complementarity, _ = kkt_residuals(prob, sol)
+>>> bool(stationarity < 1e-9 and complementarity < 1e-9)
+True
+>>> I, J = np.triu_indices(2)
+>>> rows, norms = cut_rows(np.array([[1.0, 0.0]]), I, J, np.where(I == J, 1.0, 2.0))
+>>> rows.tolist()                                         # c·vech(K) = K_00 for v = e₀
+[[1.0, 0.0, 0.0]]
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+import scipy.linalg
+
+from ..results import Result
+from .pattern import FreeEntries
+from .tolerances import TOLERANCES, CutQPTolerances
+
+__all__ = ["QPProblem", "QPSettings", "QPSolution", "solve_qp", "kkt_residuals", "cut_rows", "CutPool", "CutQP",
+           "StepProblem", "largest_pd_step"]
+
+logger = logging.getLogger(__name__)
+
+_PQ = proxsuite.proxqp
+_STATUS = {
+    _PQ.QPSolverOutput.PROXQP_SOLVED: "solved",
+    _PQ.QPSolverOutput.PROXQP_MAX_ITER_REACHED: "max_iter",
+    _PQ.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE: "primal_infeasible",
+    _PQ.QPSolverOutput.PROXQP_DUAL_INFEASIBLE: "dual_infeasible",
+    _PQ.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: "closest_primal_feasible",
+    _PQ.QPSolverOutput.PROXQP_NOT_RUN: "not_run",
+}
+
+
+# ---------------------------------------------------------------------------------------------
+# one QP: problem, settings, solve
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class QPProblem:
+    """min ½ xᵀHx + gᵀx  s.t.  E x = e,  C x ≥ l,  lb ≤ x ≤ ub (the box only when ``lb`` is given)."""
+
+    H: np.ndarray
+    g: np.ndarray
+    E: np.ndarray | None = None
+    e: np.ndarray | None = None
+    C: np.ndarray | None = None
+    l: np.ndarray | None = None
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+
+    @property
+    def n(self) -> int:
+        return self.H.shape[0]
+
+    @property
+    def n_eq(self) -> int:
+        return 0 if self.E is None else self.E.shape[0]
+
+    @property
+    def n_in(self) -> int:
+        return 0 if self.C is None else self.C.shape[0]
+
+    @property
+    def has_box(self) -> bool:
+        return self.lb is not None
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """proxsuite settings of one solve.
+
+    Attributes
+    ----------
+    eps_abs : float
+        Absolute tolerance (proxsuite's ``eps_rel`` is 0).
+    max_iter : int
+        Outer (augmented Lagrangian) iterations.
+    max_iter_in : int or None
+        Inner (semi-smooth Newton) iterations per outer one; None: proxsuite's default.
+    proximal : float
+        Primal proximal weight ρ of proxsuite's ``init``.
+    warm_start : bool
+        Start from the x0, y0, z0 given to :func:`solve_qp` (else the equality-constrained initial guess).
+    precondition : bool
+        Let proxsuite equilibrate the problem.
+    """
+
+    eps_abs: float
+    max_iter: int
+    max_iter_in: int | None = None
+    proximal: float = 1e-9
+    warm_start: bool = False
+    precondition: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class QPSolution(Result):
+    """Result of :func:`solve_qp`.
+
+    Attributes
+    ----------
+    x : ndarray
+    y : ndarray
+        Multipliers of E x = e.
+    z : ndarray
+        Multipliers of C x ≥ l (proxsuite's sign: ≤ 0 on an active lower bound).
+    z_box : ndarray
+        Multipliers of the box (empty without one).
+    status : str
+        ``"solved"``, ``"max_iter"``, ``"primal_infeasible"``, ``"dual_infeasible"``,
+        ``"closest_primal_feasible"`` or ``"not_run"``.
+    iterations : int
+        proxsuite iterations (inner, in total).
+    message : str
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    z_box: np.ndarray
+    status: str
+    iterations: int
+    message: str
+
+
+def solve_qp(problem: QPProblem, settings: QPSettings, x0=None, y0=None, z0=None) -> QPSolution:
+    """Solve ``problem`` by one proxsuite dense solve.
+
+    With ``settings.warm_start``, x0 (and optionally the multipliers y0, z0) start the solve. proxsuite 0.8
+    corrupts its heap when given z0 on a box QP: pass z0 only without a box.
+    """
+    n, ne, nc, box = problem.n, problem.n_eq, problem.n_in, problem.has_box
+    qp = _PQ.dense.QP(n, ne, nc, box)
+    st = qp.settings
+    st.eps_abs = settings.eps_abs
+    st.eps_rel = 0.0
+    st.max_iter = settings.max_iter
+    if settings.max_iter_in is not None:
+        st.max_iter_in = settings.max_iter_in
+    st.initial_guess = (_PQ.InitialGuess.WARM_START if settings.warm_start
+                        else _PQ.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS)
+    boxes = dict(l_box=problem.lb, u_box=problem.ub) if box else {}
+    qp.init(problem.H, problem.g, problem.E, problem.e, problem.C if nc else None, problem.l if nc else None,
+            np.full(nc, np.inf) if nc else None, rho=settings.proximal,
+            compute_preconditioner=settings.precondition, **boxes)
+    if settings.warm_start:
+        qp.solve(x0, y0, z0)
+    else:
+        qp.solve()
+    res = qp.results
+    status = _STATUS.get(res.info.status, str(res.info.status))
+    iterations = int(res.info.iter)
+    z = np.array(res.z)
+    return QPSolution(x=np.array(res.x), y=np.array(res.y) if ne else np.zeros(0), z=z[:nc], z_box=z[nc:],
+                      status=status, iterations=iterations,
+                      message=f"proxsuite: {status} after {iterations} iterations")
+
+
+def kkt_residuals(problem: QPProblem, sol: QPSolution) -> tuple[float, float, float]:
+    """(stationarity, complementarity, min slack) of a solution: max |Hx + g + Cᵀz + z_box + Eᵀy|,
+    max |z_i| · max(slack_i, 0) and min (C x − l) (0 and +inf without inequalities)."""
+    res = problem.H @ sol.x + problem.g
+    if problem.n_in:
+        res = res + problem.C.T @ sol.z
+    if problem.has_box:
+        res = res + sol.z_box
+    if problem.n_eq:
+        res = res + problem.E.T @ sol.y
+    stationarity = float(np.abs(res).max())
+    if not problem.n_in:
+        return stationarity, 0.0, np.inf
+    slack = problem.C @ sol.x - problem.l
+    return stationarity, float(np.max(np.abs(sol.z) * np.maximum(slack, 0.0))), float(slack.min())
+
+
+# ---------------------------------------------------------------------------------------------
+# PD cuts
+# ---------------------------------------------------------------------------------------------
+
+def cut_rows(vectors: np.ndarray, I: np.ndarray, J: np.ndarray, fro: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows c(v) (one per row v of ``vectors``) with c(v)·x = vᵀ unvech(x) v, over the entries (I, J) with
+    weights ``fro`` (1 on the diagonal, 2 off it), and their norms."""
+    rows = vectors[:, I] * vectors[:, J] * fro
+    return rows, np.linalg.norm(rows, axis=1)
+
+
+def largest_pd_step(K0: np.ndarray, K1: np.ndarray, eps: float, steps: int) -> float:
+    """Largest t ∈ [0, 1] with λ_min(K0 + t (K1 − K0)) ≥ ε, given λ_min(K0) ≥ ε (bisection; λ_min is concave).
+
+    Examples
+    --------
+    >>> largest_pd_step(np.eye(2), np.diag([1.0, -1.0]), 0.5, 40)      # λ_min = 1 − 2t ≥ 0.5
+    0.25
+    """
+    if np.linalg.eigvalsh(K1)[0] >= eps:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(steps):
+        t = 0.5 * (lo + hi)
+        if np.linalg.eigvalsh(K0 + t * (K1 - K0))[0] >= eps:
+            lo = t
+        else:
+            hi = t
+    return lo
+
+
+class CutPool:
+    """The PD cuts c·z ≥ level ⇔ vᵀ K_θ v ≥ ε_c accumulated over one synthesis run (unit rows, z = x / κ).
+
+    Attributes
+    ----------
+    rows : ndarray (k, n_free)
+        Unit rows c.
+    levels : ndarray (k,)
+        ε_c / κ / ‖c(v)‖.
+    vectors : ndarray (k, m)
+        The unit vectors v of the cuts (joint space).
+    norms : ndarray (k,)
+        ‖c(v)‖ before normalisation.
+    duals : ndarray (k,)
+        Multipliers of the cuts in the last solved QP, in that QP's objective units divided by ``scale``
+        (proxsuite's sign: ≤ 0 when active).
+    scale : float
+        Objective scale (largest diagonal entry of H) of the last QP built.
+    n_added : int
+        Cuts added in all.
+    eps, eps_c : float
+        The PD margin and the level of the cuts, slightly beyond it (see :class:`CutQPTolerances`).
+    """
+
+    def __init__(self, p: FreeEntries, kappa: float, eps: float, tol: CutQPTolerances = TOLERANCES.qp):
+        self.p = p
+        self.kappa = kappa
+        self.eps = eps
+        self.tol = tol
+        self.eps_c = eps + max(tol.overshoot_scale * kappa, tol.overshoot_margin * eps)
+        self.rows = np.zeros((0, p.n))
+        self.levels = np.zeros(0)
+        self.vectors = np.zeros((0, p.m))
+        self.norms = np.zeros(0)
+        self.duals = np.zeros(0)
+        self.scale = 1.0
+        self.n_added = 0
+
+    def __len__(self) -> int:
+        return self.rows.shape[0]
+
+    def prune(self, z: np.ndarray) -> None:
+        """Drop cuts that were inactive in the last QP (zero dual, positive slack at z): the pool stays small and
+        proxsuite well conditioned; dropped cuts come back if they are violated again."""
+        nc = len(self)
+        if nc <= self.tol.prune_per_joint * self.p.m or self.duals.size != nc:
+            return
+        slack = self.rows @ z - self.levels
+        keep = ((np.abs(self.duals) > self.tol.prune_dual)
+                | (slack <= self.tol.prune_slack * max(np.max(np.abs(self.levels)), 1e-300)))
+        if keep.all():
+            return
+        self._keep(np.nonzero(keep)[0])
+
+    def _keep(self, idx: np.ndarray) -> None:
+        self.rows, self.levels = self.rows[idx], self.levels[idx]
+        self.vectors, self.norms = self.vectors[idx], self.norms[idx]
+        self.duals = self.duals[idx]
+
+    def add(self, K: np.ndarray, level: float) -> int:
+        """Cuts vᵀ K_θ v ≥ ε_c on the eigenvectors of K with eigenvalue < level, and on (v_a ± v_b)/√2 for each pair
+        of them; returns how many were new.
+
+        Every such cut is valid for any unit v (K_θ ⪰ ε I implies it), so extra cuts never exclude an admissible
+        K_θ. The pair cuts matter on a face where k eigenvalues sit at ε: the eigenvector cuts alone pin only
+        the k diagonal entries of Vᵀ K_θ V, the pairs also its off-diagonal entries, so the polyhedral
+        approximation is exact at the face in one round instead of gaining one direction per round."""
+        lam, V = np.linalg.eigh(K)
+        low = np.nonzero(lam < level)[0]
+        vecs = [V[:, k] for k in low]
+        if 2 <= low.size <= self.tol.max_pair_cluster:
+            s = np.sqrt(0.5)
+            for a in range(low.size):
+                for b in range(a + 1, low.size):
+                    vecs += [s * (V[:, low[a]] + V[:, low[b]]), s * (V[:, low[a]] - V[:, low[b]])]
+        if not vecs:
+            return 0
+        Vc = np.array(vecs)
+        Cn, nrm = cut_rows(Vc, self.p.I, self.p.J, self.p.fro)
+        Cn /= nrm[:, None]
+        keep = self._new_rows(Cn)
+        added = keep.size
+        if added:
+            self.rows = np.concatenate([self.rows, Cn[keep]])
+            self.levels = np.concatenate([self.levels, self.eps_c / self.kappa / nrm[keep]])
+            self.vectors = np.concatenate([self.vectors, Vc[keep]])
+            self.norms = np.concatenate([self.norms, nrm[keep]])
+            self.duals = np.concatenate([self.duals, np.zeros(added)])
+            self.n_added += added
+        return added
+
+    def _new_rows(self, Cn: np.ndarray) -> np.ndarray:
+        """Indices of the unit rows that are not (near-)duplicates of the pool or of each other (one Gram matrix,
+        then a greedy pass on it)."""
+        close = 1.0 - self.tol.duplicate_cosine
+        new = np.ones(Cn.shape[0], bool)
+        if self.rows.shape[0]:
+            new = np.max(Cn @ self.rows.T, axis=1) <= close
+        cand = np.nonzero(new)[0]
+        Gc = Cn[cand] @ Cn[cand].T
+        if not np.any(np.triu(Gc, 1) > close):
+            return cand
+        keep = []
+        for k in range(cand.size):
+            if not keep or np.max(Gc[k, keep]) <= close:
+                keep.append(k)
+        return cand[keep]
+
+    def curvature(self, K: np.ndarray) -> np.ndarray | None:
+        """Hessian (z units, the QP's unscaled objective) of −Σ μ_j λ_j(K_θ): the curvature of the PD face.
+
+        An eigenvalue at the face moves to second order as ∇²λ_j[Δ, Δ] = 2 Σ_l (u_jᵀ Δ v_l)² / (λ_j − λ_l) over
+        the eigenvectors v_l off the face (eigenvalue perturbation). The linear cuts miss this term, so that
+        without it the QP steps slide along their facets and the cuts converge only linearly on a curved face
+        (several eigenvalues at ε); with it, the sequential QP takes Newton steps on the face. The
+        multipliers μ_j are the duals of the active cuts in the last QP."""
+        n = self.p.n
+        mu = -self.duals * self.scale                 # proxsuite: z < 0 on an active lower bound
+        act = (np.nonzero(mu > self.tol.curvature_dual * self.scale)[0] if mu.size == len(self.vectors)
+               else np.zeros(0, int))
+        if act.size == 0:
+            return None
+        lam, V = np.linalg.eigh(K)
+        gap = lam - self.eps
+        off = gap > self.tol.curvature_gap * max(gap[-1], 1e-300)
+        if not off.any():
+            return None
+        U = self.vectors[act]                                              # (a, m)
+        w = 2.0 * mu[act] * self.kappa / self.norms[act]
+        Vo, go = V[:, off], gap[off]
+        I, J = self.p.I, self.p.J
+        # rows c(u, v) with c·x = uᵀ unvech(x) v, for every (active cut, off-face eigenvector) pair
+        R = U[:, None, I] * Vo.T[None, :, J] + U[:, None, J] * Vo.T[None, :, I]
+        R[:, :, self.p.diag] *= 0.5
+        R *= np.sqrt(w[:, None] / go[None, :])[:, :, None]
+        R = R.reshape(-1, n)
+        return R.T @ R
+
+
+# ---------------------------------------------------------------------------------------------
+# the synthesis's QP subproblem over the cut pool
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class StepProblem:
+    """A synthesis QP posed in the normalised step u = (z − x0)/s, with H/hs ~ 1 and the gradient or the
+    constraint violation at x0 ~ 1: proxsuite's tolerances are absolute, and near convergence (gradient 1e-12)
+    it would otherwise accept x0 after one iteration whatever the conditioning.
+
+    Attributes
+    ----------
+    qp : QPProblem
+        The QP in u (cuts as rows ≥ (level − c·x0)/s; the box, if any, in u).
+    x0 : ndarray
+        The warm start (clipped to the box), in z units.
+    scale : float
+        s (inf or NaN when the data are not finite; ≤ 1e-300 when x0 solves the QP).
+    hs : float
+        The objective scale, largest diagonal entry of H.
+    lb, ub : ndarray or None
+        The box in z units (None without a box).
+    """
+
+    qp: QPProblem
+    x0: np.ndarray
+    scale: float
+    hs: float
+    lb: np.ndarray | None
+    ub: np.ndarray | None
+
+
+class CutQP:
+    """The synthesis's QP subproblems min ½ zᵀHz + gᵀz s.t. lb ≤ z ≤ ub, [E z = e], over the PD cut pool.
+
+    Keeps the counters of a synthesis run (QPs solved, proxsuite iterations) and the multipliers of the last
+    solve, which warm-start the next one.
+
+    Parameters
+    ----------
+    p : FreeEntries
+    kappa : float
+        Unit of the variables: z = x / κ.
+    eps : float
+        PD margin: a solution is feasible when λ_min(unvech(κ z)) ≥ ε.
+    deadline : float
+        ``time.perf_counter()`` value after which no second attempt and no further cut round is started.
+    tol : CutQPTolerances
+    """
+
+    def __init__(self, p: FreeEntries, kappa: float, eps: float, deadline: float = np.inf,
+                 tol: CutQPTolerances = TOLERANCES.qp):
+        self.p = p
+        self.kappa = kappa
+        self.tol = tol
+        self.pool = CutPool(p, kappa, eps, tol)
+        self.deadline = deadline
+        self.eq_duals = np.zeros(0)
+        self.qp_solves = 0
+        self.qp_iterations = 0
+
+    @property
+    def eps(self) -> float:
+        return self.pool.eps
+
+    @property
+    def eps_c(self) -> float:
+        return self.pool.eps_c
+
+    def build_step(self, H, g, lb, ub, x0, E=None, e=None) -> StepProblem:
+        """The QP in the normalised step from x0 (see :class:`StepProblem`); the box only for real bounds or a
+        trust region (diagonal lower bounds of 0 are implied by the PD margin)."""
+        hs = max(float(np.max(np.diag(H))), 1e-300)
+        C, lo = self.pool.rows, self.pool.levels
+        ne, nc = (0 if E is None else E.shape[0]), C.shape[0]
+        box = bool(np.any(np.isfinite(ub)) or np.any(lb > 0))
+        if box:
+            x0 = np.clip(x0, lb, ub)
+        g0 = H @ x0 + g
+        s = float(np.max(np.abs(g0))) / hs
+        if ne:
+            s = max(s, float(np.max(np.abs(E @ x0 - e))))
+        if nc:
+            s = max(s, float(np.max(lo - C @ x0)))
+        if not np.isfinite(s) or s <= 1e-300:
+            return StepProblem(QPProblem(H, g), x0, s, hs, lb if box else None, ub if box else None)
+        qp = QPProblem(H=H / hs, g=g0 / (s * hs), E=E, e=(e - E @ x0) / s if ne else None, C=C,
+                       l=(lo - C @ x0) / s, lb=(lb - x0) / s if box else None, ub=(ub - x0) / s if box else None)
+        return StepProblem(qp, x0, s, hs, lb if box else None, ub if box else None)
+
+    def solve_step(self, H, g, lb, ub, x0, E=None, e=None) -> np.ndarray | None:
+        """One QP over the current cuts; z or None (not finite, or proxsuite failed twice)."""
+        step = self.build_step(H, g, lb, ub, x0, E, e)
+        self.pool.scale = step.hs
+        if not np.isfinite(step.scale):
+            return None
+        if step.scale <= 1e-300:
+            self.pool.duals = np.zeros(len(self.pool))
+            return step.x0
+        return self._solve_normalised(step)
+
+    def _solve_normalised(self, step: StepProblem) -> np.ndarray | None:
+        """1st try: warm start from u = 0, unpreconditioned (the QP is normalised: unit cut rows, orthonormal E;
+        the preconditioner would cost more than the solve); 2nd (if the KKT check fails): cold, preconditioned."""
+        qp, s, tol = step.qp, step.scale, self.tol
+        n, ne, nc, box = qp.n, qp.n_eq, qp.n_in, qp.has_box
+        best = None
+        for attempt in range(2):
+            if attempt == 1 and time.perf_counter() > self.deadline:
+                break
+            settings = QPSettings(eps_abs=tol.eps_abs, max_iter=tol.max_iter, max_iter_in=tol.max_iter_in,
+                                  proximal=tol.proximal, warm_start=(attempt == 0), precondition=(attempt == 1))
+            # warm start: u = 0 and, without a box, the previous QP's multipliers (the cut pool keeps them
+            # aligned; new cuts start at 0). Box QPs: x only (passing z corrupts the heap in proxsuite 0.8)
+            y0 = self.eq_duals / s if ne and self.eq_duals.size == ne else None
+            z0 = self.pool.duals / s if nc and not box and self.pool.duals.size == nc else None
+            sol = solve_qp(qp, settings, np.zeros(n), y0, z0)
+            self.qp_solves += 1
+            self.qp_iterations += sol.iterations
+            if logger.isEnabledFor(logging.DEBUG):
+                logger.debug("qp n=%d cuts=%d iter=%d status=%s attempt=%d s=%.2e", n, nc, sol.iterations, sol.status,
+                             attempt, s)
+            if sol.status != "solved":
+                continue
+            stationarity, complementarity, _ = kkt_residuals(qp, sol)
+            # duals in the units of the objective divided by hs; the box exactly (proxsuite meets it to its
+            # tolerance in u, i.e. s·1e-10 in z)
+            z_new = step.x0 + s * sol.x
+            best = (np.clip(z_new, step.lb, step.ub) if box else z_new, s * sol.z, s * sol.y if ne else np.zeros(0))
+            if (stationarity <= tol.kkt_stationarity * max(1.0, np.abs(qp.g).max())
+                    and complementarity <= tol.kkt_complementarity):
+                break
+        if best is None:
+            return None
+        self.pool.duals, self.eq_duals = best[1], best[2]
+        if logger.isEnabledFor(logging.DEBUG) and best[1].size:
+            logger.debug("duals %s", np.array2string(best[1], precision=3))
+        return best[0]
+
+    def solve(self, H, g, lb, ub, x0, E=None, e=None, max_rounds: int = TOLERANCES.qp.max_rounds):
+        """(z, feasible): z minimises the QP over the cuts (and E z = e if given, E with orthonormal rows), after
+        at most ``max_rounds`` rounds of adding cuts; feasible = λ_min(unvech(κ z)) ≥ ε. (None, False) if a QP
+        failed."""
+        z = None
+        self.pool.prune(x0)
+        # warm start of the outer approximation: the soft eigenvectors of the current (feasible) K_θ; these cuts
+        # are valid everywhere, and near an active PD face they hold its tangent, so few rounds follow
+        self.pool.add(self.p.unvech(x0 * self.kappa), self.tol.warm_level * self.eps_c)
+        for _ in range(max_rounds):
+            if not len(self.pool):
+                z = self.unconstrained(H, g, E, e)
+                if z is None or np.any(z < lb) or np.any(z > ub):
+                    z = self.solve_step(H, g, lb, ub, x0, E, e)
+            else:
+                z = self.solve_step(H, g, lb, ub, x0 if z is None else z, E, e)
+            if z is None:
+                return None, False
+            K = self.p.unvech(z * self.kappa)
+            if np.linalg.eigvalsh(K)[0] >= self.eps:
+                return z, True
+            added = self.pool.add(K, self.eps_c)
+            if not added or time.perf_counter() > self.deadline:
+                break
+        return z, False
+
+    def unconstrained(self, H, g, E=None, e=None) -> np.ndarray | None:
+        """The QP without cuts and bounds: Cholesky, or the KKT system with the equalities; None if singular."""
+        self.qp_solves += 1
+        try:
+            if E is None:
+                return -scipy.linalg.cho_solve(scipy.linalg.cho_factor(H, check_finite=False), g, check_finite=False)
+            n, ne = self.p.n, E.shape[0]
+            Kkt = np.zeros((n + ne, n + ne))
+            Kkt[:n, :n] = H
+            Kkt[:n, n:] = E.T
+            Kkt[n:, :n] = E
+            return np.linalg.solve(Kkt, np.concatenate([-g, e]))[:n]
+        except np.linalg.LinAlgError:
+            return None
