@@ -58,7 +58,8 @@ def eigenvalue_errors(K, K_reference) -> np.ndarray:
     K = np.asarray(check_real(K, "K"), float)
     Kr = np.asarray(check_real(K_reference, "K_reference"), float)
     if K.shape != Kr.shape or K.ndim != 2 or K.shape[0] != K.shape[1]:
-        raise InvalidGraspError(f"eigenvalue_errors needs two square matrices of one shape, got {K.shape} and {Kr.shape}")
+        raise InvalidGraspError(f"eigenvalue_errors needs two square matrices of one shape, got {K.shape} and "
+                                f"{Kr.shape}")
     ev = np.sort(np.linalg.eigvals(K).real)
     evr = np.sort(np.linalg.eigvals(Kr).real)
     return np.abs(ev - evr) / np.abs(evr)

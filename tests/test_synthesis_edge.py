@@ -473,3 +473,4 @@ def test_a_numerically_singular_pd_margin_is_refused():
     g = jpl_rivet_grasp(kind="complete", preload=1.0)
     with pytest.raises(pg.InvalidGraspError, match="pd_margin"):
         synthesize(g, _forward(g, g.joint_stiffness), pd_margin=1e-12)
+

@@ -12,6 +12,7 @@ Modules, along the phases of a run:
 * :mod:`~pingrasp.synthesis.pattern`: coupling masks and the parametrisation of K_θ by its free entries;
 * :mod:`~pingrasp.synthesis.objective`: the scaled, weighted fit, its Jacobian and second-order term;
 * :mod:`~pingrasp.synthesis.cut_qp`: QPs with PD cutting planes (shared with :mod:`pingrasp.identification`);
+* :mod:`~pingrasp.synthesis.subproblem`: the synthesis's QP subproblems over the cut pool, within a time limit;
 * :mod:`~pingrasp.synthesis.gauss_newton`: the trust-region (Gauss–)Newton fit;
 * :mod:`~pingrasp.synthesis.least_effort`: the least-effort tie-break among exact fits;
 * :mod:`~pingrasp.synthesis.face_refinement`: Newton in K_θ = L Lᵀ + ε′I on a curved PD face;
@@ -43,5 +44,6 @@ from .result import ClosedFormResult, SynthesisResult
 from .tolerances import EXACT_TOL, TOLERANCES, SynthesisTolerances
 
 __all__ = ["SynthesisResult", "ClosedFormResult", "synthesize", "closed_form_synthesis",
-           "minimum_norm_contact_stiffness", "controllable_dimension", "coupling_mask", "minimum_fingers", "generic_grasp", "TABLE_3_3",
-           "TABLE_3_3_MEASURED", "synthesis_objective", "SynthesisTolerances", "TOLERANCES", "EXACT_TOL"]
+           "minimum_norm_contact_stiffness", "controllable_dimension", "coupling_mask", "minimum_fingers",
+           "generic_grasp", "TABLE_3_3", "TABLE_3_3_MEASURED", "synthesis_objective", "SynthesisTolerances",
+           "TOLERANCES", "EXACT_TOL"]

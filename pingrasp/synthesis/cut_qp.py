@@ -8,9 +8,9 @@ Two layers, with building separate from solving (as in qpsolvers):
 * the PD cuts: the constraint λ_min(K) ≥ ε on a symmetric K = unvech(x) is approximated from outside by the
   half-spaces vᵀ K v ≥ ε for unit vectors v (each is implied by K ⪰ ε I, so no admissible K is cut off).
   :func:`cut_rows` gives the rows c(v) with c(v)·x = vᵀ K v; :class:`CutPool` keeps the cuts of a synthesis
-  run (eigenvector cuts, pair cuts, pruning, the curvature of the PD face from the cut multipliers); and
-  :class:`CutQP` solves the synthesis's QP subproblems over the pool, adding cuts on the eigenvectors of
-  violated eigenvalues until λ_min ≥ ε (``docs/synthesis.md``).
+  run (eigenvector cuts, pair cuts, pruning, a hard cap, the curvature of the PD face from the cut multipliers).
+  :class:`~pingrasp.synthesis.subproblem.CutQP` solves the synthesis's QP subproblems over the pool, adding cuts
+  on the eigenvectors of violated eigenvalues until λ_min ≥ ε (``docs/synthesis.md``).
 
 Examples
 --------
@@ -29,22 +29,18 @@ True
 
 from __future__ import annotations
 
-import logging
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import proxsuite
-import scipy.linalg
 
 from ..results import Result
 from .pattern import FreeEntries
 from .tolerances import TOLERANCES, CutQPTolerances
 
-__all__ = ["QPProblem", "QPSettings", "QPSolution", "solve_qp", "kkt_residuals", "cut_rows", "CutPool", "CutQP",
-           "StepProblem", "largest_pd_step"]
-
-logger = logging.getLogger(__name__)
+__all__ = ["QPProblem", "QPSettings", "QPSolution", "solve_qp", "kkt_residuals", "cut_rows", "CutPool",
+           "largest_pd_step"]
 
 _PQ = proxsuite.proxqp
 _STATUS = {
@@ -137,6 +133,8 @@ class QPSolution(Result):
         ``"closest_primal_feasible"`` or ``"not_run"``.
     iterations : int
         proxsuite iterations (inner, in total).
+    outer_iterations : int
+        proxsuite's outer (augmented Lagrangian) iterations, which ``QPSettings.max_iter`` bounds.
     message : str
     """
 
@@ -146,23 +144,42 @@ class QPSolution(Result):
     z_box: np.ndarray
     status: str
     iterations: int
+    outer_iterations: int
     message: str
 
 
-def solve_qp(problem: QPProblem, settings: QPSettings, x0=None, y0=None, z0=None) -> QPSolution:
-    """Solve ``problem`` by one proxsuite dense solve.
+def solve_qp(problem: QPProblem, settings: QPSettings, x0=None, y0=None, z0=None,
+             schedule: Callable[[], tuple[int, int] | None] | None = None) -> QPSolution:
+    """Solve ``problem`` with proxsuite's dense solver.
 
     With ``settings.warm_start``, x0 (and optionally the multipliers y0, z0) start the solve. proxsuite 0.8
     corrupts its heap when given z0 on a box QP: pass z0 only without a box.
+
+    ``schedule`` runs the solve in chunks (proxsuite resumes from its previous iterate): before each chunk it
+    returns that chunk's (outer, inner) iteration limits, or None to stop (status ``"time_limit"``); the total
+    stays within ``settings.max_iter`` outer iterations. A schedule that returns (max_iter, max_iter_in) solves in
+    one chunk, as without one. (proxsuite has no time limit of its own: this is how a deadline is kept.)
+
+    Examples
+    --------
+    >>> prob = QPProblem(H=np.eye(2), g=np.array([-1.0, -1.0]), C=np.array([[1.0, 1.0]]), l=np.array([3.0]))
+    >>> sol = solve_qp(prob, QPSettings(eps_abs=1e-12, max_iter=100), schedule=lambda: None)
+    >>> sol.status, sol.iterations
+    ('time_limit', 0)
     """
     n, ne, nc, box = problem.n, problem.n_eq, problem.n_in, problem.has_box
     qp = _PQ.dense.QP(n, ne, nc, box)
     st = qp.settings
     st.eps_abs = settings.eps_abs
     st.eps_rel = 0.0
-    st.max_iter = settings.max_iter
-    if settings.max_iter_in is not None:
-        st.max_iter_in = settings.max_iter_in
+    limits = (settings.max_iter, settings.max_iter_in) if schedule is None else schedule()
+    if limits is None:
+        return QPSolution(x=np.zeros(n), y=np.zeros(ne), z=np.zeros(nc), z_box=np.zeros(n if box else 0),
+                          status="time_limit", iterations=0, outer_iterations=0,
+                          message="proxsuite not run: no time left")
+    st.max_iter = min(limits[0], settings.max_iter)
+    if limits[1] is not None:
+        st.max_iter_in = limits[1]
     st.initial_guess = (_PQ.InitialGuess.WARM_START if settings.warm_start
                         else _PQ.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS)
     boxes = dict(l_box=problem.lb, u_box=problem.ub) if box else {}
@@ -174,11 +191,24 @@ def solve_qp(problem: QPProblem, settings: QPSettings, x0=None, y0=None, z0=None
     else:
         qp.solve()
     res = qp.results
-    status = _STATUS.get(res.info.status, str(res.info.status))
-    iterations = int(res.info.iter)
+    iterations, outer = int(res.info.iter), int(res.info.iter_ext)
+    stopped = False
+    while (schedule is not None and res.info.status == _PQ.QPSolverOutput.PROXQP_MAX_ITER_REACHED
+           and outer < settings.max_iter):
+        limits = schedule()
+        if limits is None:
+            stopped = True
+            break
+        st.max_iter = min(limits[0], settings.max_iter - outer)
+        if limits[1] is not None:
+            st.max_iter_in = limits[1]
+        st.initial_guess = _PQ.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.solve()
+        iterations, outer = iterations + int(res.info.iter), outer + int(res.info.iter_ext)
+    status = "time_limit" if stopped else _STATUS.get(res.info.status, str(res.info.status))
     z = np.array(res.z)
     return QPSolution(x=np.array(res.x), y=np.array(res.y) if ne else np.zeros(0), z=z[:nc], z_box=z[nc:],
-                      status=status, iterations=iterations,
+                      status=status, iterations=iterations, outer_iterations=outer,
                       message=f"proxsuite: {status} after {iterations} iterations")
 
 
@@ -319,7 +349,25 @@ class CutPool:
             self.norms = np.concatenate([self.norms, nrm[keep]])
             self.duals = np.concatenate([self.duals, np.zeros(added)])
             self.n_added += added
+            self._cap(added)
         return added
+
+    @property
+    def max_rows(self) -> int:
+        """The pool's hard cap (see :class:`CutQPTolerances`)."""
+        return max(self.tol.max_rows_per_variable * self.p.n, self.tol.min_max_rows)
+
+    def _cap(self, newest: int) -> None:
+        """Keep at most :attr:`max_rows` cuts: drop the oldest inactive ones (zero dual in the last QP), then the
+        oldest; the ``newest`` cuts, just added for a violated eigenvalue, go last. Dropping a cut never excludes
+        an admissible K_θ (the pool only gets looser) and a dropped cut comes back if it is violated again."""
+        k, cap = len(self), self.max_rows
+        if k <= cap:
+            return
+        old = np.arange(k - newest)
+        inactive = np.abs(self.duals[:old.size]) <= self.tol.prune_dual
+        order = np.concatenate([old[inactive], old[~inactive], np.arange(old.size, k)])
+        self._keep(np.sort(order[k - cap:]))
 
     def _new_rows(self, Cn: np.ndarray) -> np.ndarray:
         """Indices of the unit rows that are not (near-)duplicates of the pool or of each other (one Gram matrix,
@@ -367,184 +415,3 @@ class CutPool:
         R *= np.sqrt(w[:, None] / go[None, :])[:, :, None]
         R = R.reshape(-1, n)
         return R.T @ R
-
-
-# ---------------------------------------------------------------------------------------------
-# the synthesis's QP subproblem over the cut pool
-# ---------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class StepProblem:
-    """A synthesis QP posed in the normalised step u = (z − x0)/s, with H/hs ~ 1 and the gradient or the
-    constraint violation at x0 ~ 1: proxsuite's tolerances are absolute, and near convergence (gradient 1e-12)
-    it would otherwise accept x0 after one iteration whatever the conditioning.
-
-    Attributes
-    ----------
-    qp : QPProblem
-        The QP in u (cuts as rows ≥ (level − c·x0)/s; the box, if any, in u).
-    x0 : ndarray
-        The warm start (clipped to the box), in z units.
-    scale : float
-        s (inf or NaN when the data are not finite; ≤ 1e-300 when x0 solves the QP).
-    hs : float
-        The objective scale, largest diagonal entry of H.
-    lb, ub : ndarray or None
-        The box in z units (None without a box).
-    """
-
-    qp: QPProblem
-    x0: np.ndarray
-    scale: float
-    hs: float
-    lb: np.ndarray | None
-    ub: np.ndarray | None
-
-
-class CutQP:
-    """The synthesis's QP subproblems min ½ zᵀHz + gᵀz s.t. lb ≤ z ≤ ub, [E z = e], over the PD cut pool.
-
-    Keeps the counters of a synthesis run (QPs solved, proxsuite iterations) and the multipliers of the last
-    solve, which warm-start the next one.
-
-    Parameters
-    ----------
-    p : FreeEntries
-    kappa : float
-        Unit of the variables: z = x / κ.
-    eps : float
-        PD margin: a solution is feasible when λ_min(unvech(κ z)) ≥ ε.
-    deadline : float
-        ``time.perf_counter()`` value after which no second attempt and no further cut round is started.
-    tol : CutQPTolerances
-    """
-
-    def __init__(self, p: FreeEntries, kappa: float, eps: float, deadline: float = np.inf,
-                 tol: CutQPTolerances = TOLERANCES.qp):
-        self.p = p
-        self.kappa = kappa
-        self.tol = tol
-        self.pool = CutPool(p, kappa, eps, tol)
-        self.deadline = deadline
-        self.eq_duals = np.zeros(0)
-        self.qp_solves = 0
-        self.qp_iterations = 0
-
-    @property
-    def eps(self) -> float:
-        return self.pool.eps
-
-    @property
-    def eps_c(self) -> float:
-        return self.pool.eps_c
-
-    def build_step(self, H, g, lb, ub, x0, E=None, e=None) -> StepProblem:
-        """The QP in the normalised step from x0 (see :class:`StepProblem`); the box only for real bounds or a
-        trust region (diagonal lower bounds of 0 are implied by the PD margin)."""
-        hs = max(float(np.max(np.diag(H))), 1e-300)
-        C, lo = self.pool.rows, self.pool.levels
-        ne, nc = (0 if E is None else E.shape[0]), C.shape[0]
-        box = bool(np.any(np.isfinite(ub)) or np.any(lb > 0))
-        if box:
-            x0 = np.clip(x0, lb, ub)
-        g0 = H @ x0 + g
-        s = float(np.max(np.abs(g0))) / hs
-        if ne:
-            s = max(s, float(np.max(np.abs(E @ x0 - e))))
-        if nc:
-            s = max(s, float(np.max(lo - C @ x0)))
-        if not np.isfinite(s) or s <= 1e-300:
-            return StepProblem(QPProblem(H, g), x0, s, hs, lb if box else None, ub if box else None)
-        qp = QPProblem(H=H / hs, g=g0 / (s * hs), E=E, e=(e - E @ x0) / s if ne else None, C=C,
-                       l=(lo - C @ x0) / s, lb=(lb - x0) / s if box else None, ub=(ub - x0) / s if box else None)
-        return StepProblem(qp, x0, s, hs, lb if box else None, ub if box else None)
-
-    def solve_step(self, H, g, lb, ub, x0, E=None, e=None) -> np.ndarray | None:
-        """One QP over the current cuts; z or None (not finite, or proxsuite failed twice)."""
-        step = self.build_step(H, g, lb, ub, x0, E, e)
-        self.pool.scale = step.hs
-        if not np.isfinite(step.scale):
-            return None
-        if step.scale <= 1e-300:
-            self.pool.duals = np.zeros(len(self.pool))
-            return step.x0
-        return self._solve_normalised(step)
-
-    def _solve_normalised(self, step: StepProblem) -> np.ndarray | None:
-        """1st try: warm start from u = 0, unpreconditioned (the QP is normalised: unit cut rows, orthonormal E;
-        the preconditioner would cost more than the solve); 2nd (if the KKT check fails): cold, preconditioned."""
-        qp, s, tol = step.qp, step.scale, self.tol
-        n, ne, nc, box = qp.n, qp.n_eq, qp.n_in, qp.has_box
-        best = None
-        for attempt in range(2):
-            if attempt == 1 and time.perf_counter() > self.deadline:
-                break
-            settings = QPSettings(eps_abs=tol.eps_abs, max_iter=tol.max_iter, max_iter_in=tol.max_iter_in,
-                                  proximal=tol.proximal, warm_start=(attempt == 0), precondition=(attempt == 1))
-            # warm start: u = 0 and, without a box, the previous QP's multipliers (the cut pool keeps them
-            # aligned; new cuts start at 0). Box QPs: x only (passing z corrupts the heap in proxsuite 0.8)
-            y0 = self.eq_duals / s if ne and self.eq_duals.size == ne else None
-            z0 = self.pool.duals / s if nc and not box and self.pool.duals.size == nc else None
-            sol = solve_qp(qp, settings, np.zeros(n), y0, z0)
-            self.qp_solves += 1
-            self.qp_iterations += sol.iterations
-            if logger.isEnabledFor(logging.DEBUG):
-                logger.debug("qp n=%d cuts=%d iter=%d status=%s attempt=%d s=%.2e", n, nc, sol.iterations, sol.status,
-                             attempt, s)
-            if sol.status != "solved":
-                continue
-            stationarity, complementarity, _ = kkt_residuals(qp, sol)
-            # duals in the units of the objective divided by hs; the box exactly (proxsuite meets it to its
-            # tolerance in u, i.e. s·1e-10 in z)
-            z_new = step.x0 + s * sol.x
-            best = (np.clip(z_new, step.lb, step.ub) if box else z_new, s * sol.z, s * sol.y if ne else np.zeros(0))
-            if (stationarity <= tol.kkt_stationarity * max(1.0, np.abs(qp.g).max())
-                    and complementarity <= tol.kkt_complementarity):
-                break
-        if best is None:
-            return None
-        self.pool.duals, self.eq_duals = best[1], best[2]
-        if logger.isEnabledFor(logging.DEBUG) and best[1].size:
-            logger.debug("duals %s", np.array2string(best[1], precision=3))
-        return best[0]
-
-    def solve(self, H, g, lb, ub, x0, E=None, e=None, max_rounds: int = TOLERANCES.qp.max_rounds):
-        """(z, feasible): z minimises the QP over the cuts (and E z = e if given, E with orthonormal rows), after
-        at most ``max_rounds`` rounds of adding cuts; feasible = λ_min(unvech(κ z)) ≥ ε. (None, False) if a QP
-        failed."""
-        z = None
-        self.pool.prune(x0)
-        # warm start of the outer approximation: the soft eigenvectors of the current (feasible) K_θ; these cuts
-        # are valid everywhere, and near an active PD face they hold its tangent, so few rounds follow
-        self.pool.add(self.p.unvech(x0 * self.kappa), self.tol.warm_level * self.eps_c)
-        for _ in range(max_rounds):
-            if not len(self.pool):
-                z = self.unconstrained(H, g, E, e)
-                if z is None or np.any(z < lb) or np.any(z > ub):
-                    z = self.solve_step(H, g, lb, ub, x0, E, e)
-            else:
-                z = self.solve_step(H, g, lb, ub, x0 if z is None else z, E, e)
-            if z is None:
-                return None, False
-            K = self.p.unvech(z * self.kappa)
-            if np.linalg.eigvalsh(K)[0] >= self.eps:
-                return z, True
-            added = self.pool.add(K, self.eps_c)
-            if not added or time.perf_counter() > self.deadline:
-                break
-        return z, False
-
-    def unconstrained(self, H, g, E=None, e=None) -> np.ndarray | None:
-        """The QP without cuts and bounds: Cholesky, or the KKT system with the equalities; None if singular."""
-        self.qp_solves += 1
-        try:
-            if E is None:
-                return -scipy.linalg.cho_solve(scipy.linalg.cho_factor(H, check_finite=False), g, check_finite=False)
-            n, ne = self.p.n, E.shape[0]
-            Kkt = np.zeros((n + ne, n + ne))
-            Kkt[:n, :n] = H
-            Kkt[:n, n:] = E.T
-            Kkt[n:, :n] = E
-            return np.linalg.solve(Kkt, np.concatenate([-g, e]))[:n]
-        except np.linalg.LinAlgError:
-            return None

@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from ..errors import SingularConfigurationError
-from .cut_qp import CutQP
+from .subproblem import CutQP
 from .face_refinement import FaceRefinement
 from .gauss_newton import TrustRegionFit
 from .least_effort import LeastEffort

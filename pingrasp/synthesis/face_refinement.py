@@ -128,6 +128,8 @@ class FaceRefinement:
     def run(self, K: np.ndarray, deadline: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
         """The refined K_θ from K, or None (no admissible start, or the result leaves the margin or the bounds)."""
         tol = self.tol
+        if time.perf_counter() > deadline:
+            return None
         st = self._start(K)
         if st is None:
             return None

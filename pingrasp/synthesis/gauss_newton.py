@@ -11,7 +11,7 @@ Examples
 --------
 >>> import pingrasp as pg
 >>> from pingrasp.synthesis import generic_grasp
->>> from pingrasp.synthesis.cut_qp import CutQP
+>>> from pingrasp.synthesis.subproblem import CutQP
 >>> from pingrasp.synthesis.problem import SynthesisProblem, check_synthesis_arguments, start_point
 >>> g = generic_grasp("soft", 2, compliance=0.01)
 >>> K_d = pg.grasp_stiffness(g, joint_stiffness=2.0 * np.asarray(g.joint_stiffness)).K_e
@@ -31,7 +31,8 @@ import time
 
 import numpy as np
 
-from .cut_qp import CutQP, largest_pd_step
+from .cut_qp import largest_pd_step
+from .subproblem import CutQP
 from .objective import Evaluation
 from .problem import SynthesisProblem
 
@@ -145,8 +146,8 @@ class TrustRegionFit:
             ratio = actual / pred
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("it %d F=%.10e pred=%.3e act=%.3e ratio=%.3f delta=%.3g newton=%s feas=%s cuts=%d "
-                             "lam=%.4g step=%.3g", it, m_old / F_s, pred / F_s, actual / F_s, ratio, delta, newton, feasible,
-                             len(qp.pool), np.linalg.eigvalsh(p.unvech(x_new))[0], np.max(np.abs(dz)))
+                             "lam=%.4g step=%.3g", it, m_old / F_s, pred / F_s, actual / F_s, ratio, delta, newton,
+                             feasible, len(qp.pool), np.linalg.eigvalsh(p.unvech(x_new))[0], np.max(np.abs(dz)))
             if ratio < tr.ratio_accept:
                 delta = tr.reject_shrink * np.max(np.abs(dz))
                 mu = max(tr.reject_mu_factor * mu, tr.reject_mu_floor)

@@ -23,7 +23,7 @@ import time
 import numpy as np
 import scipy.linalg
 
-from .cut_qp import CutQP
+from .subproblem import CutQP
 from .objective import Evaluation
 from .problem import SynthesisProblem
 from .tolerances import TOLERANCES, LeastEffortTolerances
@@ -183,7 +183,9 @@ class LeastEffort:
     def _backtrack(self, x, ev, z, z0):
         """Halve the step toward z0 until its projection lowers the effort (or restores a lost fit)."""
         p, kappa = self.pb.entries, self.pb.kappa
-        for _ in range(self.tol.backtracks):
+        for k in range(self.tol.backtracks):
+            if k and time.perf_counter() > self.qp.deadline:
+                break
             x1, ev1 = self.project(z * kappa)
             if ev1 is not None and (p.effort(x1) < p.effort(x) or not self.fit_ok(ev)):
                 return x1, ev1

@@ -98,8 +98,8 @@ def check_synthesis_arguments(grasp, K_desired, coupling, r_c, weights, regulari
             raise InvalidGraspError(f"pd_margin must be a positive number (joint-stiffness units), got {pd_margin!r}")
         if eps < tol.min_margin * kappa:
             raise InvalidGraspError(f"pd_margin {eps:.3g} is below 1e-9 of the grasp's mean joint stiffness "
-                                    f"{kappa:.3g}: a K_theta with that margin is numerically singular (the forward procedure rejects "
-                                    "it); use a margin of at least 1e-9 of the joint stiffness scale")
+                                    f"{kappa:.3g}: a K_theta with that margin is numerically singular (the forward "
+                                    "procedure rejects it); use a margin of at least 1e-9 of the joint stiffness scale")
     lo, hi = check_bounds(bounds, len(names), eps, names)
     return SynthesisSpec(ob, mask, FreeEntries(mask), kappa, eps, lo, hi, tol)
 

@@ -86,13 +86,19 @@ class CutQPTolerances:
     curvature_gap: float = 1e-3
     #: bisection steps for the largest PD step toward a trial point: 2⁻⁴⁰ ~ 1e-12 of the step
     pd_bisection_steps: int = 40
-    #: a single proxsuite solve may use at most this share of the time left before the deadline (its iteration
-    #: limit is set from the measured cost per iteration): the estimate may be off by 2x without overrunning
+    #: proxsuite has no time limit: a solve whose worst case (max_iter outer iterations of max_iter_in inner ones,
+    #: at the measured costs, see ``IterationBudget``) exceeds half the time left runs in chunks whose worst case is
+    #: 1/10 of the time left, with the clock checked between them, so that the estimate may be off by 5-10x (a
+    #: loaded machine) before the deadline is overrun by more than a chunk
     time_fraction: float = 0.5
-    #: prior cost of one proxsuite iteration before any has been measured: a + b·d² seconds, d = variables +
-    #: constraints (measured on a 2-core x86-64: 2–5 µs at d ≈ 30, 30–120 µs at d ≈ 150-170)
-    iteration_cost_base: float = 5e-6
-    iteration_cost_square: float = 5e-9
+    chunk_fraction: float = 0.1
+    #: prior cost of one proxsuite outer iteration before any has been measured: a + b·d³ seconds, d = variables
+    #: + constraints (measured on an idle 2-core x86-64: 10–30 µs at d ≈ 20–30, 0.5–1.5 ms at d ≈ 150–200), and of
+    #: an inner iteration relative to it before a degenerate solve has measured one (0.04–0.06 measured; 0.1 to
+    #: be safe)
+    outer_cost_base: float = 2e-5
+    outer_cost_cube: float = 2e-10
+    inner_cost_ratio: float = 0.1
 
 
 @dataclass(frozen=True)
