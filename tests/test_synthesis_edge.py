@@ -474,3 +474,22 @@ def test_a_numerically_singular_pd_margin_is_refused():
     with pytest.raises(pg.InvalidGraspError, match="pd_margin"):
         synthesize(g, _forward(g, g.joint_stiffness), pd_margin=1e-12)
 
+
+# Regression (issue 13 item 9): achievable targets on the Allegro hand with diagonal coupling came back 'closest'
+# (relative residual 6.8e-5 and 7.4e-5) with the message "the achievable set does not contain the target", one of
+# them exact with regularization=0. The fit's Jacobian has singular values down to 1e-6 of the largest and
+# K_e(K_theta) is curved along those directions: the Gauss-Newton fit crawls or stops near a spurious stationary
+# point, and the closest phase lets rho pull K_theta along the cheap directions. A closest result whose fit phase
+# came within 1e-4 now gets the fit once more from the start with Newton's model.
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("regularization", [1e-6, 0.0])
+def test_allegro_diagonal_coupling_reaches_a_random_achievable_target(seed, regularization):
+    g = allegro_grasp(seed=0)
+    m = g.n_joints
+    mask = coupling_mask(g, "none")
+    rng = np.random.default_rng(900 + seed)
+    A = rng.normal(size=(m, m)) * 0.3
+    K_gen = np.where(mask, A @ A.T + np.diag(rng.uniform(0.5, 2.0, m)), 0.0) * float(np.mean(np.diag(g.joint_stiffness)))
+    r = synthesize(g, _forward(g, K_gen), coupling="none", r_c=0.05, regularization=regularization)
+    check_invariants(g, r, r_c=0.05)
+    assert r.status == "exact", r.message

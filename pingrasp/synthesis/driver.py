@@ -171,15 +171,40 @@ class SynthesisRun:
                 x, ev = x3, ev3
         return x, ev
 
+    def rescue(self):
+        """For a closest result whose fit phase came within 1e-4 of the target: the fit alone again from the start,
+        with Newton's model throughout; (x, ev) if that makes the target exact, else None.
+
+        Where the fit's Jacobian is ill-conditioned and K_e(K_θ) curved along its weak directions (the Allegro
+        hand with diagonal coupling: singular values down to 1e-6 of the largest), the Gauss–Newton model, which the
+        fit uses near the target, crawls (3x in 30 iterations) or ends near a spurious stationary point of the fit
+        (relative residual 3e-5, from which Newton makes no progress either), and the closest phase then lets ρ
+        pull K_θ along the cheap directions: a reachable target came back 'closest' (issue 13 item 9). Newton's
+        model from the start reaches it in ≤ 30 iterations there."""
+        tol = self.tol
+        x1, ev1 = self.newton(*self.start, 0.0, True, self.max_iter, mu0=tol.trust_region.mu0_fit, newton_always=True)
+        if self.rel(ev1) > tol.exact:
+            return None
+        if self.tie_break:
+            x2, ev2 = self.least_effort(x1, ev1)
+            if self.rel(ev2) <= tol.effort_fit:
+                return x2, ev2
+        return x1, ev1
+
     def run(self):
         """(x, ev, status) of the run."""
         tol, p = self.tol, self.pb.entries
         x, ev = self.fit_phase()
+        near_fit = self.rel(ev) <= tol.handover
         # an exact point so far: ρ in phase 2 must not turn it into a 'closest' result
         exact = [c for c in ((x, ev), self.start) if self.rel(c[1]) <= tol.exact]
         best_exact = min(exact, key=lambda c: p.effort(c[0]), default=None)
         if self.rel(ev) > tol.effort_fit:
             x, ev = self.closest_phase(x, ev, best_exact)
+        if self.rel(ev) > tol.exact and near_fit:
+            rescued = self.rescue()
+            if rescued is not None:
+                x, ev = rescued
         return x, ev, ("exact" if self.rel(ev) <= tol.exact else "closest")
 
 

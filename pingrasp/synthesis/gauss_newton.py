@@ -56,7 +56,7 @@ class TrustRegionFit:
         self.qp = qp
         self.tol = problem.tol.trust_region
 
-    def _model(self, x, ev: Evaluation, A, rho, center, mu, shrink):
+    def _model(self, x, ev: Evaluation, A, rho, center, mu, shrink, newton_always=False):
         """The QP model at x in z = x/κ, normalised by F_s: (H of the model of F, H of the QP, gradient, g of the
         QP, z0, whether the model is Newton's). The QP adds the PD face's curvature (a Lagrangian term, not part
         of the model of F) and the LM damping μ·curv‖z − z0‖²."""
@@ -68,7 +68,8 @@ class TrustRegionFit:
         Hq, newton = H_gn, False
         # the non-Gauss–Newton term is proportional to the residual: skip it near an exact fit and while
         # Gauss–Newton contracts the residual fast (a reachable target)
-        if not pb.linear_map and ev.fit > self.tol.second_order_fit * F_s and shrink > self.tol.second_order_shrink:
+        if not pb.linear_map and (newton_always or (ev.fit > self.tol.second_order_fit * F_s
+                                                    and shrink > self.tol.second_order_shrink)):
             Hn = H_gn + pb.objective.second_order(p.unvech(x), ev, p) * (kappa ** 2 / F_s)
             try:
                 np.linalg.cholesky(Hn)
@@ -94,14 +95,16 @@ class TrustRegionFit:
         return x_new
 
     def run(self, x: np.ndarray, ev: Evaluation, rho: float, proximal: bool, max_iter: int, cut_rounds: int,
-            delta0: float = np.inf, mu0: float | None = None, stop_rel: float | None = None, stall: bool = False):
+            delta0: float = np.inf, mu0: float | None = None, stop_rel: float | None = None, stall: bool = False,
+            newton_always: bool = False):
         """Iterate from (x, ev); returns (x, ev, iterations).
 
         ``proximal``: the regularisation damps toward the current point (a polish) instead of toward 0.
         ``cut_rounds``: cut rounds per QP. ``stop_rel``: stop (ρ = 0 only) at this relative residual (default
         ``tol.fit_stop``). ``stall``: stop when two accepted steps in a row less than halve the fit while still
         1 % away (block patterns hand over to the face refinement). The model Hessian is the exact one,
-        AᵀA + Σ r_k ∇²r_k + ρ, when it is positive definite, else the Gauss–Newton AᵀA + ρ.
+        AᵀA + Σ r_k ∇²r_k + ρ, when it is positive definite, else the Gauss–Newton AᵀA + ρ; the exact one is skipped
+        near an exact fit and while Gauss–Newton converges fast, unless ``newton_always``.
         """
         pb, tr, qp, p = self.pb, self.tol, self.qp, self.pb.entries
         F_s = pb.fit_scale
@@ -115,7 +118,7 @@ class TrustRegionFit:
         while it < max_iter and time.perf_counter() < qp.deadline:
             it += 1
             center = x if proximal else zero
-            Hq, Hd, grad, gq, z0, newton = self._model(x, ev, A, rho, center, mu, shrink)
+            Hq, Hd, grad, gq, z0, newton = self._model(x, ev, A, rho, center, mu, shrink, newton_always)
             lb, ub = pb.lb.copy(), pb.ub.copy()
             if np.isfinite(delta):
                 lb = np.maximum(lb, z0 - delta)
