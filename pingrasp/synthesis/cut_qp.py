@@ -39,8 +39,8 @@ from ..results import Result
 from .pattern import FreeEntries
 from .tolerances import TOLERANCES, CutQPTolerances
 
-__all__ = ["QPProblem", "QPSettings", "QPSolution", "solve_qp", "kkt_residuals", "cut_rows", "CutPool",
-           "largest_pd_step"]
+__all__ = ["QPProblem", "QPSettings", "QPSolution", "solve_qp", "kkt_residuals", "cut_rows", "pd_cut_vectors",
+           "CutPool", "largest_pd_step"]
 
 _PQ = proxsuite.proxqp
 _STATUS = {
@@ -240,6 +240,30 @@ def cut_rows(vectors: np.ndarray, I: np.ndarray, J: np.ndarray, fro: np.ndarray)
     return rows, np.linalg.norm(rows, axis=1)
 
 
+def pd_cut_vectors(K: np.ndarray, level: float, max_pair_cluster: int) -> np.ndarray:
+    """Unit vectors v (rows) for cuts vᵀ K v ≥ ε: the eigenvectors of K with eigenvalue < level and, for clusters
+    of 2..max_pair_cluster of them, the pairs (v_a ± v_b)/√2.
+
+    On a face where k eigenvalues sit at ε the eigenvector cuts alone pin only the k diagonal entries of Vᵀ K V;
+    the pairs also pin its off-diagonal entries, so that the polyhedral approximation is exact at the face in one
+    round instead of gaining one direction per round.
+
+    Examples
+    --------
+    >>> pd_cut_vectors(np.diag([0.0, 0.0, 5.0]), 1.0, 6).round(3).tolist()
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.707, 0.707, 0.0], [0.707, -0.707, 0.0]]
+    """
+    lam, V = np.linalg.eigh(K)
+    low = np.nonzero(lam < level)[0]
+    vecs = [V[:, k] for k in low]
+    if 2 <= low.size <= max_pair_cluster:
+        s = np.sqrt(0.5)
+        for a in range(low.size):
+            for b in range(a + 1, low.size):
+                vecs += [s * (V[:, low[a]] + V[:, low[b]]), s * (V[:, low[a]] - V[:, low[b]])]
+    return np.array(vecs) if vecs else np.zeros((0, K.shape[0]))
+
+
 def largest_pd_step(K0: np.ndarray, K1: np.ndarray, eps: float, steps: int) -> float:
     """Largest t ∈ [0, 1] with λ_min(K0 + t (K1 − K0)) ≥ ε, given λ_min(K0) ≥ ε (bisection; λ_min is concave).
 
@@ -327,17 +351,9 @@ class CutPool:
         K_θ. The pair cuts matter on a face where k eigenvalues sit at ε: the eigenvector cuts alone pin only
         the k diagonal entries of Vᵀ K_θ V, the pairs also its off-diagonal entries, so the polyhedral
         approximation is exact at the face in one round instead of gaining one direction per round."""
-        lam, V = np.linalg.eigh(K)
-        low = np.nonzero(lam < level)[0]
-        vecs = [V[:, k] for k in low]
-        if 2 <= low.size <= self.tol.max_pair_cluster:
-            s = np.sqrt(0.5)
-            for a in range(low.size):
-                for b in range(a + 1, low.size):
-                    vecs += [s * (V[:, low[a]] + V[:, low[b]]), s * (V[:, low[a]] - V[:, low[b]])]
-        if not vecs:
+        Vc = pd_cut_vectors(K, level, self.tol.max_pair_cluster)
+        if not Vc.shape[0]:
             return 0
-        Vc = np.array(vecs)
         Cn, nrm = cut_rows(Vc, self.p.I, self.p.J, self.p.fro)
         Cn /= nrm[:, None]
         keep = self._new_rows(Cn)

@@ -1,6 +1,6 @@
 """The reverse stiffness synthesis (thesis §3.5, SPEC §3): :func:`synthesize` and the run that carries it out.
 
-A run has three phases (``docs/synthesis.md``):
+A run has these phases (``docs/synthesis.md``):
 
 1. **fit**: the fit alone, by trust-region (Gauss–)Newton with PD cuts from the start point; an achievable target
    ends here exact, and the **tie-break** (:class:`~pingrasp.synthesis.least_effort.LeastEffort`) then moves along
@@ -8,7 +8,8 @@ A run has three phases (``docs/synthesis.md``):
 2. **closest** (only if the fit did not reach the target): the full objective fit + ρ‖K_θ‖², by the Newton face
    refinement (:class:`~pingrasp.synthesis.face_refinement.FaceRefinement`) for coupled block patterns, else by
    the trust-region iteration; then a **polish** of the fit alone, kept only if it makes the target exact;
-3. the best exact point seen is kept if the closest phase did not end exact.
+3. the best exact point seen is kept if the closest phase did not end exact, and a closest result whose fit phase
+   came within 1e-4 of the target gets the fit once more from the start with Newton's model (**rescue**).
 
 Examples
 --------
