@@ -30,7 +30,7 @@ True
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import proxsuite
@@ -69,22 +69,18 @@ class QPProblem:
     l: np.ndarray | None = None
     lb: np.ndarray | None = None
     ub: np.ndarray | None = None
+    #: the dimensions (variables, equalities, inequalities) and whether there is a box, set from the arrays
+    n: int = field(init=False)
+    n_eq: int = field(init=False)
+    n_in: int = field(init=False)
+    has_box: bool = field(init=False)
 
-    @property
-    def n(self) -> int:
-        return self.H.shape[0]
-
-    @property
-    def n_eq(self) -> int:
-        return 0 if self.E is None else self.E.shape[0]
-
-    @property
-    def n_in(self) -> int:
-        return 0 if self.C is None else self.C.shape[0]
-
-    @property
-    def has_box(self) -> bool:
-        return self.lb is not None
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "n", self.H.shape[0])
+        set_(self, "n_eq", 0 if self.E is None else self.E.shape[0])
+        set_(self, "n_in", 0 if self.C is None else self.C.shape[0])
+        set_(self, "has_box", self.lb is not None)
 
 
 @dataclass(frozen=True)
@@ -146,6 +142,11 @@ class QPSolution(Result):
     iterations: int
     outer_iterations: int
     message: str
+
+    def __post_init__(self) -> None:
+        # the base class's loop over dataclasses.fields() costs ~10 µs, once per QP: freeze the arrays directly
+        for a in (self.x, self.y, self.z, self.z_box):
+            a.flags.writeable = False
 
 
 def solve_qp(problem: QPProblem, settings: QPSettings, x0=None, y0=None, z0=None,
@@ -226,7 +227,7 @@ def kkt_residuals(problem: QPProblem, sol: QPSolution) -> tuple[float, float, fl
     if not problem.n_in:
         return stationarity, 0.0, np.inf
     slack = problem.C @ sol.x - problem.l
-    return stationarity, float(np.max(np.abs(sol.z) * np.maximum(slack, 0.0))), float(slack.min())
+    return stationarity, float((np.abs(sol.z) * np.maximum(slack, 0.0)).max()), float(slack.min())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -333,7 +334,7 @@ class CutPool:
             return
         slack = self.rows @ z - self.levels
         keep = ((np.abs(self.duals) > self.tol.prune_dual)
-                | (slack <= self.tol.prune_slack * max(np.max(np.abs(self.levels)), 1e-300)))
+                | (slack <= self.tol.prune_slack * max(np.abs(self.levels).max(), 1e-300)))
         if keep.all():
             return
         self._keep(np.nonzero(keep)[0])
@@ -391,14 +392,14 @@ class CutPool:
         close = 1.0 - self.tol.duplicate_cosine
         new = np.ones(Cn.shape[0], bool)
         if self.rows.shape[0]:
-            new = np.max(Cn @ self.rows.T, axis=1) <= close
+            new = (Cn @ self.rows.T).max(axis=1) <= close
         cand = np.nonzero(new)[0]
         Gc = Cn[cand] @ Cn[cand].T
-        if not np.any(np.triu(Gc, 1) > close):
+        if not (np.triu(Gc, 1) > close).any():
             return cand
         keep = []
         for k in range(cand.size):
-            if not keep or np.max(Gc[k, keep]) <= close:
+            if not keep or Gc[k, keep].max() <= close:
                 keep.append(k)
         return cand[keep]
 

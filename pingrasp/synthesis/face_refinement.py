@@ -139,7 +139,7 @@ class FaceRefinement:
         for _ in range(tol.max_iter):
             if time.perf_counter() > deadline:
                 break
-            if not (np.all(np.isfinite(Hv)) and np.all(np.isfinite(grad))):
+            if not (np.isfinite(Hv).all() and np.isfinite(grad).all()):
                 break
             dscale = max(float(np.mean(np.abs(np.diag(Hv)))), 1e-300)
             # saddle-free Newton: |Hv| (eigenvalues by absolute value) plus the damping μ, so that the negative
@@ -174,6 +174,6 @@ class FaceRefinement:
             K1 = K1 + (self.eps1 - l1 + self.tol.rounding_ulps * np.finfo(float).eps * np.abs(K1).max()) * np.eye(m)
             if np.linalg.eigvalsh(K1)[0] < self.eps:
                 return None
-        if np.any(K1.diagonal() < lo) or np.any(K1.diagonal() > hi):
+        if (K1.diagonal() < lo).any() or (K1.diagonal() > hi).any():
             return None
         return K1

@@ -132,17 +132,18 @@ class TrustRegionFit:
                 continue
             x_new = self._trial(x, z, feasible)
             dz = (x_new - x) / pb.kappa
+            step = np.abs(dz).max()
             pred = -F_s * float(2.0 * grad @ dz + dz @ Hq @ dz)     # decrease of the model of F
             m_old = pb.merit(x, ev, rho, center)
             negligible = tr.negligible_scale * F_s + tr.negligible_merit * m_old
-            if pred <= negligible or np.max(np.abs(dz)) <= tr.negligible_step:
+            if pred <= negligible or step <= tr.negligible_step:
                 if mu <= tr.mu_converged:
                     break
                 mu = tr.mu_confirm          # converged at this damping: confirm with (almost) none
                 continue
             ev_new = pb.objective.evaluate(p.unvech(x_new))
             if ev_new is None or not ev_new.well_posed:
-                delta = tr.reject_shrink * np.max(np.abs(dz))
+                delta = tr.reject_shrink * step
                 mu = max(tr.reject_mu_factor * mu, tr.reject_mu_floor)
                 continue
             actual = m_old - pb.merit(x_new, ev_new, rho, center)
@@ -150,9 +151,9 @@ class TrustRegionFit:
             if logger.isEnabledFor(logging.DEBUG):
                 logger.debug("it %d F=%.10e pred=%.3e act=%.3e ratio=%.3f delta=%.3g newton=%s feas=%s cuts=%d "
                              "lam=%.4g step=%.3g", it, m_old / F_s, pred / F_s, actual / F_s, ratio, delta, newton,
-                             feasible, len(qp.pool), np.linalg.eigvalsh(p.unvech(x_new))[0], np.max(np.abs(dz)))
+                             feasible, len(qp.pool), np.linalg.eigvalsh(p.unvech(x_new))[0], step)
             if ratio < tr.ratio_accept:
-                delta = tr.reject_shrink * np.max(np.abs(dz))
+                delta = tr.reject_shrink * step
                 mu = max(tr.reject_mu_factor * mu, tr.reject_mu_floor)
                 if delta <= tr.min_radius_step:
                     break
@@ -167,7 +168,7 @@ class TrustRegionFit:
             x, ev = x_new, ev_new
             if stall and slow and shrink > tr.stall_shrink and ev.fit > tr.stall_fit * F_s:
                 break            # two steps in a row less than halved the fit, still 1 % away: unreachable
-            if ratio > tr.ratio_expand and np.isfinite(delta) and np.max(np.abs(dz)) >= tr.expand_step_share * delta:
+            if ratio > tr.ratio_expand and np.isfinite(delta) and step >= tr.expand_step_share * delta:
                 delta = tr.expand_factor * delta
             if pb.linear_map and not proximal and feasible and not np.isfinite(delta):
                 break            # K_e affine in K_θ: the QP just solved is the exact problem

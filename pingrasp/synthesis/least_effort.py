@@ -96,8 +96,8 @@ class LeastEffort:
                 l2 = np.linalg.eigvalsh(p.unvech(x1))[0]
                 if l2 < qp.eps_c:
                     x1 = x1 + (qp.eps_c - l2) * eye
-            if (np.any(x1[p.dpos] < self.lo_d - tol.bound_slack * kappa)
-                    or np.any(x1[p.dpos] > self.hi_d + tol.bound_slack * kappa)):
+            if ((x1[p.dpos] < self.lo_d - tol.bound_slack * kappa).any()
+                    or (x1[p.dpos] > self.hi_d + tol.bound_slack * kappa).any()):
                 return None, None
             ev1 = pb.objective.evaluate(p.unvech(x1))
             if ev1 is None or not ev1.well_posed:
@@ -157,7 +157,7 @@ class LeastEffort:
                 break
             z, z0, Hq, feasible = step
             dz = z - z0
-            pred = -(2.0 * float(np.sum(p.fro * z0 * dz)) + 0.5 * float(dz @ Hq @ dz)) * kappa ** 2
+            pred = -(2.0 * float((p.fro * z0 * dz).sum()) + 0.5 * float(dz @ Hq @ dz)) * kappa ** 2
             if pred <= tol.predicted * E0 and self.fit_ok(ev):
                 break                                   # converged: the model promises no useful decrease
             x1, ev1 = self._backtrack(x, ev, z, z0)

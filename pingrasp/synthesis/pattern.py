@@ -166,7 +166,7 @@ class FreeEntries:
 
     def effort(self, x: np.ndarray) -> float:
         """‖unvech(x)‖_F² = Σ fro_k x_k² (the servo effort the tie-break minimises)."""
-        return float(np.sum(self.fro * x * x))
+        return float((self.fro * x * x).sum())
 
 
 def mask_blocks(mask: np.ndarray) -> list[np.ndarray] | None:

@@ -119,7 +119,7 @@ def start_point(grasp, spec: SynthesisSpec) -> tuple[np.ndarray, Evaluation] | t
     for s in tol.start_stiffening:
         candidates.append(np.diag(np.clip(d * s, np.maximum(lo, eps * tol.start_margin), hi)))
     for K in candidates:
-        if np.any(K.diagonal() < lo) or np.any(K.diagonal() > hi):
+        if (K.diagonal() < lo).any() or (K.diagonal() > hi).any():
             continue
         if np.linalg.eigvalsh(K)[0] < eps:
             continue

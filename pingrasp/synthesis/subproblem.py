@@ -19,6 +19,7 @@ Examples
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass
 
@@ -32,6 +33,13 @@ from .tolerances import TOLERANCES, CutQPTolerances
 __all__ = ["IterationBudget", "StepProblem", "CutQP"]
 
 logger = logging.getLogger(__name__)
+
+
+def _median(values: list[float]) -> float:
+    """Median of a short list (numpy's costs ~20 µs per call, once per QP solve here)."""
+    s = sorted(values)
+    k = len(s)
+    return s[k // 2] if k % 2 else 0.5 * (s[k // 2 - 1] + s[k // 2])
 
 
 class IterationBudget:
@@ -81,30 +89,31 @@ class IterationBudget:
 
     def __init__(self, tol: CutQPTolerances):
         self.tol = tol
-        self.outer_samples: list[float] = []
-        self.inner_samples: list[float] = []
-        self.degenerate: list[tuple[int, int, int, float]] = []
+        self.outer_samples: list[float] = []          # seconds per outer iteration / d³
+        self.inner_samples: list[float] = []          # seconds per inner iteration / d², from degenerate solves
+        self._worst: dict[int, float] = {}            # worst_outer by size, until the next measurement
 
     def record(self, d: int, seconds: float, outer_iterations: int, inner_iterations: int) -> None:
         """A solve of size d took ``seconds`` for that many proxsuite outer and inner iterations."""
         if outer_iterations < self._MIN_OUTER:
             return
+        self._worst = {}
         if inner_iterations <= 2 * outer_iterations:
             self.outer_samples = (self.outer_samples + [seconds / outer_iterations / d ** 3])[-self._MEMORY:]
         elif inner_iterations >= 5 * outer_iterations:
-            self.degenerate = (self.degenerate + [(d, outer_iterations, inner_iterations, seconds)])[-self._MEMORY:]
+            inner = max(seconds - self.outer_cost(d) * outer_iterations, 0.0) / inner_iterations / d ** 2
+            self.inner_samples = (self.inner_samples + [inner])[-self._MEMORY:]
 
     def outer_cost(self, d: int) -> float:
         """Seconds per ordinary outer iteration at size d."""
         prior = self.tol.outer_cost_base / d ** 3 + self.tol.outer_cost_cube
-        return float(np.median([prior] + self.outer_samples)) * d ** 3
+        return _median([prior] + self.outer_samples) * d ** 3
 
     def inner_cost(self, d: int) -> float:
         """Seconds per inner iteration at size d."""
-        if not self.degenerate:
+        if not self.inner_samples:
             return self.tol.inner_cost_ratio * self.outer_cost(d)
-        per = [max(t - self.outer_cost(dk) * o, 0.0) / i / dk ** 2 for dk, o, i, t in self.degenerate]
-        return float(np.median(per)) * d ** 2
+        return _median(self.inner_samples) * d ** 2
 
     def worst_outer(self, d: int) -> float:
         """Seconds of a worst-case outer iteration (with ``max_iter_in`` inner ones) at size d."""
@@ -114,9 +123,11 @@ class IterationBudget:
         """(outer, inner) iteration limits of the next chunk of a solve of size d with ``remaining`` seconds left;
         None: no time for one outer iteration."""
         tol = self.tol
-        if not np.isfinite(remaining):
+        if not math.isfinite(remaining):
             return tol.max_iter, tol.max_iter_in
-        worst = self.worst_outer(d)
+        worst = self._worst.get(d)
+        if worst is None:
+            worst = self._worst[d] = self.worst_outer(d)
         if tol.max_iter * worst <= tol.time_fraction * remaining:
             return tol.max_iter, tol.max_iter_in
         outer = int(tol.chunk_fraction * max(remaining, 0.0) // worst)
@@ -192,29 +203,32 @@ class CutQP:
     def build_step(self, H, g, lb, ub, x0, E=None, e=None) -> StepProblem:
         """The QP in the normalised step from x0 (see :class:`StepProblem`); the box only for real bounds or a
         trust region (diagonal lower bounds of 0 are implied by the PD margin)."""
-        hs = max(float(np.max(np.diag(H))), 1e-300)
+        # (ndarray methods rather than numpy functions: these QPs are small and solved often, and the function
+        # wrappers cost more than the reductions)
+        hs = max(float(H.diagonal().max()), 1e-300)
         C, lo = self.pool.rows, self.pool.levels
         ne, nc = (0 if E is None else E.shape[0]), C.shape[0]
-        box = bool(np.any(np.isfinite(ub)) or np.any(lb > 0))
+        box = bool(np.isfinite(ub).any() or (lb > 0).any())
         if box:
             x0 = np.clip(x0, lb, ub)
         g0 = H @ x0 + g
-        s = float(np.max(np.abs(g0))) / hs
+        s = float(np.abs(g0).max()) / hs
         if ne:
-            s = max(s, float(np.max(np.abs(E @ x0 - e))))
+            s = max(s, float(np.abs(E @ x0 - e).max()))
+        gap = lo - C @ x0
         if nc:
-            s = max(s, float(np.max(lo - C @ x0)))
-        if not np.isfinite(s) or s <= 1e-300:
+            s = max(s, float(gap.max()))
+        if not math.isfinite(s) or s <= 1e-300:
             return StepProblem(QPProblem(H, g), x0, s, hs, lb if box else None, ub if box else None)
         qp = QPProblem(H=H / hs, g=g0 / (s * hs), E=E, e=(e - E @ x0) / s if ne else None, C=C,
-                       l=(lo - C @ x0) / s, lb=(lb - x0) / s if box else None, ub=(ub - x0) / s if box else None)
+                       l=gap / s, lb=(lb - x0) / s if box else None, ub=(ub - x0) / s if box else None)
         return StepProblem(qp, x0, s, hs, lb if box else None, ub if box else None)
 
     def solve_step(self, H, g, lb, ub, x0, E=None, e=None) -> np.ndarray | None:
         """One QP over the current cuts; z or None (not finite, or proxsuite failed twice)."""
         step = self.build_step(H, g, lb, ub, x0, E, e)
         self.pool.scale = step.hs
-        if not np.isfinite(step.scale):
+        if not math.isfinite(step.scale):
             return None
         if step.scale <= 1e-300:
             self.pool.duals = np.zeros(len(self.pool))
@@ -253,7 +267,7 @@ class CutQP:
             # tolerance in u, i.e. s·1e-10 in z)
             z_new = step.x0 + s * sol.x
             best = (np.clip(z_new, step.lb, step.ub) if box else z_new, s * sol.z, s * sol.y if ne else np.zeros(0))
-            if (stationarity <= tol.kkt_stationarity * max(1.0, np.abs(qp.g).max())
+            if (stationarity <= tol.kkt_stationarity * max(1.0, float(np.abs(qp.g).max()))
                     and complementarity <= tol.kkt_complementarity):
                 break
         if best is None:
@@ -273,9 +287,9 @@ class CutQP:
         # are valid everywhere, and near an active PD face they hold its tangent, so few rounds follow
         self.pool.add(self.p.unvech(x0 * self.kappa), self.tol.warm_level * self.eps_c)
         for _ in range(max_rounds):
-            if not len(self.pool):
+            if not self.pool.rows.shape[0]:
                 z = self.unconstrained(H, g, E, e)
-                if z is None or np.any(z < lb) or np.any(z > ub):
+                if z is None or (z < lb).any() or (z > ub).any():
                     z = self.solve_step(H, g, lb, ub, x0, E, e)
             else:
                 z = self.solve_step(H, g, lb, ub, x0 if z is None else z, E, e)
