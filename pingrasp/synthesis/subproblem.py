@@ -188,6 +188,10 @@ class CutQP:
         self.pool = CutPool(p, kappa, eps, tol)
         self.deadline = deadline
         self.budget = IterationBudget(tol)
+        # 1st attempt warm and unpreconditioned, 2nd cold and preconditioned (see _solve_normalised)
+        self.settings = tuple(QPSettings(eps_abs=tol.eps_abs, max_iter=tol.max_iter, max_iter_in=tol.max_iter_in,
+                                         proximal=tol.proximal, warm_start=warm, precondition=not warm)
+                              for warm in (True, False))
         self.eq_duals = np.zeros(0)
         self.qp_solves = 0
         self.qp_iterations = 0
@@ -246,8 +250,7 @@ class CutQP:
             if attempt == 1 and now > self.deadline:
                 break
             d = n + ne + nc
-            settings = QPSettings(eps_abs=tol.eps_abs, max_iter=tol.max_iter, max_iter_in=tol.max_iter_in,
-                                  proximal=tol.proximal, warm_start=(attempt == 0), precondition=(attempt == 1))
+            settings = self.settings[attempt]
             # warm start: u = 0 and, without a box, the previous QP's multipliers (the cut pool keeps them
             # aligned; new cuts start at 0). Box QPs: x only (passing z corrupts the heap in proxsuite 0.8)
             y0 = self.eq_duals / s if ne and self.eq_duals.size == ne else None
