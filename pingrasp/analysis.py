@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .serialization import to_jsonable
+from .results import Result
 from .errors import InvalidGraspError
 from .spatial import skew as _skew
 from .validation import check_symmetric
@@ -47,7 +47,7 @@ def _square(K, name="stiffness matrix") -> np.ndarray:
 
 
 def scaled(K, r_c: float) -> np.ndarray:
-    """K† = S K Sᵀ (SPEC §1; eq. 3.37 is printed the other way round, the A.4.1/A.4.4 numbers follow this).
+    """K† = S K Sᵀ (docs/conventions.md; eq. 3.37 is printed the other way round, the A.4.1/A.4.4 numbers follow this).
 
     Rotational entries are divided by r_c², couplings by r_c, so all entries are in N/m.
 
@@ -102,8 +102,8 @@ def center_of_compliance(K) -> tuple[np.ndarray, float]:
     return c, float(res / base) if base > 0 else 0.0
 
 
-@dataclass(frozen=True)
-class StiffnessAnalysis:
+@dataclass(frozen=True, eq=False)
+class StiffnessAnalysis(Result):
     """Result of :func:`analyze`.
 
     Attributes
@@ -133,9 +133,6 @@ class StiffnessAnalysis:
     center_of_compliance: np.ndarray
     coupling_residual: float
     rank: int
-
-    def as_dict(self) -> dict:
-        return to_jsonable(self.__dict__)
 
 
 def analyze(K, rtol: float = 1e-9) -> StiffnessAnalysis:

@@ -1,7 +1,7 @@
 """Contacts: the four contact types of thesis eq. 3.6, their H matrices, and contact frames.
 
 Contact coordinates are those of the contact frame P_i = (l, m, n), **n the surface normal
-pointing into the object** (SPEC §1). Spatial twists and wrenches in P_i are
+pointing into the object** (docs/conventions.md). Spatial twists and wrenches in P_i are
 ``[v_l, v_m, v_n, ω_l, ω_m, ω_n]`` and ``[f_l, f_m, f_n, m_l, m_m, m_n]``.
 
 Planar hands use the coordinates ``[l, n, ω]`` with ``l = (n_y, −n_x)`` so that ``l × n = +z``;
@@ -17,11 +17,12 @@ import numpy as np
 
 from .errors import InvalidGraspError
 
-__all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "PLANAR_CONTACT_ROWS", "contact_axes"]
+__all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "component_names",
+           "PLANAR_CONTACT_ROWS", "contact_axes"]
 
 CONTACT_KINDS = ("frictionless", "point", "soft", "complete")
 
-# Transmitted components (thesis eq. 3.6, SPEC §1 table), as rows of the 6-vector in P_i coordinates.
+# Transmitted components (thesis eq. 3.6, docs/conventions.md), as rows of the 6-vector in P_i coordinates.
 _SPATIAL = {"frictionless": [2], "point": [0, 1, 2], "soft": [0, 1, 2, 5], "complete": [0, 1, 2, 3, 4, 5]}
 # Planar: rows of [l, n, ω].
 _PLANAR = {"frictionless": [1], "point": [0, 1], "soft": [0, 1, 2], "complete": [0, 1, 2]}
@@ -31,6 +32,19 @@ PLANAR_CONTACT_ROWS = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 
 
 _COMPONENT_NAMES = ("f_l", "f_m", "f_n", "m_l", "m_m", "m_n")
 _PLANAR_COMPONENT_NAMES = ("f_l", "f_n", "m_z")
+
+
+def transmitted_rows(kind: str, planar: bool = False) -> list[int]:
+    """Indices of the transmitted components among a contact's coordinates (eq. 3.6): of
+    [l, m, n, ω_l, ω_m, ω_n] in space, of [l, n, ω] in the plane.
+
+    Examples
+    --------
+    >>> transmitted_rows("soft"), transmitted_rows("point", planar=True)
+    ([0, 1, 2, 5], [0, 1])
+    """
+    _check_kind(kind)
+    return list((_PLANAR if planar else _SPATIAL)[kind])
 
 
 def selection_matrix(kind: str, planar: bool = False) -> np.ndarray:
@@ -44,9 +58,18 @@ def selection_matrix(kind: str, planar: bool = False) -> np.ndarray:
     [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 0, 1]]
     """
     _check_kind(kind)
-    if planar:
-        return PLANAR_CONTACT_ROWS[_PLANAR[kind]]
-    return np.eye(6)[_SPATIAL[kind]]
+    return _SELECTIONS[(kind, bool(planar))]
+
+
+def _frozen_rows(M: np.ndarray) -> np.ndarray:
+    M = np.array(M, dtype=float)
+    M.flags.writeable = False
+    return M
+
+
+#: H of every kind, spatial and planar, built once (read-only: callers share them)
+_SELECTIONS = {(k, planar): _frozen_rows(PLANAR_CONTACT_ROWS[_PLANAR[k]] if planar else np.eye(6)[_SPATIAL[k]])
+               for k in CONTACT_KINDS for planar in (False, True)}
 
 
 def component_names(kind: str, planar: bool = False) -> tuple[str, ...]:
@@ -85,7 +108,7 @@ def contact_axes(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.nd
 
 @dataclass(frozen=True)
 class Contact:
-    """One contact between a finger (or any link) and the object (SPEC §4).
+    """One contact between a finger (or any link) and the object.
 
     Parameters
     ----------

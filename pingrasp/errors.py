@@ -12,11 +12,22 @@ __all__ = [
     "InfeasibleError",
     "GraspFileError",
     "GraspWarning",
+    "URDFWarning",
 ]
 
 
 class PingraspError(Exception):
-    """Base class of all errors raised by pingrasp."""
+    """Base class of all errors raised by pingrasp.
+
+    Examples
+    --------
+    >>> import pingrasp as pg
+    >>> try:
+    ...     pg.Hand.load("no_such_hand")
+    ... except pg.PingraspError as exc:
+    ...     print(type(exc).__name__, str(exc)[:27])
+    URDFError unknown hand 'no_such_hand'
+    """
 
 
 class URDFError(PingraspError):
@@ -42,3 +53,8 @@ class GraspFileError(InvalidGraspError):
 class GraspWarning(UserWarning):
     """A result is computable but physically doubtful (a force outside its friction cone, a near-singular
     configuration, a contact far from its link, ...)."""
+
+
+class URDFWarning(GraspWarning):
+    """A URDF is loadable but something in it is probably not what its author meant (a mimic tag naming a joint
+    that does not exist, transmissions pingrasp does not use, ...)."""

@@ -1,6 +1,6 @@
 """First-order variation of the grasp stiffness with the joints: ΔJ_θ, ∂J_θ/∂x, ΔK_p, ΔK_b, dK_e (thesis §3.6, A.7).
 
-Definition (SPEC §4, ``stiffness_variation``). The grasp is moved along the joint path
+Definition (``stiffness_variation``). The grasp is moved along the joint path
 ``θ(t) = θ₀ + t·dθ`` (loops re-closed on their branch) with
 
 * the **contact frames F_i attached to their links** (same placement on the parent joint), and the
@@ -9,7 +9,7 @@ Definition (SPEC §4, ``stiffness_variation``). The grasp is moved along the joi
 * the **object pose** X_b, the **contact forces** f_i (numbers in the turning P_i axes), the
   structural compliances C_s,i (in F_i axes) and the joint stiffness K_θ **held fixed**.
 
-Then, with the forward quantities of SPEC §2 evaluated on that path,
+Then, with the forward quantities of docs/exact-stiffness.md evaluated on that path,
 
 ``dK_p``
     ``d/dt K_p(t)`` in the turning contact coordinates (concatenated, as ``grasp_stiffness().K_p``).
@@ -19,7 +19,7 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
         dK_c = −K_c (dB C_θ Bᵀ + B C_θ dBᵀ) K_c = −(K_c dB B* + B*ᵀ dBᵀ K_c),  B* = C_θ Bᵀ K_c
 
     ``B*`` is the C_θ-weighted right inverse of B (B⁻¹ for square B and C_s = 0, where it reduces
-    to thesis-notes' corrected eq. 3.61 ``−(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``); redundant fingers need
+    to the corrected eq. 3.61 of docs/thesis-errata.md E8 ``−(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``); redundant fingers need
     no other generalized inverse.
 ``dK_b``
     Eq. 3.62/A.14: ``Σ ^P_BJ_iᵀ dK_p ^P_BJ_i`` with ^P_B J_i **fixed**, as the thesis assumes
@@ -28,8 +28,8 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
     ``d/dt K_b(t)`` with ^P_B J_i(t) following the re-placed P_i(t):
     ``d(^P_BJ_i) = −ad(ξ_i) ^P_BJ_i``, ξ_i = J_θ,i dθ the fingertip twist in F_i coordinates.
 ``dK_e``
-    ``d/dt K_e(t)``, the directional derivative of the exact K_e (SPEC §2) of the moved grasp.
-    By differentiating ``K_e = W_xx − Nᵀ 𝒦⁻¹ N`` (notes/exact-stiffness.md §0)::
+    ``d/dt K_e(t)``, the directional derivative of the exact K_e (docs/exact-stiffness.md §0) of the moved grasp.
+    By differentiating ``K_e = W_xx − Nᵀ 𝒦⁻¹ N`` (docs/exact-stiffness.md §0)::
 
         dK_e = dW_xx − dNᵀ X − Xᵀ dN + Xᵀ d𝒦 X,   X = 𝒦⁻¹ N
 
@@ -39,7 +39,7 @@ Then, with the forward quantities of SPEC §2 evaluated on that path,
     Richardson-extrapolated central difference of the analytic G along dθ (error ~1e-10 relative).
 ``dK_J`` = ``dK_e − dK_b_moving``.
 
-The model is that of SPEC §2: sticking contacts, locally flat object surfaces, no rolling.
+The model is that of docs/exact-stiffness.md: sticking contacts, locally flat object surfaces, no rolling.
 """
 
 from __future__ import annotations
@@ -49,29 +49,16 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
-import pinocchio as pin
 
-from .errors import InvalidGraspError, SingularConfigurationError
-from .grasp import Grasp, GraspWarning, MatrixGrasp
-from .hand import Kinematics
-from .stiffness import StiffnessTerms, joint_geometric_stiffness
-from .serialization import to_jsonable
-from .spatial import skew as _skew
+from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
+from .grasp import Grasp, MatrixGrasp, check_grasp
+from .results import Result
+from .spatial import twist_cross_matrix
+from .stiffness import StiffnessTerms, contact_compliance, embed_contact_stiffness, joint_geometric_stiffness
 from .validation import check_array
 
 __all__ = ["StiffnessVariation", "stiffness_variation", "corrected_delta_K_p", "jacobian_derivative_cartesian",
            "jacobian_change"]
-
-
-
-def _ad(xi: np.ndarray) -> np.ndarray:
-    """ad(ξ) = [[ω̂, v̂], [0, ω̂]] for a twist ξ = [v; ω] (Pinocchio ``Motion.action`` of the cross product)."""
-    out = np.zeros((6, 6))
-    w, v = _skew(xi[3:]), _skew(xi[:3])
-    out[:3, :3] = w
-    out[:3, 3:] = v
-    out[3:, 3:] = w
-    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -143,7 +130,7 @@ def corrected_delta_K_p(B: np.ndarray, dB: np.ndarray, K_theta: np.ndarray,
     """ΔK_c, the first-order change of (B C_θ Bᵀ + C̃)⁻¹ for B → B + dB (eq. 3.61/A.12, corrected).
 
     ``−(K_c dB B* + B*ᵀ dBᵀ K_c)`` with ``K_c = (B C_θ Bᵀ + C̃)⁻¹`` and ``B* = C_θ Bᵀ K_c``. For square
-    B and C̃ = 0 this is thesis-notes' ``ΔK_p = −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``: the printed eq. 3.61 is
+    B and C̃ = 0 this is the corrected (docs/thesis-errata.md E8) ``ΔK_p = −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)``: the printed eq. 3.61 is
     not symmetric. Transmitted coordinates (n × n); ``K_p = Hᵀ K_c H``.
     """
     B = check_array(B, "B")
@@ -151,7 +138,7 @@ def corrected_delta_K_p(B: np.ndarray, dB: np.ndarray, K_theta: np.ndarray,
     dB = check_array(dB, "dB", (n, m))
     K_theta = check_array(K_theta, "K_theta", (m, m))
     C_t = np.zeros((n, n)) if C_tilde is None else check_array(C_tilde, "C_tilde", (n, n))
-    M = B @ np.linalg.solve(K_theta, B.T) + C_t
+    M = contact_compliance(B, K_theta, C_t)
     try:
         Kc = np.linalg.inv(M)
     except np.linalg.LinAlgError:
@@ -166,8 +153,8 @@ def corrected_delta_K_p(B: np.ndarray, dB: np.ndarray, K_theta: np.ndarray,
 # grasp-level variation
 # --------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class StiffnessVariation:
+@dataclass(frozen=True, eq=False)
+class StiffnessVariation(Result):
     """Result of :func:`stiffness_variation` (definitions in the module docstring).
 
     Attributes
@@ -207,8 +194,7 @@ class StiffnessVariation:
         :func:`jacobian_derivative_cartesian` (raises for over-constrained fingers by default)."""
         return jacobian_derivative_cartesian(self.dB_dtheta[contact], self.B_blocks[contact], overconstrained)
 
-    def as_dict(self) -> dict:
-        return to_jsonable({k: v for k, v in self.__dict__.items() if k not in ("B_blocks", "dB_dtheta")})
+    _private_fields = ("B_blocks", "dB_dtheta")
 
 
 def _parse_dtheta(grasp, dtheta) -> np.ndarray:
@@ -222,37 +208,6 @@ def _parse_dtheta(grasp, dtheta) -> np.ndarray:
             out[grasp.joint_names.index(name)] = float(val)
         return out
     return check_array(dtheta, f"dtheta (over grasp.joint_names {list(grasp.joint_names)})", (m,))
-
-
-def configuration_at(grasp: Grasp, theta_offset: np.ndarray) -> np.ndarray:
-    """Full Pinocchio configuration of the grasp's hand at ``θ₀ + theta_offset`` (grasp joints only),
-    the other joints as in the grasp, loops re-closed from the grasp's passive values."""
-    hand = grasp.hand
-    values = hand._values_from_q(grasp.q)
-    values[grasp.joint_indices_v] += theta_offset
-    q = {n: float(values[hand.idx_v(n)]) for n in hand._joint_order}
-    return hand.configuration(q)
-
-
-def contact_kinematics(grasp: Grasp, q: np.ndarray, second_order: bool = True):
-    """LOCAL Jacobians (n_c, 6, m) and their total derivatives (n_c, 6, m, m) of the grasp's contact
-    frames F_i (fixed placements on their joints) at the configuration q, columns ``grasp.joint_names``."""
-    hand = grasp.hand
-    kin = Kinematics(hand, q, second_order=second_order)
-    cols = [hand.actuated_joint_names.index(n) for n in grasp.joint_names]
-    nc, m = len(grasp.contacts), grasp.n_joints
-    J = np.empty((nc, 6, m))
-    dJ = np.empty((nc, 6, m, m)) if second_order else None
-    for i, s in enumerate(grasp.contacts):
-        J[i] = kin.frame_jacobian(s.joint_id, s.placement, pin.LOCAL)[:, cols]
-        if second_order:
-            dJ[i] = kin.frame_jacobian_derivative(s.joint_id, s.placement, pin.LOCAL)[:, cols][:, :, cols]
-    return J, dJ
-
-
-def _geometric_G(const, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
-    G = joint_geometric_stiffness(const, J, dJ)
-    return 0.5 * (G + G.T)
 
 
 def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_step: float = 2e-4,
@@ -294,19 +249,14 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     >>> bool(np.allclose(v.dK_p, v.dK_p.T))
     True
     """
-    if not isinstance(grasp, (Grasp, MatrixGrasp)):
-        raise TypeError(f"stiffness_variation needs a pingrasp.Grasp, got {type(grasp).__name__}")
+    check_grasp(grasp, "stiffness_variation")
     dth = _parse_dtheta(grasp, dtheta)
     is_matrix = isinstance(grasp, MatrixGrasp)
-    if is_matrix:
-        if grasp.dJ is None:
-            raise InvalidGraspError("stiffness_variation on Grasp.from_matrices needs jacobian_derivatives "
-                                    "(∂J_θ,i/∂θ in contact axes)")
-        J, dJ = grasp.J, grasp.dJ
-        terms = StiffnessTerms(grasp, grasp._constants, J, dJ)
-    else:
-        J, dJ = contact_kinematics(grasp, grasp.q, second_order=True)
-        terms = StiffnessTerms(grasp, grasp._constants, J, dJ)
+    if grasp.contact_jacobian_derivatives is None:
+        raise InvalidGraspError("stiffness_variation on Grasp.from_matrices needs jacobian_derivatives "
+                                "(∂J_θ,i/∂θ in contact axes)")
+    J, dJ = grasp.contact_jacobians, grasp.contact_jacobian_derivatives
+    terms = StiffnessTerms(grasp, grasp.contact_matrices, J, dJ)
     const = terms.const
     nc, _, m = J.shape
     K_theta = np.asarray(grasp.joint_stiffness)
@@ -318,8 +268,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     B, D, Ct = terms.B, terms.D, terms.C
 
     # general K_p form (eq. 3.21) and its first-order change (corrected eq. 3.61)
-    M = B @ C_theta @ B.T + Ct
-    M = 0.5 * (M + M.T)
+    M = contact_compliance(B, K_theta, Ct)
     try:
         np.linalg.cholesky(M)                # K_p exists only for M ≻ 0 (else the contacts lock)
     except np.linalg.LinAlgError:
@@ -329,7 +278,7 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     dM = dM + dM.T
     dKc = -Kc @ dM @ Kc
     dKc = 0.5 * (dKc + dKc.T)
-    dK_p = terms.K_p(dKc)
+    dK_p = embed_contact_stiffness(dKc, const.H, const.P)
     dK_b6 = D.T @ dKc @ D                                            # eq. 3.62, ^P_B J fixed
 
     # moving contact frames: d(^P_B J_i) = −ad(ξ_i) ^P_B J_i, ξ_i = J_i dθ
@@ -337,66 +286,28 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     if is_matrix:
         dA = np.zeros_like(A)
     else:
-        dA = np.array([-_ad(J[i] @ dth) @ A[i] for i in range(nc)])
+        dA = -twist_cross_matrix(J @ dth) @ A
     dD = const.signs[:, None] * dA.reshape(6 * nc, 6)[const.rows]
     Kb_y = Kc @ D
     dK_b_moving6 = dK_b6 + dD.T @ Kb_y + Kb_y.T @ dD
 
     # dK_e by differentiating K_e = W_xx − Nᵀ 𝒦⁻¹ N
     if geometric:
-        Gam = const.Gam
-        symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
-        dW_xx = np.einsum("iba,ibc,icd->ad", dA, symG, A) + np.einsum("iba,ibc,icd->ad", A, symG, dA)
-        Jf = J.reshape(6 * nc, m)
-        dJf = dJ_dir.reshape(6 * nc, m)
-        dW_tx = dJf.T @ const.negGamA - Jf.T @ (Gam @ dA).reshape(6 * nc, 6)
-        dN = np.vstack([dW_tx, -dD])
-        if is_matrix:
-            # matrices carry no third-order data: keep the terms first and second derivatives give
-            X1 = dJf.T @ (Gam @ J).reshape(6 * nc, m) + Jf.T @ (Gam @ dJ_dir).reshape(6 * nc, m)
-            dG = 0.5 * (X1 + X1.T)
-        else:
-            dG = _dG(grasp, terms, dth, third_order_step)
-        Kkt = terms.kkt_matrix(K_theta)
-        dKkt = np.zeros_like(Kkt)
-        dKkt[:m, :m] = dG
-        dKkt[:m, m:] = dB.T
-        dKkt[m:, :m] = dB
-        try:
-            X = np.linalg.solve(Kkt, terms.N)
-        except np.linalg.LinAlgError:
-            raise SingularConfigurationError(terms.locking_message()) from None
-        dKe6 = dW_xx - dN.T @ X - X.T @ dN + X.T @ dKkt @ X
-        dKe6 = 0.5 * (dKe6 + dKe6.T)
-        dK_e = terms._out(dKe6)
-        dK_J = dK_e - terms._out(dK_b_moving6)
+        dG = _dG_matrix(J, dJ_dir, const) if is_matrix else _dG(grasp, terms, dth, third_order_step)
+        dK_e = terms.object_coordinates(_dK_e(terms, K_theta, J, dJ_dir, dA, dB, dD, dG))
+        dK_J = dK_e - terms.object_coordinates(dK_b_moving6)
     else:
         shape = (3, 3) if terms.planar else (6, 6)
         dK_e = dK_J = np.full(shape, np.nan)
-
-    # per-contact blocks for eq. 3.60 and the condition numbers
-    B_blocks, dB_dth, cond = [], [], {}
-    r = 0
-    for i, s in enumerate(grasp.contacts):
-        n_i = s.H.shape[0]
-        cols = [grasp.joint_names.index(j) for j in s.joint_names]
-        rows = const.rows[r:r + n_i] - 6 * i
-        sg = const.signs[r:r + n_i]
-        Bi = B[r:r + n_i][:, cols]
-        dBi = sg[:, None, None] * dJ[i][rows][:, cols][:, :, cols]
-        B_blocks.append(Bi)
-        dB_dth.append(dBi)
-        sv = np.linalg.svd(Bi, compute_uv=False)
-        cond[s.label] = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-        r += n_i
+    B_blocks, dB_dth, cond = _contact_blocks(grasp, const, B, dJ)
     worst = max(cond, key=cond.get)
     if cond[worst] > cond_warn:
         warnings.warn(f"contact {worst} is near a singular configuration (cond(B) = {cond[worst]:.3g} > {cond_warn:g}): "
                       "K and ΔK grow like 1/σ_min² and the first-order ΔK holds only for very small dθ",
                       GraspWarning, stacklevel=2)
 
-    return StiffnessVariation(dtheta=dth, dJ_theta=dJ_dir, dB=dB, dK_p=dK_p, dK_b=terms._out(dK_b6),
-                              dK_b_moving=terms._out(dK_b_moving6), dK_e=dK_e, dK_J=dK_J, dJ_B=dA,
+    return StiffnessVariation(dtheta=dth, dJ_theta=dJ_dir, dB=dB, dK_p=dK_p, dK_b=terms.object_coordinates(dK_b6),
+                              dK_b_moving=terms.object_coordinates(dK_b_moving6), dK_e=dK_e, dK_J=dK_J, dJ_B=dA,
                               condition=cond, B_blocks=B_blocks, dB_dtheta=dB_dth)
 
 
@@ -410,12 +321,64 @@ def _dG(grasp: Grasp, terms: StiffnessTerms, dth: np.ndarray, step: float) -> np
     const = terms.const
 
     def G_at(t):
-        J, dJ = contact_kinematics(grasp, configuration_at(grasp, t * dth), second_order=True)
-        return _geometric_G(const, J, dJ)
+        J, dJ = grasp.contact_jacobians_at(grasp.configuration_at(t * dth))
+        G = joint_geometric_stiffness(const, J, dJ)
+        return 0.5 * (G + G.T)
 
     h = step / nrm
     d1 = (G_at(h) - G_at(-h)) / (2 * h)
     d2 = (G_at(h / 2) - G_at(-h / 2)) / h
-    # restore the hand's loop-solver seed to the nominal configuration
-    configuration_at(grasp, np.zeros_like(dth))
     return (4 * d2 - d1) / 3
+
+
+def _dK_e(terms: StiffnessTerms, K_theta, J, dJ_dir, dA, dB, dD, dG) -> np.ndarray:
+    """dK_e = dW_xx − dNᵀ X − Xᵀ dN + Xᵀ d𝒦 X with X = 𝒦⁻¹ N (6×6; module docstring and docs/exact-stiffness.md
+    eq. 9.4)."""
+    const = terms.const
+    nc, _, m = J.shape
+    A, Gam = const.A, const.Gam
+    symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
+    dW_xx = np.einsum("iba,ibc,icd->ad", dA, symG, A) + np.einsum("iba,ibc,icd->ad", A, symG, dA)
+    Jf = J.reshape(6 * nc, m)
+    dJf = dJ_dir.reshape(6 * nc, m)
+    dW_tx = dJf.T @ const.negGamA - Jf.T @ (Gam @ dA).reshape(6 * nc, 6)
+    dN = np.vstack([dW_tx, -dD])
+    Kkt = terms.kkt_matrix(K_theta)
+    dKkt = np.zeros_like(Kkt)
+    dKkt[:m, :m] = dG
+    dKkt[:m, m:] = dB.T
+    dKkt[m:, :m] = dB
+    try:
+        X = np.linalg.solve(Kkt, terms.N)
+    except np.linalg.LinAlgError:
+        raise SingularConfigurationError(terms.locking_message()) from None
+    dKe6 = dW_xx - dN.T @ X - X.T @ dN + X.T @ dKkt @ X
+    return 0.5 * (dKe6 + dKe6.T)
+
+
+def _dG_matrix(J, dJ_dir, const) -> np.ndarray:
+    """dG of a matrix grasp: matrices carry no third-order data, so only the terms that first and second
+    derivatives give."""
+    nc, _, m = J.shape
+    Gam = const.Gam
+    Jf, dJf = J.reshape(6 * nc, m), dJ_dir.reshape(6 * nc, m)
+    X1 = dJf.T @ (Gam @ J).reshape(6 * nc, m) + Jf.T @ (Gam @ dJ_dir).reshape(6 * nc, m)
+    return 0.5 * (X1 + X1.T)
+
+
+def _contact_blocks(grasp, const, B, dJ):
+    """Per contact: B_i = H_i J_θ,i on its own joints, ∂B_i/∂θ (the inputs of eq. 3.60) and cond(B_i)."""
+    B_blocks, dB_dth, cond = [], [], {}
+    r = 0
+    for i, s in enumerate(grasp.contacts):
+        n_i = s.H.shape[0]
+        cols = [grasp.joint_names.index(j) for j in s.joint_names]
+        rows = const.rows[r:r + n_i] - 6 * i
+        sg = const.signs[r:r + n_i]
+        Bi = B[r:r + n_i][:, cols]
+        B_blocks.append(Bi)
+        dB_dth.append(sg[:, None, None] * dJ[i][rows][:, cols][:, :, cols])
+        sv = np.linalg.svd(Bi, compute_uv=False)
+        cond[s.label] = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+        r += n_i
+    return B_blocks, dB_dth, cond

@@ -46,11 +46,14 @@ def test_missing_urdf_file(tmp_path):
         pg.Hand.from_urdf(tmp_path / "none.urdf")
 
 
-def test_mimic_joints_are_rejected_clearly(tmp_path):
+def test_mimic_joints_load_as_followers(tmp_path):
+    """Mimic joints were rejected before issue 12; now the follower moves with its leader and is not actuated."""
     body = (_LINK.format("palm") + _LINK.format("a") + _LINK.format("b") + _revolute("j1", "palm", "a")
             + _revolute("j2", "a", "b", extra='<limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j1"/>'))
-    with pytest.raises(pg.URDFError, match="mimic joints are not supported.*j2"):
-        pg.Hand.from_urdf(_urdf(tmp_path, body), fingertips={"f": "b"})
+    h = pg.Hand.from_urdf(_urdf(tmp_path, body), fingertips={"f": "b"})
+    assert h.actuated_joint_names == ("j1",) and h.follower_joint_names == ("j2",)
+    with pytest.raises(pg.InvalidGraspError, match="follows 'j1'"):
+        h.configuration({"j2": 0.1})
 
 
 def test_floating_joint_rejected(tmp_path):
@@ -153,7 +156,7 @@ def test_unassemblable_five_bar_configuration():
 
 
 def test_rigid_contacts_that_lock_the_fingers():
-    # a rigid complete contact on a 4-joint finger: 6 rigid rows, 4 joints (notes §11)
+    # a rigid complete contact on a 4-joint finger: 6 rigid rows, 4 joints (docs/exact-stiffness.md §11)
     g0 = allegro_grasp(0, kinds=("point",) * 4, compliance="none")
     contacts = [pg.Contact(finger="index", kind="complete", normal=g0.contacts[0].X_OP.rotation[:, 2])]
     g = pg.Grasp(g0.hand, g0.joint_values, g0.object_pose, contacts + [s.contact for s in g0.contacts[1:]],
@@ -177,7 +180,7 @@ def test_friction_cone_and_pulling_warnings():
 
 
 def test_buckling_is_flagged():
-    # a soft hand under a large preload: the stationary point of the potential is a saddle (notes §11)
+    # a soft hand under a large preload: the stationary point of the potential is a saddle (docs/exact-stiffness.md §11)
     g = allegro_grasp(1, kinds=("point", "point", "point", "point"), compliance="none", preload=60.0, coupling="none")
     with pytest.warns(pg.GraspWarning, match="buckling"):
         s = pg.grasp_stiffness(g.with_joint_stiffness(0.3 * np.eye(16)))
@@ -276,12 +279,3 @@ def test_huge_synthesis_target_is_rejected():
     g = jpl_rivet_grasp()
     with pytest.raises(pg.InvalidGraspError, match="too large"):
         pg.synthesize(g, np.eye(6) * 1e300)
-
-
-def test_docstring_examples_run():
-    import doctest
-    import importlib
-    for name in ("analysis", "compliance", "contacts", "hand", "stiffness", "spatial"):
-        mod = importlib.import_module(f"pingrasp.{name}")
-        failed, _ = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE)
-        assert failed == 0, f"doctest failures in pingrasp.{name}"

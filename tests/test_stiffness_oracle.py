@@ -67,7 +67,7 @@ def test_jpl_rivet(kind, preload):
 
 
 def test_jpl_rigid_point_contacts_square_case():
-    # 3 joints, 3 rigid rows per finger: K_J independent of K_θ and linear in the force (notes §4.2)
+    # 3 joints, 3 rigid rows per finger: K_J independent of K_θ and linear in the force (docs/exact-stiffness.md eq. 4.2)
     g = jpl_rivet_grasp(kind="point", preload=1.0, compliance=False)
     s = _check(g)
     s2 = pg.grasp_stiffness(g.with_joint_stiffness(3 * np.asarray(g.joint_stiffness)))
@@ -81,7 +81,7 @@ def test_jpl_rigid_point_contacts_square_case():
 def test_five_bar_closed_loops(kind, compliance):
     if kind in ("soft", "complete") and not compliance:
         pytest.skip("3 rigid planar rows on a 2-joint finger lock it (tested in test_errors)")
-    g = five_bar_grasp(kind=kind, compliance=compliance, seed=hash(kind) % 7)
+    g = five_bar_grasp(kind=kind, compliance=compliance, seed=KINDS.index(kind))
     assert g.planar
     s = _check(g)
     assert s.K_e.shape == (3, 3) and s.K_p.shape == (6, 6)

@@ -104,7 +104,7 @@ CASES = {
 @pytest.mark.parametrize("case", list(CASES))
 def test_variation_matches_finite_differences(case):
     g = CASES[case]()
-    rng = np.random.default_rng(abs(hash(case)) % 2**32)
+    rng = np.random.default_rng(list(CASES).index(case))
     dth = rng.normal(size=g.n_joints)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", pg.GraspWarning)
@@ -149,7 +149,7 @@ def test_dtheta_by_name_and_errors():
 
 def test_corrected_eq_361_is_the_general_form():
     rng = np.random.default_rng(0)
-    # square, C_s = 0: thesis-notes' −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)
+    # square, C_s = 0: the corrected eq. 3.61 (docs/thesis-errata.md E8) −(B⁻ᵀ ΔBᵀ K_p + K_p ΔB B⁻¹)
     B, dB = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
     Kt = np.diag([2.0, 3.0, 1.5])
     Kp = np.linalg.inv(B).T @ Kt @ np.linalg.inv(B)
@@ -187,7 +187,7 @@ _EX35 = """<robot name="ex35">
 def ex35_hand(l1, l2):
     path = Path(tempfile.mkdtemp(prefix="pingrasp-ex35-")) / "ex35.urdf"
     path.write_text(_EX35.format(l1=l1, l2=l2))
-    return pg.Hand.from_urdf(path, fingertips={"f": "tip"})
+    return pg.Hand.from_urdf(path, fingertips={"f": "tip"}, planar=True)   # a planar 2-link finger
 
 
 @pytest.mark.parametrize("l1,l2,t1,t2", [(0.3, 0.2, 0.4, 0.9), (1.0, 0.7, -0.8, 2.1), (0.0953, 0.215, 1.2, -0.6)])

@@ -1,0 +1,24 @@
+"""Quasistatic sliding (thesis ch. 5–6).
+
+One contact (ch. 5): ``slide`` (prediction: the contact's motion under a frame motion), ``plan_slide``
+(planning: the frame motion for a desired contact path), ``slide_under_force`` (applied force),
+``plan_sphere_slide`` (a soft finger on a sphere, Ex. 5.5), and the thesis figures in ``plots``.
+
+Several contacts on one planar object (ch. 6): ``planar_sliding`` (the object's twist from least dissipation),
+``planar_applied_load`` (the onset under an external load), the RB/NRB decomposition (``rbnrb_decomposition``,
+``weighting_matrix``, ``weighted_pseudo_inverse``, ``contact_jacobian``, D.1–D.2) and the minimisation of g
+(``minimize_g``, eq. 6.24); Fig. 6.7 in ``multi_plot``.
+"""
+
+from .planar import PlanarLoadResult, PlanarSlidingResult, planar_applied_load, planar_sliding
+from .problems import (ForceSlide, SlidePlan, SpherePlan, plan_slide, plan_sphere_slide, rotate_about_normal,
+                       slide_under_force)
+from .rbnrb import (GMinimization, RBNRBDecomposition, contact_jacobian, minimize_g, rbnrb_decomposition,
+                    weighted_pseudo_inverse, weighting_matrix)
+from .single import SlideEvent, SlideResult, slide
+
+__all__ = ["slide", "SlideResult", "SlideEvent", "plan_slide", "SlidePlan", "slide_under_force", "ForceSlide",
+           "plan_sphere_slide", "SpherePlan", "rotate_about_normal",
+           "planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
+           "weighting_matrix", "contact_jacobian", "weighted_pseudo_inverse", "rbnrb_decomposition",
+           "RBNRBDecomposition", "minimize_g", "GMinimization"]
