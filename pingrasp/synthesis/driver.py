@@ -289,7 +289,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     >>> import pingrasp as pg
     >>> from pingrasp.synthesis import generic_grasp
     >>> g = generic_grasp("soft", 2, compliance=0.01)
-    >>> K_d = pg.grasp_stiffness(g).K_e
+    >>> K_d = pg.grasp_stiffness(g).K_e.copy()
     >>> K_d[0, 0] *= -1                                       # indefinite: out of reach of a PD K_θ
     >>> r = synthesize(g, K_d, coupling="full")
     >>> r.status, "indefinite" in r.message, bool(r.min_eigenvalue > 0)
