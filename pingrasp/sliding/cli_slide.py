@@ -19,6 +19,14 @@ File format (YAML; lengths in metres, angles in radians, forces in newtons)::
 The command prints the events and the final state (``--json``: the whole result as one JSON object),
 ``--png`` writes :func:`pingrasp.sliding.plots.plot_slide`, ``--csv`` one row per sample (τ, r_e, r, load,
 sliding, slip twist, α, error estimate). Bad input exits with code 2 and one line naming the field.
+
+Examples
+--------
+>>> import argparse
+>>> p = argparse.ArgumentParser(prog="pingrasp slide")
+>>> setup(p)
+>>> p.parse_args(["case.yaml", "--png", "out.png"]).png
+'out.png'
 """
 
 from __future__ import annotations

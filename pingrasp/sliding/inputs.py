@@ -1,4 +1,14 @@
-"""Input checking of the sliding functions (clear ``InvalidGraspError`` messages naming the argument)."""
+"""Input checking of the sliding functions (clear ``InvalidGraspError`` messages naming the argument).
+
+Examples
+--------
+>>> positive(2, "f_n")
+2.0
+>>> positive(-1.0, "f_n")
+Traceback (most recent call last):
+...
+pingrasp.errors.InvalidGraspError: f_n must be a positive finite number, got -1.0
+"""
 
 from __future__ import annotations
 

@@ -24,6 +24,16 @@ sphere: y' = w − μ M y, w = M S⁻¹t̂ − (ċ/c) y, M = S K S / c).
 The error is estimated a posteriori by a second integration with a hundred times tighter tolerances; the finer
 solution is returned, and the difference mapped to r (Δr = K⁻¹ c Δℓ̃) is reported as its error estimate (an
 over-estimate of the returned solution's error).
+
+Examples
+--------
+An anisotropic soft finger on the ellipse has no closed form while it slides; that segment is integrated
+(``analytic`` False) and its error estimate reported:
+
+>>> import numpy as np, pingrasp as pg
+>>> r = pg.slide(np.diag([100.0, 50.0, 0.5]), [[0, 0, 0], [0.02, 0.0, 0.0]], 1.0, 0.5, m_max=0.005)
+>>> r.status, r.sliding.tolist(), r.analytic.tolist(), np.round(r.r[-1], 6).tolist()
+('ok', [False, True], [True, False], [0.015, 0.0, 0.0])
 """
 
 from __future__ import annotations

@@ -21,6 +21,14 @@ rim rate s falls to 0; rim and apex arrivals; leaving the rim) — at a constant
 form; at each event the next mode is the tangent-cone projection of z there
 (:func:`decide`). An apex is "reached" within a distance 1e-9 (normalised) of it. The error estimate repeats
 the integration with a hundred times tighter tolerances (as in ``integrate.py``).
+
+Examples
+--------
+>>> import numpy as np, pingrasp as pg
+>>> r = pg.slide(np.diag([100.0, 50.0, 0.5]), [[0, 0, 0], [0.02, 0.0, 0.0]], 1.0, 0.5, m_max=0.005,
+...              model="linearized")
+>>> r.status, np.round(r.r[-1], 6).tolist()
+('ok', [0.015, 0.0, 0.0])
 """
 
 from __future__ import annotations

@@ -5,6 +5,17 @@ of a polyhedral surface, located here and then solved exactly on that edge by th
 cutting-plane (Kelley) method on the convex dissipation D(t) = Σ h_i(ξ_i(t)): each cut ℓ·(u_i − A_i t) ≤ s_i
 uses a load ℓ sampled on surface i, so the LP's model is a lower bound of D and its dual weights give loads
 inside the surfaces in exact equilibrium (scipy.optimize.linprog, HiGHS).
+
+Examples
+--------
+The fallback is used by :func:`pingrasp.planar_sliding` only when its certificates fail; its answers carry
+``method == "cutting-plane"``:
+
+>>> import pingrasp as pg
+>>> lin = pg.limit_surface("linearized", 0.5, 1.0, m_max=0.004)
+>>> w = pg.planar_sliding([[0.0, 0.03], [0.0, -0.03]], [[0.01, 0.002, 0.1], [-0.01, 0.0, 0.0]], [lin, lin])
+>>> w.status in ("optimal", "inaccurate") and abs(w.equilibrium_residual) < 1e-6
+True
 """
 
 from __future__ import annotations

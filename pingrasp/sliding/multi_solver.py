@@ -35,6 +35,17 @@ and a load scale F, about the contacts' centroid; the caller un-scales. Where th
 not unique (e.g. two point fingers pulled apart along their line), the regulariser picks the one with the
 least Σ|ξ_i|² (slip measured with angular parts times L), in the spirit of the thesis's minimum-norm choice
 (eq. 6.7, D.2); the result says so.
+
+Examples
+--------
+One finger drags a card past a fixed finger: the card turns about the fixed finger and moves with the other
+(both stick):
+
+>>> import pingrasp as pg
+>>> cone = pg.limit_surface("cone", 0.5, 1.0)
+>>> w = pg.planar_sliding([[0.0, 0.05], [0.0, -0.05]], [[0.01, 0, 0], [0.0, 0, 0]], [cone, cone])
+>>> w.status, [round(float(x), 6) for x in w.twist], w.sliding.tolist()
+('optimal', [0.005, 0.0, -0.1], [False, False])
 """
 
 from __future__ import annotations

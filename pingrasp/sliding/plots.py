@@ -5,6 +5,12 @@ writes it to ``path`` (PNG, or any format matplotlib knows by the suffix) when o
 recomputed from the examples' data with this package: Fig. 5.6 by :func:`plan_slide`, Figs. 5.7 and 5.10 by
 :func:`slide` (the exact motion for the sampled frame path), each next to the thesis's own approximation
 (eq. 5.26 with a constant Ξ, :func:`closed_form.lti_solution`).
+
+Examples
+--------
+>>> fig = figure_5_6()
+>>> len(fig.axes) >= 1
+True
 """
 
 from __future__ import annotations

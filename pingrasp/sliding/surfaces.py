@@ -15,6 +15,11 @@ of a pressure distribution) to this interface.
 * :class:`Ellipse` — |f̃|² + (m̃/λ)² ≤ 1 (eq. 4.3 / 5.32), k = 3.
 * :class:`Linearized` — |f̃| + |m̃|/λ ≤ 1 (eq. 4.4), k = 3: a double cone with a rim |f̃| = 1 (an edge)
   and two apexes (0, 0, ±λ) (vertices), handled by its normal cones (see ``linearized.py``).
+
+Examples
+--------
+>>> rowdot(np.array([[1.0, 2.0], [3.0, 4.0]]), np.array([[1.0, 1.0], [1.0, 0.0]])).tolist()
+[3.0, 3.0]
 """
 
 from __future__ import annotations
