@@ -73,6 +73,10 @@ class Hand:
                  defaults: Mapping[str, float] | None = None, urdf_path: Path | None = None,
                  package_dirs: Sequence[str] | None = None, mimic: Mapping | None = None, planar: bool = False):
         s = self.__dict__  # attributes are written once, here; __setattr__ refuses afterwards
+        if not isinstance(name, str) or not name:
+            raise URDFError(f"a hand's name must be a non-empty string, got {name!r:.80}")
+        if not isinstance(model, pin.Model):
+            raise URDFError(f"model must be a pinocchio.Model, got {type(model).__name__}")
         s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
         s["package_dirs"] = tuple(package_dirs or ())
         names = list(model.names)[1:]
@@ -91,7 +95,10 @@ class Hand:
         s["_q_is_values"] = model.nq == model.nv
         for j, val in (defaults or {}).items():
             if j not in names:
-                raise URDFError(f"{name}: default value given for unknown joint {j!r}")
+                fixed = any(f.name == j and f.type == pin.FrameType.FIXED_JOINT for f in model.frames)
+                what = "a fixed joint" if fixed else "an unknown joint"
+                raise URDFError(f"{name}: a default value is given for {what}, {j!r} (defaults are for movable "
+                                "joints)")
             if not np.isfinite(val):
                 raise URDFError(f"{name}: the default value of joint {j!r} must be finite, got {val!r}")
         s["_defaults"] = MappingProxyType(dict(defaults or {}))
@@ -100,6 +107,10 @@ class Hand:
         if len(set(passive)) != len(passive):
             raise URDFError(f"{name}: a passive joint belongs to two loop closures")
         relations = compose_mimic(mimic or {}, set(names), name)
+        for f in relations:
+            if f in (defaults or {}):
+                raise URDFError(f"{name}: a default value is given for {f!r}, which follows {relations[f][0]!r} "
+                                "(a mimic joint); give the default of the leader instead")
         for f, (leader, _, _) in relations.items():
             if f in passive or leader in passive:
                 raise URDFError(f"{name}: joint {f!r} mimics {leader!r}, but a loop's passive joint cannot take part "
@@ -153,7 +164,7 @@ class Hand:
         found = locate_hand(name)
         if found is None:
             known = ", ".join(bundled_hands() + list(ERD_HANDS))
-            raise URDFError(f"unknown hand {name!r}; known hands: {known}; or give a URDF path")
+            raise URDFError(f"unknown hand {name!r:.80}; known hands: {known}; or give a URDF path")
         return cls.from_urdf(found.path, fingertips=found.fingertips, package_dirs=found.package_dirs, name=name,
                              root=found.root)
 
@@ -180,6 +191,7 @@ class Hand:
         planar : bool, optional
             Model the hand in the world xy plane (default: the file's ``<pingrasp:planar/>``).
         """
+        fingertips, package_dirs, planar = _from_urdf_arguments(fingertips, package_dirs, name, root, planar)
         desc = read_urdf(path)
         model = build_model(desc.path)
         defaults = dict(desc.defaults)
@@ -206,6 +218,11 @@ class Hand:
         for j in passive + actuated:
             if not self.model.existJointName(j):
                 raise URDFError(f"{self.name}: loop {name!r} names unknown joint {j!r}")
+        both = sorted(set(passive) & set(actuated))
+        if both or len(set(passive)) != len(passive) or len(set(actuated)) != len(actuated):
+            what = (f"joint {both[0]!r} is both actuated and passive" if both else "a joint is listed twice")
+            raise URDFError(f"{self.name}: loop {name!r}: {what}; each joint of a loop is either actuated or passive, "
+                            "once")
         ref = spec.get("reference")
         try:
             reference = np.array([float(v) for v in ref.split()]) if ref else np.zeros(len(passive))
@@ -536,6 +553,27 @@ class Hand:
         loops = f", {len(self.loops)} loop closures" if self.loops else ""
         return (f"Hand({self.name!r}, fingers={self.finger_names}, {len(self.actuated_joint_names)} actuated "
                 f"joints{loops}{', planar' if self.planar else ''})")
+
+
+def _from_urdf_arguments(fingertips, package_dirs, name, root, planar):
+    """Check the types of :meth:`Hand.from_urdf`'s optional arguments (a string where a list is expected would
+    otherwise be read character by character; ``planar="no"`` would be true)."""
+    if fingertips is not None:
+        if not isinstance(fingertips, Mapping):
+            raise URDFError(f"fingertips must be a mapping finger name -> tip frame, got {fingertips!r:.80}")
+        fingertips = dict(fingertips)
+    if isinstance(package_dirs, (str, Path)):
+        package_dirs = [str(package_dirs)]
+    elif package_dirs is not None:
+        if not isinstance(package_dirs, (list, tuple)) or not all(isinstance(d, (str, Path)) for d in package_dirs):
+            raise URDFError(f"package_dirs must be a list of folders, got {package_dirs!r:.80}")
+        package_dirs = [str(d) for d in package_dirs]
+    for label, value in (("name", name), ("root", root)):
+        if value is not None and (not isinstance(value, str) or not value):
+            raise URDFError(f"{label} must be a non-empty string, got {value!r:.80}")
+    if planar is not None and not isinstance(planar, (bool, np.bool_)):
+        raise URDFError(f"planar must be True, False or None (the file decides), got {planar!r:.80}")
+    return fingertips, package_dirs, planar
 
 
 def _reference_frame(frame: str):

@@ -150,8 +150,10 @@ def locate_hand(name: str) -> HandSource | None:
     """
     from ..errors import URDFError
 
+    if not isinstance(name, str) or not name or len(name) > 200 or any(c in name for c in "/\\\0"):
+        return None   # not a hand name (and never a path: names only reach the bundled folder)
     path = bundled_dir() / f"{name}.urdf"
-    if path.is_file():
+    if name in bundled_hands() and path.is_file():
         return HandSource(path, None, [], None)
     if name in ERD_HANDS:
         share = erd_share()

@@ -27,24 +27,36 @@ import os
 import re
 import tempfile
 import threading
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pinocchio as pin
 from lxml import etree
 
-from ..errors import URDFError
+from ..errors import URDFError, URDFWarning
 from .transmissions import read_transmissions
 from .xacro_input import expand_xacro, is_xacro
 
-__all__ = ["PINGRASP_URDF_NS", "UrdfDescription", "read_urdf", "build_model", "capture_c_stderr"]
+__all__ = ["PINGRASP_URDF_NS", "UrdfDescription", "read_urdf", "build_model", "capture_c_stderr", "MAX_URDF_BYTES",
+           "MAX_JOINTS", "MAX_MOVABLE_JOINTS", "MAX_AXIS_NORM"]
 
 PINGRASP_URDF_NS = "urn:pingrasp:urdf"
 _NS = {"pg": PINGRASP_URDF_NS}
 
-#: Largest URDF pingrasp reads (a hand has tens of joints; this bounds memory and time for hostile files).
+#: Largest URDF file read (the biggest example-robot-data URDF is under 1 MB; meshes are separate files).
 MAX_URDF_BYTES = 50_000_000
+#: Most ``<joint>`` elements of any type (fixed joints become frames: cheap).
 MAX_JOINTS = 2_000
+#: Most movable joints (revolute, continuous, prismatic, planar, floating). ``pin.Model.createData`` costs time
+#: and memory cubic in the number of joints (measured on a serial chain: 0.6 s and 0.5 GB at 200 joints, 6 s
+#: and 4 GB at 400, 19.6 GB reported at 1000); a hand has tens of joints and the largest example-robot-data
+#: robot (TIAGo) 101, so 200 keeps every real robot and bounds a hostile file to about a second and 0.6 GB.
+MAX_MOVABLE_JOINTS = 200
+#: Largest joint-axis norm: Pinocchio normalises the axis with a squared norm, which overflows to inf above
+#: ~1e154 and turns the axis into zeros (an all-zero Jacobian column).
+MAX_AXIS_NORM = 1e100
+_MOVABLE = ("revolute", "continuous", "prismatic", "planar", "floating")
 
 
 @dataclass(frozen=True)
@@ -149,9 +161,29 @@ def _check_axes(root, path: Path) -> None:
                 continue  # URDF default (1, 0, 0)
             parts = ax.get("xyz").split()
             vals = [_number(v, f"axis of joint {j.get('name')!r}", path) for v in parts]
-            if len(vals) != 3 or math.sqrt(sum(v * v for v in vals)) < 1e-9:
+            norm = math.hypot(*vals) if len(vals) == 3 else 0.0
+            if len(vals) != 3 or norm < 1e-9:
                 raise URDFError(f"{path.name}: joint {j.get('name')!r} has axis {ax.get('xyz')!r}; it must be a "
                                 "non-zero 3-vector")
+            if norm > MAX_AXIS_NORM:
+                raise URDFError(f"{path.name}: joint {j.get('name')!r} has axis {ax.get('xyz')!r}, too long to "
+                                f"normalise (norm above {MAX_AXIS_NORM:g}); write it as a unit vector")
+
+
+def _check_limits(root, path: Path) -> None:
+    """A ``<limit>`` whose lower bound exceeds its upper bound is ignored (pingrasp then knows no limits for
+    the joint): say so."""
+    for j in root.findall("joint"):
+        lim = j.find("limit")
+        if lim is None or j.get("type") not in ("revolute", "prismatic"):
+            continue
+        try:
+            lo, hi = float(lim.get("lower", "0")), float(lim.get("upper", "0"))
+        except ValueError:
+            continue   # urdfdom reports it
+        if lo > hi:
+            warnings.warn(f"{path.name}: joint {j.get('name')!r} has lower limit {lo:g} above its upper limit "
+                          f"{hi:g}; its limits are ignored", URDFWarning, stacklevel=4)
 
 
 def _extensions(root, path: Path):
@@ -170,6 +202,8 @@ def _extensions(root, path: Path):
         joint = e.get("joint")
         if not joint:
             raise URDFError(f"{path.name}: <pingrasp:default> needs joint=")
+        if joint in defaults:
+            raise URDFError(f"{path.name}: <pingrasp:default joint={joint!r}> is given twice")
         defaults[joint] = _number(e.get("value"), f"<pingrasp:default joint={joint!r}> value", path)
     return fingers, loops, defaults
 
@@ -196,26 +230,30 @@ def read_urdf(path) -> UrdfDescription:
     >>> d.joint_order[:2], sorted(d.fingers)
     (('left_theta1', 'left_psi1'), ['left', 'right'])
     """
-    path = Path(path)
+    from ..io.files import input_path, read_bounded   # at call time: pingrasp.io imports this package
+
+    path = input_path(path, "URDF file", URDFError)
     if is_xacro(path):
         path = expand_xacro(path)      # needs the xacro package; else an error saying how to expand it
-    if not path.is_file():
-        raise URDFError(f"URDF file not found: {path}")
-    size = path.stat().st_size
-    if size > MAX_URDF_BYTES:
-        raise URDFError(f"{path.name} is {size / 1e6:.0f} MB; pingrasp reads URDFs up to {MAX_URDF_BYTES / 1e6:.0f} MB")
+    data = read_bounded(path, MAX_URDF_BYTES, "URDF file", URDFError)
     parser = etree.XMLParser(resolve_entities=False, no_network=True, huge_tree=False)
     try:
-        root = etree.parse(str(path), parser).getroot()
-    except etree.XMLSyntaxError as exc:
+        root = etree.fromstring(data, parser, base_url=path.name)
+    except (etree.XMLSyntaxError, ValueError) as exc:
         raise URDFError(f"{path.name} is not valid XML: {exc}") from None
+    if root is None:
+        raise URDFError(f"{path.name} is not valid XML: the document is empty")
     if root.tag != "robot":
         raise URDFError(f"{path.name} is not a URDF: its root element is <{root.tag}>, not <robot>")
     joints = root.findall("joint")
-    if len(joints) > MAX_JOINTS:
-        raise URDFError(f"{path.name} has {len(joints)} joints; pingrasp models hands of up to {MAX_JOINTS}")
+    n_movable = sum(j.get("type") in _MOVABLE for j in joints)
+    if len(joints) > MAX_JOINTS or n_movable > MAX_MOVABLE_JOINTS:
+        raise URDFError(f"{path.name} has {len(joints)} joints, {n_movable} of them movable; pingrasp models robots "
+                        f"of up to {MAX_JOINTS} joints and {MAX_MOVABLE_JOINTS} movable ones (pingrasp.hand.urdf."
+                        "MAX_MOVABLE_JOINTS: a Pinocchio model's data grows with the cube of the number of joints)")
     _check_tree(root, path)
     _check_axes(root, path)
+    _check_limits(root, path)
     fingers, loops, defaults = _extensions(root, path)
     return UrdfDescription(path=path, robot_name=root.get("name") or path.stem,
                            joint_order=tuple(j.get("name") for j in joints),

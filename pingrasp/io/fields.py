@@ -1,7 +1,8 @@
 """Typed fields of a parsed YAML document, with errors that name the file, the line and the field.
 
 The checks of matrices (symmetric, positive definite, ...) are those of :mod:`pingrasp.validation`, with their
-messages placed at the field.
+messages placed at the field. Numbers are limited to ±1e100 and positive ones to at least 1e-100
+(:data:`pingrasp.io.arguments.MAX_MAGNITUDE`, :data:`~pingrasp.io.arguments.MIN_POSITIVE`).
 """
 
 from __future__ import annotations
@@ -15,8 +16,10 @@ import numpy as np
 
 from ..errors import GraspFileError, InvalidGraspError
 from ..validation import check_positive_definite, check_positive_semidefinite, check_symmetric
+from .arguments import MAX_MAGNITUDE, MIN_POSITIVE
 
 __all__ = ["FieldReader", "describe", "field_path"]
+
 
 
 def field_path(path: tuple) -> str:
@@ -102,8 +105,13 @@ class FieldReader:
             raise self.error(path, f"must be a finite number, got an integer of {len(str(value))} digits") from None
         if not math.isfinite(x):
             raise self.error(path, f"must be finite, got {x}")
+        if abs(x) > MAX_MAGNITUDE:
+            raise self.error(path, f"{x:g} is too large: numbers are limited to ±{MAX_MAGNITUDE:g} (SI units; larger "
+                                   "values overflow in the stiffness products)")
         if positive and x <= 0:
             raise self.error(path, f"must be positive, got {x:g}")
+        if positive and x < MIN_POSITIVE:
+            raise self.error(path, f"{x:g} is too small: a positive quantity must be at least {MIN_POSITIVE:g}")
         if nonnegative and x < 0:
             raise self.error(path, f"must be non-negative, got {x:g}")
         return x

@@ -46,9 +46,10 @@ from ..errors import GraspFileError, PingraspError
 from ..grasp import Grasp
 from ..hand import Hand
 from .fields import FieldReader, describe
+from .files import input_path, read_bounded
 from .yaml_lines import MAX_BYTES, parse_yaml
 
-__all__ = ["GraspFile", "Target", "load_grasp", "read_grasp_file", "grasp_from_dict", "parse_target",
+__all__ = ["GraspFile", "Target", "load_grasp", "read_grasp_file", "grasp_from_dict", "parse_target", "read_text",
            "COUPLINGS"]
 
 COUPLINGS = ("none", "intra", "full")
@@ -122,8 +123,15 @@ class GraspFile:
 class _Parser(FieldReader):
     """The sections of a grasp file."""
 
-    def _resolve(self, p) -> Path:
-        p = Path(p).expanduser()
+    def _resolve(self, p, path) -> Path:
+        try:
+            p = input_path(p, "file")
+        except GraspFileError as exc:
+            raise self.error(path, str(exc)) from None
+        try:
+            p = p.expanduser()
+        except RuntimeError:   # ~user of an unknown user: keep the path as written
+            pass
         return p if p.is_absolute() else self.base_dir / p
 
     # ---- sections ----------------------------------------------------------------------
@@ -135,9 +143,13 @@ class _Parser(FieldReader):
             except PingraspError as exc:
                 raise self.error(path, str(exc)) from None
         self.mapping(value, path, _HAND_KEYS, required=("urdf",))
-        urdf = self._resolve(self.string(value["urdf"], path + ("urdf",)))
-        if not urdf.is_file():
-            raise self.error(path + ("urdf",), f"URDF file not found: {urdf}")
+        urdf = self._resolve(self.string(value["urdf"], path + ("urdf",)), path + ("urdf",))
+        try:
+            found = urdf.is_file()
+        except OSError:   # a name too long for the file system, a symlink loop
+            found = False
+        if not found:
+            raise self.error(path + ("urdf",), f"URDF file not found: {str(urdf)[:300]}")
         tips = value.get("fingertips")
         if tips is not None:
             if not isinstance(tips, Mapping):
@@ -152,7 +164,8 @@ class _Parser(FieldReader):
                 dirs = [dirs]
             if not isinstance(dirs, list):
                 raise self.error(path + ("package_dirs",), f"must be a list of folders, got {describe(dirs)}")
-            dirs = [str(self._resolve(self.string(d, path + ("package_dirs", i)))) for i, d in enumerate(dirs)]
+            dirs = [str(self._resolve(self.string(d, path + ("package_dirs", i)), path + ("package_dirs", i)))
+                    for i, d in enumerate(dirs)]
         name = value.get("name")
         if name is not None:
             name = self.string(name, path + ("name",))
@@ -451,27 +464,20 @@ def parse_grasp_dict(data, base_dir=".", source: str = "<grasp>") -> GraspFile:
     return _build(data, Path(base_dir), source)
 
 
-def _read_text(path: Path) -> str:
+def read_text(path, what: str = "grasp file") -> str:
+    """The text of a grasp, target or slide file: a regular UTF-8 file of at most :data:`MAX_BYTES` bytes
+    (:func:`pingrasp.io.files.read_bounded`); anything else is a :class:`GraspFileError`."""
+    data = read_bounded(path, MAX_BYTES, what)
     try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:   # refuse before reading it
-            raise GraspFileError(f"{path.name} is {size / 1e6:.1f} MB; grasp files are limited to "
-                                 f"{MAX_BYTES / 1e6:.0f} MB")
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise GraspFileError(f"grasp file not found: {path}") from None
-    except IsADirectoryError:
-        raise GraspFileError(f"{path} is a directory, not a grasp file") from None
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise GraspFileError(f"{path}: not a text (UTF-8) file: {exc.reason} at byte {exc.start}") from None
-    except OSError as exc:
-        raise GraspFileError(f"cannot read grasp file {path}: {exc.strerror or exc}") from None
 
 
 def read_grasp_file(path) -> GraspFile:
     """Read a grasp file: the grasp plus ``characteristic_length`` and ``target`` (for synthesis)."""
-    path = Path(path)
-    text = _read_text(path)
+    path = input_path(path)
+    text = read_text(path)
     data = parse_yaml(text, path.name)
     return _build(data, path.resolve().parent, path.name, path)
 
@@ -503,8 +509,8 @@ def parse_target(path, n: int, r_c: float | None = None) -> Target:
 
     ``n`` is the stiffness size (6, planar 3); ``r_c`` the grasp's characteristic length, used
     unless the file gives its own ``characteristic_length``."""
-    path = Path(path)
-    data = parse_yaml(_read_text(path), path.name)
+    path = input_path(path, "target file")
+    data = parse_yaml(read_text(path, "target file"), path.name)
     P = _Parser(path.name, data, path.resolve().parent)
     if data is None:
         raise GraspFileError(f"{path.name}: the file is empty; it needs a target: {{K_e: ..}} block")

@@ -42,7 +42,10 @@ from ..errors import GraspFileError, InvalidGraspError
 from ..results import to_json_safe
 from .single import SlideResult, slide
 
-__all__ = ["setup", "run", "read_slide_file"]
+__all__ = ["setup", "run", "read_slide_file", "MAX_SAMPLES"]
+
+#: Most samples a slide file may resample its reference to (each costs a few hundred bytes and an integration step).
+MAX_SAMPLES = 1_000_000
 
 _KEYS = {"stiffness", "reference", "samples_per_segment", "f_n", "mu", "mu_k", "m_max", "model", "start"}
 
@@ -63,22 +66,17 @@ def _field(data, key, source, required=True):
 
 
 def read_slide_file(path) -> dict:
-    """Parse a slide file into the keyword arguments of :func:`pingrasp.slide` (module docstring)."""
-    import yaml
-    path = Path(path)
+    """Parse a slide file into the keyword arguments of :func:`pingrasp.slide` (module docstring).
+
+    The file is read within the bounds of every input file (:func:`pingrasp.io.read_text`: a regular UTF-8
+    file of at most 5 MB; :func:`pingrasp.io.parse_yaml`: safe YAML with bounded nesting and aliases), and
+    resampling may produce at most :data:`MAX_SAMPLES` samples."""
+    from ..io import parse_yaml, read_text
+    from ..io.files import input_path
+
+    path = input_path(path, "slide file")
     source = path.name
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise GraspFileError(f"slide file not found: {path}") from None
-    except (IsADirectoryError, UnicodeDecodeError, PermissionError) as exc:
-        raise GraspFileError(f"{path}: cannot read it as a text file ({exc.__class__.__name__})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}" if mark is not None else ""
-        raise GraspFileError(f"{source}{where}: YAML syntax error: {getattr(exc, 'problem', exc)}") from None
+    data = parse_yaml(read_text(path, "slide file"), source)
     if not isinstance(data, dict):
         raise GraspFileError(f"{source}: expected a mapping with stiffness, reference, f_n and mu")
     unknown = sorted(set(map(str, data)) - _KEYS)
@@ -91,7 +89,7 @@ def read_slide_file(path) -> dict:
             return None
         try:
             return np.array(v, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise GraspFileError(f"{source}: {key}: must be numbers, got {v!r:.80}") from None
 
     ref = array("reference")
@@ -114,7 +112,10 @@ def read_slide_file(path) -> dict:
     n = _field(data, "samples_per_segment", source, required=False)
     if n is not None:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise GraspFileError(f"{source}: samples_per_segment: must be a positive integer, got {n!r}")
+            raise GraspFileError(f"{source}: samples_per_segment: must be a positive integer, got {n!r:.60}")
+        if n * max(ref.shape[0] - 1, 1) > MAX_SAMPLES:
+            raise GraspFileError(f"{source}: samples_per_segment: {n} x {ref.shape[0] - 1} segments exceeds the limit "
+                                 f"of {MAX_SAMPLES:,} samples")
         if ref.shape[0] >= 2:
             u = np.arange(n) / n
             ref = np.concatenate([ref[i] + u[:, None] * (ref[i + 1] - ref[i]) for i in range(ref.shape[0] - 1)]
