@@ -31,6 +31,7 @@ import numpy as np
 from .errors import InvalidGraspError, URDFWarning
 from .grasp import Grasp, check_grasp
 from .results import Result
+from .io.arguments import check_bounded_array, check_names, check_type
 from .validation import check_array, check_positive_definite, check_positive_semidefinite
 
 __all__ = ["Actuation", "ActuatedGrasp", "synthesize_actuators", "SPRING_PREFIX"]
@@ -49,7 +50,7 @@ def _stiffness_matrix(K, n: int, what: str, names: Sequence[str]) -> np.ndarray:
         if missing:
             raise InvalidGraspError(f"{what}: no value for {missing}")
         K = [K[n_] for n_ in names]
-    arr = check_array(K, what)
+    arr = check_bounded_array(K, what)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.ndim == 1:
@@ -95,13 +96,15 @@ class Actuation(Result):
     source: str = "matrix"
 
     def __post_init__(self):
+        for what in ("joint_names", "actuator_names"):
+            object.__setattr__(self, what, check_names(getattr(self, what), f"Actuation {what}", allow_empty=True))
         nj, nz = len(self.joint_names), len(self.actuator_names)
         for what, names in (("joint_names", self.joint_names), ("actuator_names", self.actuator_names)):
             if len(set(names)) != len(names) or not all(isinstance(n, str) and n for n in names):
                 raise InvalidGraspError(f"Actuation {what} must be distinct non-empty strings, got {list(names)}")
         if nz == 0 or nj == 0:
             raise InvalidGraspError("an Actuation needs at least one joint and one actuator")
-        object.__setattr__(self, "S", check_array(self.S, "S (joints × actuators)", (nj, nz)))
+        object.__setattr__(self, "S", check_bounded_array(self.S, "S (joints × actuators)", (nj, nz)))
         object.__setattr__(self, "actuator_stiffness",
                            check_positive_definite(self.actuator_stiffness, "actuator_stiffness K_z", nz))
         object.__setattr__(self, "joint_compliance",
@@ -127,15 +130,18 @@ class Actuation(Result):
         actuators : sequence of str, optional
             Names of the z coordinates (default ``synergy1``, ``synergy2``, ...).
         """
-        joints = tuple(hand.actuated_joint_names if joints is None else joints)
+        from .hand import Hand
+
+        check_type(hand, "hand", Hand, "a pingrasp.Hand")
+        joints = tuple(hand.actuated_joint_names if joints is None else check_names(joints, "joints"))
         unknown = [j for j in joints if j not in hand.actuated_joint_names]
         if unknown:
             raise InvalidGraspError(f"Actuation joints must be actuated joints of hand {hand.name!r}; not: {unknown}")
-        S = check_array(S, "S (joints × actuators)")
+        S = check_bounded_array(S, "S (joints × actuators)")
         if S.ndim != 2 or S.shape[0] != len(joints):
             raise InvalidGraspError(f"S must be {len(joints)} × n_z (rows: {list(joints)[:6]}...), got shape "
                                     f"{S.shape}")
-        actuators = tuple(actuators) if actuators is not None else tuple(f"synergy{k + 1}" for k in range(S.shape[1]))
+        actuators = check_names(actuators, "actuators") if actuators is not None else tuple(f"synergy{k + 1}" for k in range(S.shape[1]))
         K_z = _stiffness_matrix(actuator_stiffness, len(actuators), "actuator_stiffness", actuators)
         C_0 = _stiffness_matrix(0.0 if joint_compliance is None else joint_compliance, len(joints),
                                 "joint_compliance", joints)

@@ -15,6 +15,7 @@ import numpy as np
 from .results import Result
 from .errors import InvalidGraspError
 from .spatial import skew as _skew
+from .io.arguments import check_bounded_array, check_number
 from .validation import check_symmetric
 
 __all__ = ["StiffnessAnalysis", "analyze", "scaled", "unscaled", "scaling_matrix", "center_of_compliance"]
@@ -22,12 +23,7 @@ __all__ = ["StiffnessAnalysis", "analyze", "scaled", "unscaled", "scaling_matrix
 
 def scaling_matrix(r_c: float, size: int = 6) -> np.ndarray:
     """S of eq. 3.36: diag(1, 1, 1, 1/r_c, 1/r_c, 1/r_c) (planar, size 3: diag(1, 1, 1/r_c))."""
-    try:
-        r_c = float(r_c)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"characteristic length r_c must be a number, got {r_c!r}") from None
-    if not np.isfinite(r_c) or r_c <= 0:
-        raise InvalidGraspError(f"characteristic length r_c must be positive, got {r_c!r}")
+    r_c = check_number(r_c, "characteristic length r_c", positive=True)
     if size not in (3, 6):
         raise InvalidGraspError(f"stiffness matrices are 6x6 (spatial) or 3x3 (planar), got size {size}")
     lin = 3 if size == 6 else 2
@@ -35,14 +31,11 @@ def scaling_matrix(r_c: float, size: int = 6) -> np.ndarray:
 
 
 def _square(K, name="stiffness matrix") -> np.ndarray:
-    if K is None or isinstance(K, (str, bytes)):
-        raise InvalidGraspError(f"{name} must be a square numeric matrix, got {K!r}")
-    try:
-        K = np.asarray(K, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"{name} must be a square numeric matrix, got {K!r:.80}") from None
-    if K.ndim != 2 or K.shape[0] != K.shape[1]:
-        raise InvalidGraspError(f"{name} must be square, got shape {K.shape}")
+    """A finite real 6x6 or 3x3 matrix, entries within ±1e100 (validation.check_array: NaN, complex and strings
+    are errors, not NaN results)."""
+    K = check_bounded_array(K, name)
+    if K.shape not in ((6, 6), (3, 3)):
+        raise InvalidGraspError(f"{name} must be 6x6 or 3x3, got shape {K.shape}")
     return K
 
 
@@ -84,7 +77,7 @@ def center_of_compliance(K) -> tuple[np.ndarray, float]:
     >>> (c.round(9) + 0.0).tolist(), res < 1e-12
     ([0.1, 0.0, 0.0], True)
     """
-    K = np.asarray(K, dtype=float)
+    K = check_symmetric(_square(K), "stiffness matrix")
     C = np.linalg.pinv(K, hermitian=True)
     if K.shape == (3, 3):  # planar: v_c = v + ω ẑ × c
         C12, C22 = C[:2, 2], C[2, 2]
@@ -155,9 +148,8 @@ def analyze(K, rtol: float = 1e-9) -> StiffnessAnalysis:
     >>> a.is_stable, a.force_closure, np.abs(a.singular_directions).round(6).tolist()
     (True, False, [[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
     """
-    K = check_symmetric(K, "stiffness matrix")
-    if K.shape not in ((6, 6), (3, 3)):
-        raise InvalidGraspError(f"stiffness matrix must be 6x6 or 3x3, got {K.shape}")
+    K = check_symmetric(_square(K), "stiffness matrix")
+    rtol = check_number(rtol, "rtol", nonnegative=True, maximum=1.0)
     ev, V = np.linalg.eigh(K)
     tol = rtol * max(np.abs(ev).max(), 1e-300)
     zero = np.abs(ev) <= tol

@@ -16,7 +16,8 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidGraspError
-from .validation import check_array, check_positive_semidefinite
+from .io.arguments import check_bounded_array, check_number, check_optional_number
+from .validation import check_positive_semidefinite
 
 __all__ = ["beam_compliance", "transform_compliance", "StructuralCompliance"]
 
@@ -34,16 +35,24 @@ def beam_compliance(length: float, E: float, area: float, I: float, G: float | N
     >>> float(round(C[1, 1] / (0.05**3 / (3 * 7e10 * 1e-10)), 12)), float(round(C[1, 5] / C[5, 5], 6))  # L³/3EI; L/2
     (1.0, 0.025)
     """
-    for name, val in (("length", length), ("E", E), ("area", area), ("I", I), ("G", G), ("J_torsion", J_torsion)):
-        if val is None and name in ("G", "J_torsion"):
-            continue
-        if not isinstance(val, (int, float, np.number)) or isinstance(val, bool) or not np.isfinite(val) or val <= 0:
-            raise InvalidGraspError(f"beam {name} must be a positive number, got {val!r}")
-    if not isinstance(poisson, (int, float, np.number)) or not -1.0 < poisson <= 0.5:
+    L, E, area, I = (check_number(v, f"beam {n}", positive=True)
+                     for n, v in (("length", length), ("E", E), ("area", area), ("I", I)))
+    G = check_optional_number(G, "beam G", positive=True)
+    J_torsion = check_optional_number(J_torsion, "beam J_torsion", positive=True)
+    poisson = check_number(poisson, "beam poisson ratio")
+    if not -1.0 < poisson <= 0.5:   # ν = -1 would divide by zero in G = E / (2(1 + ν))
         raise InvalidGraspError(f"beam poisson ratio must lie in (-1, 0.5], got {poisson!r}")
-    L = float(length)
     G = E / (2 * (1 + poisson)) if G is None else G
     Jt = 2 * I if J_torsion is None else J_torsion
+    with np.errstate(over="ignore", under="ignore"):
+        C = _beam_matrix(L, E, area, I, G, Jt)
+    if not np.all(np.isfinite(C)):
+        raise InvalidGraspError(f"beam compliance overflows for length={L:g}, E={E:g}, area={area:g}, I={I:g}: the "
+                                "parameters are out of any physical range (SI units: m, Pa, m², m⁴)")
+    return C
+
+
+def _beam_matrix(L, E, area, I, G, Jt) -> np.ndarray:
     C = np.zeros((6, 6))
     C[0, 0] = L / (E * area)
     C[1, 1] = C[2, 2] = L**3 / (3 * E * I)
@@ -59,8 +68,14 @@ def transform_compliance(C: np.ndarray, X_FI: pin.SE3) -> np.ndarray:
 
     A twist ``δx_I`` (I coordinates) is the twist ``Ad δx_I`` in F; a wrench at F acts on I as
     ``Adᵀ w``; hence ``C_F = Ad C_I Adᵀ``."""
+    if not isinstance(X_FI, pin.SE3):
+        raise InvalidGraspError(f"X_FI must be a pinocchio.SE3 (the pose of frame I in F), got {type(X_FI).__name__}")
+    C = check_bounded_array(C, "compliance C", (6, 6))
     Ad = X_FI.action
-    return Ad @ np.asarray(C, dtype=float) @ Ad.T
+    out = Ad @ C @ Ad.T
+    if not np.all(np.isfinite(out)):
+        raise InvalidGraspError("the transformed compliance overflows: X_FI's translation or C is too large")
+    return out
 
 
 @dataclass(frozen=True)
@@ -89,22 +104,22 @@ class StructuralCompliance:
                                     f"{type(self.joints).__name__}")
         joints = {}
         for name, c in self.joints.items():
-            try:
-                c = float(c)
-            except (TypeError, ValueError, OverflowError):
-                raise InvalidGraspError(f"joint compliance of {name!r} must be a number, got {c!r:.60}") from None
-            if not np.isfinite(c) or c < 0:
-                raise InvalidGraspError(f"joint compliance of {name!r} must be non-negative, got {c!r}")
-            joints[str(name)] = c
+            if not isinstance(name, str):
+                raise InvalidGraspError(f"StructuralCompliance joints must be named by strings, got {name!r:.60}")
+            joints[name] = check_number(c, f"joint compliance of {name!r}", nonnegative=True)
+        if isinstance(self.links, (str, bytes, Mapping)) or not isinstance(self.links, (list, tuple)):
+            raise InvalidGraspError(f"StructuralCompliance links must be a list of (frame name, 6x6 compliance) "
+                                    f"pairs, got {self.links!r:.80}")
         links = []
         for item in self.links:
             if not isinstance(item, (tuple, list)) or len(item) != 2 or not isinstance(item[0], str):
                 raise InvalidGraspError(f"StructuralCompliance links must be (frame name, 6x6 compliance) pairs, "
                                         f"got {item!r:.80}")
+            check_bounded_array(item[1], f"link compliance at {item[0]!r}")
             links.append((item[0], check_positive_semidefinite(item[1], f"link compliance at {item[0]!r}", 6)))
         tip = None
         if self.tip is not None:
-            tip = check_array(self.tip, "fingertip compliance")
+            tip = check_bounded_array(self.tip, "fingertip compliance")
             if tip.shape == (6,):
                 if np.any(tip < 0):
                     raise InvalidGraspError(f"fingertip compliance entries must be non-negative, got {tip.tolist()}")

@@ -50,11 +50,13 @@ from .errors import InvalidGraspError, SingularConfigurationError
 from .grasp import Grasp, check_grasp
 from .kinematics import Kinematics
 from .results import Result
-from .validation import check_array
+from .io.arguments import check_bounded_array, check_count, check_flag
 
 __all__ = ["NominalConfiguration", "nominal_configuration", "NOMINAL_METHODS"]
 
 NOMINAL_METHODS = ("constant_jacobian", "average_jacobian", "integrate", "exact")
+#: Most Runge–Kutta steps of ``"integrate"`` (each solves the stiffness problem four times).
+MAX_STEPS = 10_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,17 +209,21 @@ def _wrenches(grasp: Grasp, bias_forces) -> np.ndarray:
     if bias_forces is None:
         return np.array([s.wrench for s in states])
     sizes = [s.H.shape[0] for s in states]
-    if isinstance(bias_forces, np.ndarray) and bias_forces.ndim == 1 or (
+    if isinstance(bias_forces, np.ndarray) and bias_forces.ndim <= 1 or np.isscalar(bias_forces) or (
             isinstance(bias_forces, Sequence) and bias_forces and np.isscalar(bias_forces[0])):
-        flat = check_array(bias_forces, f"bias_forces (concatenated: {sum(sizes)} components)", (sum(sizes),))
+        flat = check_bounded_array(bias_forces, f"bias_forces (concatenated: {sum(sizes)} components)",
+                                   (sum(sizes),))
         parts = np.split(flat, np.cumsum(sizes)[:-1])
     else:
+        if not isinstance(bias_forces, (Sequence, np.ndarray)) or isinstance(bias_forces, (str, bytes)):
+            raise InvalidGraspError(f"bias_forces must be one force per contact or a concatenated vector, got "
+                                    f"{bias_forces!r:.80}")
         parts = list(bias_forces)
         if len(parts) != len(states):
             raise InvalidGraspError(f"bias_forces needs one force per contact ({len(states)}), got {len(parts)}")
     out = []
     for s, f, n_i in zip(states, parts, sizes):
-        f = check_array(f, f"bias force of contact {s.label}", (n_i,))
+        f = check_bounded_array(f, f"bias force of contact {s.label}", (n_i,))
         out.append(s.H.T @ f)
     return np.array(out)
 
@@ -263,10 +269,10 @@ def nominal_configuration(grasp: Grasp, bias_forces=None, method: str = "exact",
     True
     """
     check_grasp(grasp, "nominal_configuration", needs_hand=True)
-    if method not in NOMINAL_METHODS:
-        raise InvalidGraspError(f"method must be one of {', '.join(NOMINAL_METHODS)}; got {method!r}")
-    if int(steps) < 1:
-        raise InvalidGraspError(f"steps must be a positive integer, got {steps!r}")
+    if not isinstance(method, str) or method not in NOMINAL_METHODS:
+        raise InvalidGraspError(f"method must be one of {', '.join(NOMINAL_METHODS)}; got {method!r:.80}")
+    steps = check_count(steps, "steps", minimum=1, maximum=MAX_STEPS)
+    geometric, compare = check_flag(geometric, "geometric"), check_flag(compare, "compare")
     prob = _Problem(grasp, _wrenches(grasp, bias_forces))
     if method == "constant_jacobian":
         theta, its = prob.constant()

@@ -19,6 +19,7 @@ The contact frames F_i ride the fingers' distal links at the contact points; the
 
 from __future__ import annotations
 
+import numbers
 import warnings
 from dataclasses import dataclass
 from typing import Sequence
@@ -33,6 +34,7 @@ from .grasp import Grasp
 from .hand import Hand
 from .results import Result
 from .spatial import PLANAR_TWIST_ROWS
+from .io.arguments import check_bounded_array, check_flag, check_names, check_number, check_optional_number
 from .validation import check_array, check_vector
 
 __all__ = ["Sphere", "Box", "BalancedForces", "fingertip_pose", "fingertip_poses", "balanced_forces",
@@ -50,9 +52,8 @@ class Sphere:
     radius: float
 
     def __post_init__(self):
-        check_vector(self.center, "sphere center", 3)
-        if not (np.isfinite(self.radius) and self.radius > 0):
-            raise InvalidGraspError(f"sphere radius must be a positive number, got {self.radius!r}")
+        check_bounded_array(check_vector(self.center, "sphere center", 3), "sphere center")
+        check_number(self.radius, "sphere radius", positive=True)
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,8 @@ class Box:
     rotation: Sequence | None = None
 
     def __post_init__(self):
-        check_vector(self.center, "box center", 3)
-        h = check_vector(self.half_extents, "box half_extents", 3)
+        check_bounded_array(check_vector(self.center, "box center", 3), "box center")
+        h = check_bounded_array(check_vector(self.half_extents, "box half_extents", 3), "box half_extents")
         if np.any(h <= 0):
             raise InvalidGraspError(f"box half_extents must be positive, got {list(h)}")
         if self.rotation is not None:
@@ -127,7 +128,7 @@ def fingertip_poses(hand: Hand, q, fingers: Sequence[str] | None = None) -> dict
     """World poses of several fingers' tip frames at one configuration (one forward kinematics)."""
     if not isinstance(hand, Hand):
         raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
-    fingers = list(hand.finger_names if fingers is None else fingers)
+    fingers = list(hand.finger_names if fingers is None else check_names(fingers, "fingers"))
     kin = hand.kinematics(q, second_order=False)
     out = {}
     for f in fingers:
@@ -146,6 +147,8 @@ def mid_configuration(hand: Hand) -> dict[str, float]:
     >>> mid_configuration(pg.Hand.load("jpl"))["f1_j2"]     # limits (-1.5708, 1.5708)
     0.0
     """
+    if not isinstance(hand, Hand):
+        raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
     model, values, out = hand.model, hand.default_values(), {}
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit
     for name in hand.actuated_joint_names:
@@ -258,17 +261,21 @@ def balanced_forces(contact_frames: Sequence[pin.SE3], kinds: Sequence[str], mu=
     >>> r.status, [np.abs(f).round(6).tolist() for f in r.forces], round(r.margin, 4)   # margin 0.5·cos(π/16)
     ('balanced', [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]], 0.4904)
     """
-    kinds = list(kinds)
+    kinds = list(check_names(kinds, "kinds"))
     n = len(kinds)
-    if n == 0 or len(contact_frames) != n:
+    if isinstance(contact_frames, pin.SE3) or not isinstance(contact_frames, (list, tuple)) or \
+            not all(isinstance(X, pin.SE3) for X in contact_frames):
+        raise InvalidGraspError(f"contact_frames must be a list of pinocchio.SE3 (the poses X_BP), got "
+                                f"{contact_frames!r:.80}")
+    if len(contact_frames) != n:
         raise InvalidGraspError(f"balanced_forces needs one contact frame per kind; got {len(contact_frames)} frames "
                                 f"and {n} kinds")
-    mus = np.broadcast_to(np.asarray(mu, dtype=float), (n,))
-    if not np.all(np.isfinite(mus)) or np.any(mus < 0):
-        raise InvalidGraspError(f"mu must be non-negative numbers, got {mu!r}")
-    mmax = [None] * n if m_max is None else list(np.broadcast_to(np.asarray(m_max, dtype=float), (n,)))
-    if not (np.isfinite(grip) and grip > 0):
-        raise InvalidGraspError(f"grip (the normal-force budget) must be a positive number, got {grip!r}")
+    for X in contact_frames:
+        check_bounded_array(X.translation, "contact frame position")
+    mus = _per_contact_numbers(mu, n, "mu", nonnegative=True)
+    mmax = [None] * n if m_max is None else list(_per_contact_numbers(m_max, n, "m_max", nonnegative=True))
+    grip = check_number(grip, "grip (the normal-force budget)", positive=True)
+    planar = check_flag(planar, "planar")
     Hs = [selection_matrix(k, planar) for k in kinds]
     sizes = [H.shape[0] for H in Hs]
     offsets = np.cumsum([0] + sizes)
@@ -322,6 +329,15 @@ def balanced_forces(contact_frames: Sequence[pin.SE3], kinds: Sequence[str], mu=
     return BalancedForces(forces, t, resultant, status, message)
 
 
+def _per_contact_numbers(value, n: int, name: str, **kw) -> np.ndarray:
+    """A number for every contact, or one per contact."""
+    if isinstance(value, (list, tuple, np.ndarray)) and np.ndim(value) == 1:
+        if len(value) != n:
+            raise InvalidGraspError(f"{name} must be a number or one number per contact ({n}), got {len(value)}")
+        return np.array([check_number(v, f"{name}[{i}]", **kw) for i, v in enumerate(value)])
+    return np.full(n, check_number(value, name, **kw))
+
+
 def fingertip_grasp(hand: Hand, q=None, fingers: Sequence[str] | None = None, obj=None, *, kind: str = "point",
                     mu: float = 0.5, grip: float = 1.0, joint_stiffness=1.0, structural_compliance=None,
                     m_max: float | None = None) -> Grasp:
@@ -369,9 +385,11 @@ def fingertip_grasp(hand: Hand, q=None, fingers: Sequence[str] | None = None, ob
     """
     if not isinstance(hand, Hand):
         raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
-    fingers = list(hand.finger_names if fingers is None else fingers)
+    fingers = list(hand.finger_names if fingers is None else check_names(fingers, "fingers", allow_empty=True))
     if not fingers:
         raise InvalidGraspError("fingertip_grasp needs at least one finger")
+    mu = check_number(mu, "mu", nonnegative=True)
+    m_max = check_optional_number(m_max, "m_max", nonnegative=True)
     if len(set(fingers)) != len(fingers):
         raise InvalidGraspError(f"fingers must be distinct, got {fingers}")
     poses = fingertip_poses(hand, q, fingers)
@@ -410,13 +428,8 @@ def fingertip_grasp(hand: Hand, q=None, fingers: Sequence[str] | None = None, ob
 def _joint_stiffness(K, names: tuple) -> np.ndarray:
     if hasattr(K, "joint_stiffness") and callable(K.joint_stiffness):
         return K.joint_stiffness(names)
-    if np.ndim(K) == 0:
-        try:
-            k = float(K)
-        except (TypeError, ValueError):
-            raise InvalidGraspError(f"joint_stiffness must be a number, a matrix or an Actuation, got {K!r:.60}") \
-                from None
-        if not (np.isfinite(k) and k > 0):
-            raise InvalidGraspError(f"joint_stiffness must be positive, got {K!r}")
-        return k * np.eye(len(names))
-    return check_array(K, "joint_stiffness", (len(names), len(names)))
+    if np.ndim(K) == 0 and not isinstance(K, (str, bytes)):
+        if K is None or not isinstance(K, (numbers.Real, np.ndarray)):
+            raise InvalidGraspError(f"joint_stiffness must be a number, a matrix or an Actuation, got {K!r:.60}")
+        return check_number(K, "joint_stiffness", positive=True) * np.eye(len(names))
+    return check_bounded_array(K, "joint_stiffness", (len(names), len(names)))

@@ -55,6 +55,7 @@ from .grasp import Grasp, MatrixGrasp, check_grasp
 from .results import Result
 from .spatial import twist_cross_matrix
 from .stiffness import StiffnessTerms, contact_compliance, embed_contact_stiffness, joint_geometric_stiffness
+from .io.arguments import check_bounded_array, check_flag, check_number
 from .validation import check_array
 
 __all__ = ["StiffnessVariation", "stiffness_variation", "corrected_delta_K_p", "jacobian_derivative_cartesian",
@@ -205,9 +206,9 @@ def _parse_dtheta(grasp, dtheta) -> np.ndarray:
             if name not in grasp.joint_names:
                 raise InvalidGraspError(f"dtheta names joint {name!r}, which is not one of the grasp's joints "
                                         f"{list(grasp.joint_names)}")
-            out[grasp.joint_names.index(name)] = float(val)
+            out[grasp.joint_names.index(name)] = check_number(val, f"dtheta[{name!r}]")
         return out
-    return check_array(dtheta, f"dtheta (over grasp.joint_names {list(grasp.joint_names)})", (m,))
+    return check_bounded_array(dtheta, f"dtheta (over grasp.joint_names {list(grasp.joint_names)})", (m,))
 
 
 def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_step: float = 2e-4,
@@ -251,6 +252,9 @@ def stiffness_variation(grasp, dtheta, *, cond_warn: float = 1e4, third_order_st
     """
     check_grasp(grasp, "stiffness_variation")
     dth = _parse_dtheta(grasp, dtheta)
+    cond_warn = check_number(cond_warn, "cond_warn", positive=True, allow_inf=True)
+    third_order_step = check_number(third_order_step, "third_order_step", positive=True, maximum=1.0)
+    geometric = check_flag(geometric, "geometric")
     is_matrix = isinstance(grasp, MatrixGrasp)
     if grasp.contact_jacobian_derivatives is None:
         raise InvalidGraspError("stiffness_variation on Grasp.from_matrices needs jacobian_derivatives "

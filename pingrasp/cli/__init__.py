@@ -12,31 +12,37 @@ sub-parser and ``run(args) -> int`` executes it (raise a PingraspError for bad i
 
 from __future__ import annotations
 
-import argparse
 import sys
-import traceback
-import warnings
-from contextlib import contextmanager
-from dataclasses import dataclass
-from typing import Callable
+
+TYPE_CHECKING = False
+if TYPE_CHECKING:  # for the annotations only
+    import argparse
+
+# Only ``sys`` at module level: everything else is imported inside main()'s error handling, so that Ctrl-C while
+# the command line starts up exits with one line (the import of this module is the only unguarded window).
 
 __all__ = ["main", "add_command", "COMMANDS", "Command", "UsageError", "build_parser"]
 
 PROG = "pingrasp"
 
 
-@dataclass(frozen=True)
 class Command:
-    help: str
-    setup: Callable[[argparse.ArgumentParser], None]
-    run: Callable[[argparse.Namespace], int]
+    """A registered sub-command: its help line, ``setup(parser)`` and ``run(args) -> int``."""
+
+    __slots__ = ("help", "setup", "run")
+
+    def __init__(self, help: str, setup, run):
+        self.help, self.setup, self.run = help, setup, run
+
+    def __repr__(self) -> str:
+        return f"Command({self.help!r})"
 
 
 #: name -> Command, in the order ``pingrasp --help`` lists them.
 COMMANDS: dict[str, Command] = {}
 
 
-def add_command(name: str, help: str, setup: Callable, run: Callable) -> None:
+def add_command(name: str, help: str, setup, run) -> None:
     """Register a sub-command (``setup(parser)`` adds its arguments, ``run(args)`` returns the exit code)."""
     COMMANDS[name] = Command(help, setup, run)
 
@@ -65,16 +71,24 @@ def _register_commands() -> None:
     add_command("show", show.HELP, show.setup, show.run)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2 (argparse's default also prints the usage)
-        raise UsageError(f"{message} (see '{self.prog} --help')")
+def _parser_class():
+    import argparse
+
+    class _Parser(argparse.ArgumentParser):
+        def error(self, message):  # one line, exit 2 (argparse's default also prints the usage)
+            raise UsageError(f"{message} (see '{self.prog} --help')")
+
+    return _Parser
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of every registered command."""
+    import argparse
+
     from .. import __version__
     if not COMMANDS:
         _register_commands()
+    _Parser = _parser_class()
     p = _Parser(prog=PROG, description="Grasp stiffness with compliance and friction (Kao 1990) on URDF hands.")
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -95,8 +109,15 @@ def _error(msg: str) -> None:
         pass
 
 
-@contextmanager
 def _one_line_warnings(debug: bool = False):
+    from contextlib import contextmanager
+
+    return contextmanager(_warnings_block)(debug)
+
+
+def _warnings_block(debug: bool):
+    import warnings
+
     from ..errors import GraspWarning
 
     def show(message, category, filename, lineno, file=None, line=None):
@@ -114,7 +135,28 @@ def _one_line_warnings(debug: bool = False):
         yield
 
 
+def _stdout_usable() -> bool:
+    """False when the standard output is closed (``pingrasp hands >&-``: Python sets sys.stdout to None, or its
+    file descriptor is gone)."""
+    out = sys.stdout
+    if out is None:
+        return False
+    try:
+        fd = out.fileno()
+    except Exception:  # noqa: BLE001 - an in-memory stream (tests, notebooks): usable
+        return True
+    import os
+    try:
+        os.fstat(fd)
+    except OSError:
+        return False
+    return True
+
+
 def _run(argv: list, debug: bool) -> int:
+    if not _stdout_usable():
+        raise UsageError("the standard output is closed: nothing could be printed (redirect it instead, e.g. "
+                         ">/dev/null)")
     parser = build_parser()
     with _one_line_warnings(debug):
         args = parser.parse_args(argv)
@@ -140,12 +182,15 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     try:
+        import traceback
+
         from ..errors import PingraspError
         try:
             return _run(argv, debug)
         except SystemExit as exc:  # --help / --version
             return exc.code if isinstance(exc.code, int) else 0
         except BrokenPipeError:
+            _silence_stdout()
             _error("the output was closed before everything was written")
             return 1
         except (UsageError, PingraspError, OSError) as exc:
@@ -161,6 +206,17 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:  # also during start-up (imports)
         _error("interrupted")
         return 130
+
+
+def _silence_stdout() -> None:
+    """After a broken pipe: point stdout at /dev/null, so that the interpreter's final flush does not print
+    'Exception ignored ... BrokenPipeError' (the Python documentation's recipe)."""
+    try:
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -31,8 +31,11 @@ def _range(text: str) -> tuple[float, float, int]:
         raise argparse.ArgumentTypeError(f"expected START:STOP[:COUNT] in degrees, got {text!r}") from None
     if len(parts) not in (2, 3):
         raise argparse.ArgumentTypeError(f"expected START:STOP[:COUNT] in degrees, got {text!r}")
-    if len(parts) == 3 and (parts[2] != int(parts[2]) or parts[2] < 2):
-        raise argparse.ArgumentTypeError(f"the COUNT of --range {text!r} must be a whole number >= 2")
+    if not all(np.isfinite(parts)):
+        raise argparse.ArgumentTypeError(f"the numbers of --range must be finite, got {text!r}")
+    if len(parts) == 3 and (not 2 <= parts[2] <= MAX_MAP_POINTS or parts[2] != int(parts[2])):
+        raise argparse.ArgumentTypeError(f"the COUNT of --range {text!r} must be a whole number from 2 to "
+                                         f"{MAX_MAP_POINTS:,}")
     return parts[0], parts[1], int(parts[2]) if len(parts) == 3 else 0
 
 

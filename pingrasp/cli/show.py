@@ -54,9 +54,12 @@ def run(args) -> int:
     from ..viz import render_grasp, render_hand, require_trimesh
 
     require_trimesh()
-    for out in (args.html, args.png):
-        if out and not Path(out).resolve().parent.is_dir():
-            raise PingraspError(f"cannot write {out}: its folder does not exist")
+    from ..io.arguments import check_output_path
+    for option, out in (("--html", args.html), ("--png", args.png)):
+        if out:
+            check_output_path(out, option)      # before the work, not after it
+    if args.png and Path(args.png).suffix.lower() != ".png":
+        raise PingraspError(f"--png must name a .png file, got {args.png!r}")
     if _is_hand(args.file):
         from ..hand import Hand
         from ..placement import mid_configuration

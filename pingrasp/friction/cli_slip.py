@@ -61,6 +61,9 @@ def run(args) -> int:
     from .limits import critical_configurations, max_load
     from .slip import slip_analysis
 
+    if args.polar:   # a bad output path fails before the computation, not after it
+        _check_image_path(args.polar, "--polar")
+
     gf = read_grasp_file(args.file)
     g = gf.grasp
     d = 3 if g.planar else 6
@@ -94,6 +97,16 @@ def run(args) -> int:
         return 0
     print("\n".join(_report(gf, g, load, args, s, lim, crit)))
     return 0
+
+
+def _check_image_path(path, option: str) -> None:
+    from matplotlib.figure import Figure
+
+    from ..io.arguments import check_output_path
+    p = check_output_path(path, option)
+    formats = Figure().canvas.get_supported_filetypes()
+    if p.suffix.lower().lstrip(".") not in formats:
+        raise InvalidGraspError(f"{option} must name an image file ({', '.join(sorted(formats))}), got {str(path)!r}")
 
 
 def _report(gf, g, load, args, s, lim, crit) -> list[str]:

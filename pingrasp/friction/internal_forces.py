@@ -23,6 +23,8 @@ import dataclasses
 import numpy as np
 import scipy.optimize
 
+from ..io.arguments import check_choice, check_count, check_number
+from .quality import MAX_FACETS
 from ..errors import InvalidGraspError
 from ..results import Result
 from .limits import check_nonzero, limits_along
@@ -155,11 +157,8 @@ def optimize_internal_forces(grasp, directions, model: str = "linearized", *, bu
         D = D.reshape(1, -1)
     check_nonzero(D, "directions")
     fr = friction_parameters(grasp, setup, model, mu, m_max)
-    facets = int(facets)
-    if facets < 4:
-        raise InvalidGraspError(f"facets must be at least 4, got {facets}")
-    if budget_norm not in ("sum", "max"):
-        raise InvalidGraspError(f"budget_norm must be 'sum' or 'max', got {budget_norm!r}")
+    facets = check_count(facets, "facets", minimum=4, maximum=MAX_FACETS)
+    budget_norm = check_choice(budget_norm, "budget_norm", ("sum", "max"))
     d = setup.d
     Sel = transmitted_selection(setup)                     # (n_c d, n)
     Nb = internal_force_basis(grasp)
@@ -167,12 +166,7 @@ def optimize_internal_forces(grasp, directions, model: str = "linearized", *, bu
     fn_rows = np.array([k for k in range(Sel.shape[1]) if np.argmax(Sel[:, k]) % d == setup.idx[2]])
     if budget is None:
         budget = float(f0[fn_rows].sum() if budget_norm == "sum" else f0[fn_rows].max())
-    try:
-        budget = float(budget)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"budget must be a positive number, got {budget!r}") from None
-    if not np.isfinite(budget) or budget <= 0:
-        raise InvalidGraspError(f"budget must be a positive number, got {budget!r}")
+    budget = check_number(budget, "budget", positive=True)
     t_base, _ = limits_along(setup, fr, D)
     base = t_base.min(axis=1)
     A, b, n_x = _lp_rows(setup, fr, Sel, Nb, f0, D, fn_rows, budget, budget_norm, facets)

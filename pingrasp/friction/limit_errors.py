@@ -18,6 +18,7 @@ import dataclasses
 
 import numpy as np
 
+from ..io.arguments import check_count
 from ..errors import InvalidGraspError
 from ..results import Result
 from .limit_surface import LimitSurface, limit_surface
@@ -105,9 +106,8 @@ def model_error(approx: LimitSurface, reference: LimitSurface, n: int = 181) -> 
     """
     _check_soft(approx, "approx")
     _check_soft(reference, "reference")
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-        raise InvalidGraspError(f"n must be an integer ≥ 2 (the number of load directions), got {n!r}")
-    x = _directions(reference, int(n))
+    n = check_count(n, "n (the number of load directions)", minimum=2, maximum=100_000)
+    x = _directions(reference, n)
     scale = np.array([reference.f_max, reference.f_max, reference.m_max])
     load = x * scale
     g_ref, g_app = reference.gauge(load), approx.gauge(load)

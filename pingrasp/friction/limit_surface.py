@@ -30,6 +30,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..io.arguments import check_bounded_array, check_number
 from ..errors import InvalidGraspError
 from ..results import Result
 from ..validation import check_array
@@ -296,17 +297,11 @@ def _fields_equal(a, b) -> bool:
 
 
 def _positive(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"{name} must be a positive number, got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidGraspError(f"{name} must be a positive finite number, got {value!r}")
-    return v
+    return check_number(value, name, positive=True)
 
 
 def _vectors(value, name: str) -> np.ndarray:
-    arr = check_array(value, name)
+    arr = check_bounded_array(value, name)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise InvalidGraspError(f"{name} must have shape (..., 3) (components l, m, n-moment/rotation), "
                                 f"got shape {arr.shape}")

@@ -19,6 +19,7 @@ import dataclasses
 
 import numpy as np
 
+from ..io.arguments import check_count, check_number
 from ..errors import InvalidGraspError
 from ..results import Result
 from ..validation import check_array
@@ -26,7 +27,10 @@ from .norms import ray_limit
 from .slip import check_loads, friction_parameters, grasp_setup
 
 __all__ = ["LoadLimit", "max_load", "safe_region", "CriticalConfigurations", "critical_configurations",
-           "contact_limits", "load_plane", "limits_along", "check_nonzero"]
+           "contact_limits", "load_plane", "limits_along", "check_nonzero", "MAX_SAMPLES"]
+
+#: Most sample angles of :func:`critical_configurations` (each is a full limit evaluation of every contact).
+MAX_SAMPLES = 1_000_000
 
 
 def contact_limits(grasp, directions, model: str = "linearized", *, mu=None, m_max=None):
@@ -255,9 +259,8 @@ def critical_configurations(grasp, plane=("fx", "fy"), model: str = "linearized"
     setup = grasp_setup(grasp)
     E = load_plane(plane, setup.d)
     fr = friction_parameters(grasp, setup, model, mu, m_max)
-    samples = int(samples)
-    if samples < 8:
-        raise InvalidGraspError(f"samples must be at least 8, got {samples}")
+    samples = check_count(samples, "samples", minimum=8, maximum=MAX_SAMPLES)
+    rtol = check_number(rtol, "rtol", nonnegative=True, maximum=1.0)
     th = np.linspace(0.0, 2 * np.pi, samples, endpoint=False)
 
     def limits(angles):

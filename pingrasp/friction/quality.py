@@ -28,24 +28,22 @@ import numpy as np
 import scipy.optimize
 import scipy.spatial
 
+from ..io.arguments import check_count, check_flag, check_number
 from ..errors import InvalidGraspError
 from ..results import Result
 from .norms import MODELS
 from .slip import friction_parameters, grasp_setup
 from .strategies import transmitted_selection
 
-__all__ = ["GraspQuality", "grasp_quality", "contact_wrench_sets"]
+__all__ = ["GraspQuality", "grasp_quality", "contact_wrench_sets", "MAX_FACETS"]
+
+#: Most facets per friction surface (a 6-D hull has of the order of (contacts × facets)³ facets).
+MAX_FACETS = 256
 
 
 def _torque_scale(setup, torque_scale):
     if torque_scale is not None:
-        try:
-            rho = float(torque_scale)
-        except (TypeError, ValueError):
-            raise InvalidGraspError(f"torque_scale must be a positive length, got {torque_scale!r}") from None
-        if not np.isfinite(rho) or rho <= 0:
-            raise InvalidGraspError(f"torque_scale must be a positive length, got {torque_scale!r}")
-        return rho
+        return check_number(torque_scale, "torque_scale (a length)", positive=True)
     J = setup.J
     if setup.planar:
         A = J[:, :2, :2]
@@ -341,9 +339,8 @@ def grasp_quality(grasp, model: str = "ellipse", *, facets: int = 8, torque_scal
     """
     if not isinstance(model, str) or model not in MODELS:
         raise InvalidGraspError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
-    facets = int(facets)
-    if facets < 3:
-        raise InvalidGraspError(f"facets must be at least 3, got {facets}")
+    facets = check_count(facets, "facets", minimum=3, maximum=MAX_FACETS)
+    volume_Linf = check_flag(volume_Linf, "volume_Linf")
     setup = grasp_setup(grasp)
     fr = friction_parameters(grasp, setup, model, mu, m_max)
     rho = _torque_scale(setup, torque_scale)

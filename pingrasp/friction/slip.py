@@ -31,6 +31,7 @@ import numpy as np
 
 from ..analysis import analyze
 from ..contacts import PLANAR_CONTACT_ROWS
+from ..io.arguments import check_number
 from ..errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from ..grasp import Grasp, MatrixGrasp
 from ..results import Result, freeze
@@ -233,13 +234,7 @@ def _per_contact(value, n_c: int, name: str, labels) -> list:
 
 
 def _positive(value, what: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"{what} must be a positive number, got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidGraspError(f"{what} must be a positive number, got {value!r}")
-    return v
+    return check_number(value, what, positive=True)
 
 
 def friction_parameters(grasp, setup: _Setup, model: str, mu=None, m_max=None) -> Friction:

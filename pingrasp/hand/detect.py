@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ..errors import URDFError
 from ..results import Result
 from .urdf import UrdfDescription
 
@@ -356,6 +357,9 @@ def find_hands(urdf, model: pin.Model | None = None) -> list[FoundHand]:
     desc = urdf if isinstance(urdf, UrdfDescription) else read_urdf(urdf)
     if model is None:
         model = build_model(desc.path)
+    elif not isinstance(model, pin.Model):
+        raise URDFError(f"model must be the robot's pinocchio.Model (or None: built from the file), got "
+                        f"{type(model).__name__}")
     return _find(_Tree(desc, model))
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import difflib
-import math
 import queue
 import warnings
 from pathlib import Path
@@ -24,8 +23,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidGraspError, SingularConfigurationError, URDFError, URDFWarning
+from ..io.arguments import check_bounded_array, check_count, check_number
 from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
+from ..validation import check_array
 from .loops import LoopClosure, LoopSolver, singular_value_ratio
 from .mimic import MimicCoupling, compose_mimic
 from .detect import detect_fingers
@@ -324,8 +325,9 @@ class Hand:
     def frame_placement(self, frame_id: int) -> np.ndarray:
         """Homogeneous transform (4×4, read-only) of a Pinocchio frame relative to its parent joint."""
         cache = self.__dict__.setdefault("_frame_placements", {})   # derived from the immutable model
-        T = cache.get(frame_id)
+        T = cache.get(frame_id) if type(frame_id) is int else None
         if T is None:
+            frame_id = check_count(frame_id, "frame_id", maximum=self.model.nframes - 1)
             T = cache[frame_id] = _frozen(self.model.frames[frame_id].placement.homogeneous)
         return T
 
@@ -342,6 +344,8 @@ class Hand:
         The joints from the root to ``joint_id``; a passive joint of a loop on that chain brings in all the
         loop's actuated joints (the frame follows the whole loop); a mimic follower brings in its leader."""
         cache = self.__dict__.setdefault("_chains", {})   # derived from immutable data: safe to share
+        if type(joint_id) is not int or joint_id not in cache:
+            joint_id = check_count(joint_id, "joint_id", maximum=self.model.njoints - 1)
         if joint_id not in cache:
             cache[joint_id] = tuple(self._compute_chain_joints(joint_id))
         return list(cache[joint_id])
@@ -396,15 +400,17 @@ class Hand:
 
     def configuration_from_values(self, values: np.ndarray) -> np.ndarray:
         """Tangent values (nv) -> Pinocchio configuration (nq; continuous joints are (cos, sin) pairs)."""
+        values = _finite_vector(values, "joint values", self.model.nv)
         if self._q_is_values:
-            return np.array(values, dtype=float)
-        return pin.integrate(self.model, pin.neutral(self.model), np.asarray(values, dtype=float))
+            return values
+        return pin.integrate(self.model, pin.neutral(self.model), values)
 
     def values_from_configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration (nq) -> tangent values (nv)."""
+        q = _finite_vector(q, "configuration q", self.model.nq)
         if self._q_is_values:
-            return np.array(q, dtype=float)
-        return pin.difference(self.model, pin.neutral(self.model), np.asarray(q, dtype=float))
+            return q
+        return pin.difference(self.model, pin.neutral(self.model), q)
 
     def joint_values(self, q) -> dict[str, float]:
         """Assembled joint values by name (actuated and passive) for a configuration ``q``."""
@@ -422,22 +428,16 @@ class Hand:
             for name, val in q.items():
                 if not isinstance(name, str):
                     raise InvalidGraspError(f"q must map joint names (str) to values, got key {name!r}")
-                try:
-                    val = float(val)
-                except (TypeError, ValueError, OverflowError):
-                    raise InvalidGraspError(f"joint value of {name!r} must be a number, got {val!r:.60}") from None
-                if not math.isfinite(val):
-                    raise InvalidGraspError(f"joint value of {name!r} is {val}")
+                val = check_number(val, f"joint value of {name!r}")
                 if self.mimic and name in self.follower_joint_names:
                     leader = self.mimic.leader_of(name)
                     raise InvalidGraspError(f"joint {name!r} follows {leader!r} (a mimic joint); give {leader!r} instead")
                 values[self.idx_v(name)] = val
                 seeded = seeded or name in self.passive_joint_names
             return self.mimic.apply(values), seeded
-        try:
-            arr = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidGraspError(f"q must be a dict name->value or an array of numbers, got {q!r:.80}") from None
+        if isinstance(q, (str, bytes)) or not isinstance(q, (list, tuple, np.ndarray)):
+            raise InvalidGraspError(f"q must be a dict name->value or an array of numbers, got {q!r:.80}")
+        arr = check_bounded_array(q, "q")
         n = len(self.actuated_joint_names)
         if arr.shape != (n,):
             hint = (" (a full Pinocchio configuration? pass grasp.joint_values, a dict by name)" if arr.shape == (self.model.nq,) else "")
@@ -466,7 +466,8 @@ class Hand:
         values, seeded = self._values_of(q)
         if self.loops:
             if seed is not None:
-                start = self.values_from_configuration(seed)
+                start = self.values_from_configuration(_finite_vector(seed, "seed (a configuration, nq)",
+                                                                      self.model.nq))
                 values[self.passive_v] = start[self.passive_v]
                 seeded = True
             elif not seeded:
@@ -553,6 +554,15 @@ class Hand:
         loops = f", {len(self.loops)} loop closures" if self.loops else ""
         return (f"Hand({self.name!r}, fingers={self.finger_names}, {len(self.actuated_joint_names)} actuated "
                 f"joints{loops}{', planar' if self.planar else ''})")
+
+
+def _finite_vector(value, name: str, size: int) -> np.ndarray:
+    """A finite float vector of length ``size`` (a new array): the fast path costs one isfinite check."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        if not np.isfinite(value).all():
+            raise InvalidGraspError(f"{name} contains NaN or infinite entries")
+        return value.copy()
+    return check_array(value, name, (size,))
 
 
 def _from_urdf_arguments(fingertips, package_dirs, name, root, planar):

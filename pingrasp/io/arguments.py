@@ -73,11 +73,11 @@ def check_number(value, name: str, *, positive: bool = False, nonnegative: bool 
     if np.isfinite(x) and abs(x) > MAX_MAGNITUDE:
         raise InvalidGraspError(f"{name} = {x:g} is too large: numbers are limited to ±{MAX_MAGNITUDE:g} (SI units)")
     if positive and not (x > 0):
-        raise InvalidGraspError(f"{name} must be positive, got {x:g}")
+        raise InvalidGraspError(f"{name} must be a positive number, got {x:g}")
     if positive and x < MIN_POSITIVE:
         raise InvalidGraspError(f"{name} = {x:g} is too small: a positive quantity must be at least {MIN_POSITIVE:g}")
     if nonnegative and not (x >= 0):
-        raise InvalidGraspError(f"{name} must be non-negative, got {x:g}")
+        raise InvalidGraspError(f"{name} must be a non-negative number, got {x:g}")
     if maximum is not None and x > maximum:
         raise InvalidGraspError(f"{name} must be at most {maximum:g}, got {x:g}")
     if minimum is not None and x < minimum:
@@ -162,11 +162,14 @@ def check_output_path(value, name: str) -> Path:
         if path.is_dir():
             raise InvalidGraspError(f"{name}: {path} is a folder; give a file name")
         parent = path.resolve().parent
-        ok = parent.is_dir() and os.access(parent, os.W_OK)
+        exists = parent.is_dir()
+        writable = exists and os.access(parent, os.W_OK)
     except (OSError, RuntimeError) as exc:
         raise InvalidGraspError(f"{name}: cannot write {str(path)[:200]} ({exc.__class__.__name__})") from None
-    if not ok:
-        raise InvalidGraspError(f"{name}: cannot write {path}: {parent} is not a writable folder")
+    if not exists:
+        raise InvalidGraspError(f"{name}: cannot write {path}: its folder does not exist")
+    if not writable:
+        raise InvalidGraspError(f"{name}: cannot write {path}: its folder {parent} is not writable")
     return path
 
 

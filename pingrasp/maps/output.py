@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import PingraspError
+from ..errors import InvalidGraspError, PingraspError
+from ..io.arguments import check_output_path
 from .stiffness_map import StiffnessMap
 
 __all__ = ["write_map"]
@@ -29,12 +29,22 @@ def write_map(result: StiffnessMap, path_png=None, path_npz=None, measure: str =
     ...     len((pathlib.Path(d) / "m.csv").read_text().splitlines())
     3
     """
+    if not isinstance(result, StiffnessMap):
+        raise InvalidGraspError(f"result must be a StiffnessMap (from pingrasp.stiffness_map), got "
+                                f"{type(result).__name__}")
     values = result.measure(measure)
+    if path_npz is not None:
+        path_npz = check_output_path(path_npz, "path_npz")
     if path_png is not None:
+        path_png = check_output_path(path_png, "path_png")
         try:
             from matplotlib.figure import Figure
         except ImportError:
             raise PingraspError("writing a PNG needs matplotlib (pip install matplotlib)") from None
+        formats = Figure().canvas.get_supported_filetypes()
+        if path_png.suffix.lower().lstrip(".") not in formats:
+            raise InvalidGraspError(f"path_png must name an image file ({', '.join(sorted(formats))}), got "
+                                    f"{str(path_png)!r:.200}")
         fig = Figure(figsize=(11, 4.5), constrained_layout=True)
         ax1, ax2 = fig.subplots(1, 2)
         th = np.degrees(result.thetas) if result.thetas.shape[1] >= 2 else None
@@ -63,7 +73,6 @@ def write_map(result: StiffnessMap, path_png=None, path_npz=None, measure: str =
         fig.colorbar(sc, ax=ax2, label=measure)
         fig.savefig(str(path_png), dpi=110)
     if path_npz is not None:
-        path_npz = Path(path_npz)
         if path_npz.suffix.lower() == ".csv":
             n = result.eigenvalues.shape[1]
             with open(path_npz, "w", newline="") as fh:

@@ -29,7 +29,8 @@ from ..hand import Hand
 from ..results import Result
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import contact_compliance, embed_contact_stiffness
-from ..validation import check_array, check_positive_definite, check_positive_semidefinite
+from ..io.arguments import check_bounded_array
+from ..validation import check_positive_definite, check_positive_semidefinite
 from .batch import FingerBatchKinematics, fingertip_jacobians_per_point
 
 __all__ = ["StiffnessMap", "stiffness_map", "MAP_MEASURES", "MAX_MAP_POINTS"]
@@ -84,6 +85,8 @@ class StiffnessMap(Result):
         """One scalar per configuration: ``"condition"``, ``"log_condition"`` (log10), ``"min_eigenvalue"``,
         ``"max_eigenvalue"``, ``"trace"`` (of the transmitted block)."""
         ev = self.eigenvalues
+        if not isinstance(name, str):
+            raise InvalidGraspError(f"measure must be one of {', '.join(MAP_MEASURES)}; got {name!r:.60}")
         if name == "condition":
             return self.condition
         if name == "log_condition":
@@ -135,7 +138,7 @@ def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = 
         raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
     names = tuple(hand.joint_names(finger))
     m = len(names)
-    th = check_array(thetas, f"thetas (..., {m}) over {list(names)}")
+    th = check_bounded_array(thetas, f"thetas (..., {m}) over {list(names)}")
     if th.ndim == 1 and m > 1 or th.shape[-1:] != (m,):
         raise InvalidGraspError(f"thetas must have shape (..., {m}) over the joints {list(names)} of finger "
                                 f"{finger!r}, got {th.shape}")
@@ -144,7 +147,7 @@ def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = 
                                 f"{MAX_MAP_POINTS:,}; use a coarser grid")
     grid_shape = th.shape[:-1]
     th = th.reshape(-1, m)
-    K = check_array(joint_stiffness, "joint_stiffness")
+    K = check_bounded_array(joint_stiffness, "joint_stiffness")
     if K.shape == (m,):
         K = np.diag(K)
     if K.shape != (m, m):
@@ -157,14 +160,14 @@ def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = 
     H = np.eye(d)[transmitted_rows(kind, planar)]
     Cs = np.zeros((d, d))
     if structural_compliance is not None:
-        C = check_array(structural_compliance, "structural_compliance")
+        C = check_bounded_array(structural_compliance, "structural_compliance")
         if C.ndim == 1:
             C = np.diag(C)
         if planar and C.shape == (6, 6):
             C = C[np.ix_(PLANAR_TWIST_ROWS, PLANAR_TWIST_ROWS)]
         Cs = check_positive_semidefinite(C, "structural_compliance (world-aligned fingertip axes)", d)
 
-    if backend not in ("auto", "numpy", "pinocchio"):
+    if not isinstance(backend, str) or backend not in ("auto", "numpy", "pinocchio"):
         raise InvalidGraspError(f"backend must be 'auto', 'numpy' or 'pinocchio', got {backend!r}")
     if backend == "pinocchio":
         p, J, ok = fingertip_jacobians_per_point(hand, finger, th)

@@ -166,22 +166,28 @@ def _write_csv(tr: SlideResult, path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..io.arguments import check_output_path
+
+    if args.png:   # bad output paths fail before the computation, not after it
+        from matplotlib.figure import Figure
+        formats = Figure().canvas.get_supported_filetypes()
+        if Path(args.png).suffix.lower().lstrip(".") not in formats:
+            raise InvalidGraspError(f"--png must name an image file ({', '.join(sorted(formats))}), got {args.png!r}")
+        check_output_path(args.png, "--png")
+    if args.csv:
+        check_output_path(args.csv, "--csv")
     kwargs = read_slide_file(args.file)
     try:
         tr = slide(**kwargs)
     except InvalidGraspError as exc:
         raise GraspFileError(f"{Path(args.file).name}: {exc}") from None
     if args.png:
-        from matplotlib.figure import Figure
-        formats = Figure().canvas.get_supported_filetypes()
-        if Path(args.png).suffix.lower().lstrip(".") not in formats:
-            raise InvalidGraspError(f"--png must name an image file ({', '.join(sorted(formats))}), got {args.png!r}")
         from .plots import plot_slide
         plot_slide(tr, args.png, title=Path(args.file).stem)
     if args.csv:
         _write_csv(tr, args.csv)
     if args.json:
-        print(json.dumps(to_json_safe(tr.as_dict())))
+        print(json.dumps(to_json_safe(tr.as_dict()), allow_nan=False))
     else:
         print("\n".join(_summary(tr, Path(args.file).name)))
     return 0 if tr.status == "ok" else 1

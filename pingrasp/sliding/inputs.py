@@ -7,17 +7,19 @@ Examples
 >>> positive(-1.0, "f_n")
 Traceback (most recent call last):
 ...
-pingrasp.errors.InvalidGraspError: f_n must be a positive finite number, got -1.0
+pingrasp.errors.InvalidGraspError: f_n must be a positive number, got -1
 """
 
 from __future__ import annotations
 
+import numbers
 import warnings
 
 import numpy as np
 
 from ..errors import GraspWarning, InvalidGraspError
-from ..validation import check_array, check_positive_definite, check_vector
+from ..io.arguments import check_bounded_array, check_number
+from ..validation import check_positive_definite, check_vector
 from .surfaces import Circle, Ellipse, Linearized, UnitSurface, wrap_limit_surface
 
 __all__ = ["check_slide_inputs", "positive", "soft_surface"]
@@ -26,15 +28,16 @@ __all__ = ["check_slide_inputs", "positive", "soft_surface"]
 # --------------------------------------------------------------------------------------------
 
 def positive(value, name: str) -> float:
-    if isinstance(value, (bool, np.bool_)) or not np.isscalar(value) and np.ndim(value) != 0:
+    """A positive finite number: a number, a 0-d array, or a string that reads as one (YAML 1.1 reads ``7e-3``
+    as a string); bools, None and arrays are refused."""
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}") from None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.ndarray)) or np.ndim(value):
         raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidGraspError(f"{name} must be a positive number, got {value!r:.60}") from None
-    if not np.isfinite(v) or v <= 0.0:
-        raise InvalidGraspError(f"{name} must be a positive finite number, got {v!r}")
-    return v
+    return check_number(value, name, positive=True)
 
 
 def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start):
@@ -43,7 +46,7 @@ def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
     if k not in (2, 3):
         raise InvalidGraspError(f"stiffness must be 2x2 (point finger: x, y) or 3x3 (soft finger: x, y, phi), "
                                 f"got {k}x{k}")
-    ref = check_array(reference, "reference")
+    ref = check_bounded_array(reference, "reference")
     if ref.ndim != 2 or ref.shape[0] < 1:
         raise InvalidGraspError(f"reference must be an (N, {k}) array of samples of r_e, got shape {ref.shape}")
     if ref.shape[1] != k:
@@ -53,7 +56,7 @@ def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
     if np.ndim(f_n) == 0:
         fn = np.full(N, positive(f_n, "f_n"))
     else:
-        fn = check_array(f_n, "f_n", (N,))
+        fn = check_bounded_array(f_n, "f_n", (N,))
         if (fn <= 0).any():
             i = int(np.argmax(fn <= 0))
             raise InvalidGraspError(f"f_n must be positive (pressing) at every sample; f_n[{i}] = {fn[i]:.6g}")

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import GraspWarning, InvalidGraspError
 from ..results import Result
-from ..validation import check_array
+from ..io.arguments import check_bounded_array
 from . import multi_solver as _ms
 
 __all__ = ["PlanarSlidingResult", "PlanarLoadResult", "planar_sliding", "planar_applied_load"]
@@ -106,7 +106,8 @@ class PlanarLoadResult(Result):
 
 # ------------------------------------------------------------------------------------------------ input
 def _check_surfaces(limit_surfaces, n: int) -> list:
-    if isinstance(limit_surfaces, (str, bytes)) or not hasattr(limit_surfaces, "__len__"):
+    if isinstance(limit_surfaces, (str, bytes)) or not hasattr(limit_surfaces, "__len__") or np.ndim(limit_surfaces) == 0 \
+            and isinstance(limit_surfaces, np.ndarray):
         raise InvalidGraspError(f"limit_surfaces must be a sequence of n = {n} objects from pg.limit_surface, "
                                 f"got {type(limit_surfaces).__name__}")
     surfaces = list(limit_surfaces)
@@ -144,7 +145,7 @@ def _resists_moment(ls, i: int) -> bool:
 
 
 def _points(points) -> np.ndarray:
-    p = check_array(points, "points", (None, 2))
+    p = check_bounded_array(points, "points", (None, 2))
     if len(p) == 0:
         raise InvalidGraspError("points must hold at least one contact point, got shape 0x2")
     return p
@@ -291,7 +292,7 @@ def planar_sliding(points, finger_twists, limit_surfaces) -> PlanarSlidingResult
     """
     p = _points(points)
     n = len(p)
-    u = check_array(finger_twists, "finger_twists", (None, 3))
+    u = check_bounded_array(finger_twists, "finger_twists", (None, 3))
     if len(u) != n:
         raise InvalidGraspError(f"finger_twists must have one row per contact point: got {len(u)} rows for "
                                 f"{n} points")
@@ -352,7 +353,7 @@ def planar_applied_load(points, limit_surfaces, wrench) -> PlanarLoadResult:
     """
     p = _points(points)
     n = len(p)
-    w = check_array(wrench, "wrench", (3,))
+    w = check_bounded_array(wrench, "wrench", (3,))
     if not np.any(w):
         raise InvalidGraspError("wrench must be a non-zero direction (f_x, f_y, m_z), got all zeros")
     sc = _scale(p, _check_surfaces(limit_surfaces, n), None)

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..errors import InvalidGraspError
 from ..results import Result
-from ..validation import check_array, check_positive_definite
+from ..io.arguments import check_bounded_array, check_number
+from ..validation import check_positive_definite
 from .inputs import positive, soft_surface
 from .surfaces import Circle, UnitSurface
 
@@ -100,7 +101,7 @@ def _stiffness_and_surface(stiffness, f_n, mu, m_max, model, N, name="path"):
     if np.ndim(f_n) == 0:
         fn = np.full(N, positive(f_n, "f_n"))
     else:
-        fn = check_array(f_n, "f_n", (N,))
+        fn = check_bounded_array(f_n, "f_n", (N,))
         if (fn <= 0).any():
             raise InvalidGraspError(f"f_n must be positive at every sample; f_n[{int(np.argmax(fn <= 0))}] <= 0")
     mu = positive(mu, "mu")
@@ -135,7 +136,7 @@ def plan_slide(stiffness, path, f_n, mu, m_max=None, model="ellipse", twist=None
     >>> np.round(np.linalg.norm(p.reference, axis=1) * 1e3, 4), round(float(np.degrees(np.arctan(0.5))), 3)
     (array([11.1803, 11.1803, 11.1803, 11.1803, 11.1803]), 26.565)
     """
-    P = check_array(path, "path")
+    P = check_bounded_array(path, "path")
     if P.ndim != 2 or P.shape[0] < 2:
         raise InvalidGraspError(f"path must be an (N, k) array with N >= 2 samples, got shape {P.shape}")
     K, fn, mu, surf = _stiffness_and_surface(stiffness, f_n, mu, m_max, model, P.shape[0])
@@ -143,7 +144,7 @@ def plan_slide(stiffness, path, f_n, mu, m_max=None, model="ellipse", twist=None
         raise InvalidGraspError(f"path has {P.shape[1]} columns but stiffness is {K.shape[0]}x{K.shape[0]}")
     Kinv = np.linalg.inv(K)
     if twist is not None:
-        T = check_array(twist, "twist", P.shape)
+        T = check_bounded_array(twist, "twist", P.shape)
         norm = np.linalg.norm(T, axis=1)
         if (norm == 0).any():
             raise InvalidGraspError(f"twist[{int(np.argmax(norm == 0))}] is zero: a sliding contact needs a slip "
@@ -181,7 +182,7 @@ def slide_under_force(stiffness, load, f_n, mu, m_max=None, model="ellipse", rat
     times ``rate``); r is integrated by the trapezoidal rule over intervals whose two ends slide (second
     order; a change of state is located at a sample).
     """
-    Lo = check_array(load, "load")
+    Lo = check_bounded_array(load, "load")
     if Lo.ndim != 2 or Lo.shape[0] < 1:
         raise InvalidGraspError(f"load must be an (N, k) array of samples, got shape {Lo.shape}")
     N = Lo.shape[0]
@@ -189,10 +190,10 @@ def slide_under_force(stiffness, load, f_n, mu, m_max=None, model="ellipse", rat
     k = K.shape[0]
     if Lo.shape[1] != k:
         raise InvalidGraspError(f"load has {Lo.shape[1]} columns but stiffness is {k}x{k}")
-    T = np.arange(N, dtype=float) if tau is None else check_array(tau, "tau", (N,))
+    T = np.arange(N, dtype=float) if tau is None else check_bounded_array(tau, "tau", (N,))
     if (np.diff(T) < 0).any():
         raise InvalidGraspError("tau must be non-decreasing")
-    sp = np.full(N, positive(rate, "rate")) if np.ndim(rate) == 0 else check_array(rate, "rate", (N,))
+    sp = np.full(N, positive(rate, "rate")) if np.ndim(rate) == 0 else check_bounded_array(rate, "rate", (N,))
     if (sp < 0).any():
         raise InvalidGraspError("rate must be >= 0 (a slip speed)")
     g = surf.gauge(Lo / (mu * fn)[:, None])
@@ -208,7 +209,7 @@ def slide_under_force(stiffness, load, f_n, mu, m_max=None, model="ellipse", rat
     twist = unit * sp[:, None]
     both = sliding[1:] & sliding[:-1]
     steps = 0.5 * (twist[1:] + twist[:-1]) * (np.diff(T) * both)[:, None]
-    r0 = np.zeros(k) if start is None else check_array(start, "start", (k,))
+    r0 = np.zeros(k) if start is None else check_bounded_array(start, "start", (k,))
     r = r0 + np.concatenate([np.zeros((1, k)), np.cumsum(steps, axis=0)])
     ref = r + Lo @ np.linalg.inv(K).T
     return ForceSlide(r=r, reference=ref, load=Lo, sliding=sliding, twist=twist, tau=T, status="ok",
@@ -256,11 +257,11 @@ def plan_sphere_slide(points, stiffness, f_n, mu, m_max, spin=0.0, model="ellips
     >>> round(p.lam, 6), round(float(p.load[0, 0]), 4), float(p.load[0, 3].round(7))
     (0.0035, 1.9975, 0.0003496)
     """
-    P = check_array(points, "points")
+    P = check_bounded_array(points, "points")
     if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2:
         raise InvalidGraspError(f"points must be an (N, 3) array with N >= 2, got shape {P.shape}")
     N = P.shape[0]
-    c = check_array(center, "center", (3,))
+    c = check_bounded_array(center, "center", (3,))
     rel = P - c
     radius = np.linalg.norm(rel, axis=1)
     if (radius <= 0).any() or np.ptp(radius) > 1e-6 * radius.max():
@@ -269,19 +270,19 @@ def plan_sphere_slide(points, stiffness, f_n, mu, m_max, spin=0.0, model="ellips
     fn = positive(f_n, "f_n")
     mu = positive(mu, "mu")
     lam = positive(m_max, "m_max") / (mu * fn)
-    K4 = check_array(stiffness, "stiffness")
+    K4 = check_bounded_array(stiffness, "stiffness")
     if K4.shape == (4, 4):
         K4 = np.broadcast_to(check_positive_definite(K4, "stiffness"), (N, 4, 4))
     elif K4.shape == (N, 4, 4):
         K4 = np.stack([check_positive_definite(Ki, f"stiffness[{i}]") for i, Ki in enumerate(K4)])
     else:
         raise InvalidGraspError(f"stiffness must be (4, 4) or ({N}, 4, 4) over (l, m, n, theta_n), got {K4.shape}")
-    w = np.full(N, float(spin)) if np.ndim(spin) == 0 else check_array(spin, "spin", (N,))
+    w = np.full(N, check_number(spin, "spin")) if np.ndim(spin) == 0 else check_bounded_array(spin, "spin", (N,))
     n = -rel / radius[:, None]                                          # into the object
     if directions is None:
         dirs = np.gradient(P, axis=0)
     else:
-        dirs = check_array(directions, "directions", (N, 3))
+        dirs = check_bounded_array(directions, "directions", (N, 3))
     dirs = dirs - np.sum(dirs * n, axis=1, keepdims=True) * n
     dn = np.linalg.norm(dirs, axis=1)
     if (dn <= 1e-12 * radius.max()).any():

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InvalidGraspError
 from ..results import Result
-from ..validation import check_array
+from ..io.arguments import check_bounded_array, check_number
 
 __all__ = ["weighting_matrix", "contact_jacobian", "weighted_pseudo_inverse", "rbnrb_decomposition",
            "RBNRBDecomposition", "minimize_g", "GMinimization"]
@@ -39,15 +39,17 @@ def _kinds(kinds, n: int) -> list[str]:
         return ["soft"] * n
     if isinstance(kinds, str):
         kinds = [kinds] * n
+    if not isinstance(kinds, (list, tuple, np.ndarray)):
+        raise InvalidGraspError(f"kinds must be 'soft' or 'point' or one of them per contact, got {kinds!r:.60}")
     kinds = list(kinds)
-    if len(kinds) != n or any(k not in ("soft", "point") for k in kinds):
+    if len(kinds) != n or any(not isinstance(k, str) or k not in ("soft", "point") for k in kinds):
         raise InvalidGraspError(f"kinds must be 'soft' or 'point' (one for all contacts or one per contact, "
                                 f"n = {n}), got {kinds!r}")
     return kinds
 
 
 def _points(points) -> np.ndarray:
-    p = check_array(points, "points", (None, 2))
+    p = check_bounded_array(points, "points", (None, 2))
     if len(p) == 0:
         raise InvalidGraspError("points must hold at least one contact point, got shape 0x2")
     return p
@@ -87,8 +89,7 @@ def weighting_matrix(points, kinds=None, r_c: float | None = None) -> np.ndarray
     [1.0, 1.0, 0.25]
     """
     p = _points(points)
-    if r_c is not None and not (np.isfinite(r_c) and r_c > 0):
-        raise InvalidGraspError(f"r_c must be a positive length, got {r_c!r}")
+    r_c = None if r_c is None else check_number(r_c, "r_c", positive=True)
     d = []
     for (x, y), k in zip(p, _kinds(kinds, len(p))):
         d += [1.0, 1.0] + ([x * x + y * y if r_c is None else float(r_c) ** 2] if k == "soft" else [])
@@ -103,8 +104,8 @@ def weighted_pseudo_inverse(J, W) -> np.ndarray:
     >>> weighted_pseudo_inverse(np.array([[1.0], [1.0]]), np.diag([1.0, 3.0])).tolist()
     [[0.25, 0.75]]
     """
-    J = check_array(J, "J", (None, None))
-    W = check_array(W, "W", (J.shape[0], J.shape[0]))
+    J = check_bounded_array(J, "J", (None, None))
+    W = check_bounded_array(W, "W", (J.shape[0], J.shape[0]))
     G = J.T @ W @ J
     ev = np.linalg.eigvalsh(0.5 * (G + G.T))
     if ev[0] <= 1e-12 * max(ev[-1], 1e-300):
@@ -124,7 +125,7 @@ def _setup(points, kinds, r_c):
 
 def _stack(x, name: str, p: np.ndarray, kinds: list[str]) -> np.ndarray:
     """(n, 3) per-contact twists -> the stacked transmitted components (H x)."""
-    a = check_array(x, name, (len(p), 3))
+    a = check_bounded_array(x, name, (len(p), 3))
     return np.concatenate([row if k == "soft" else row[:2] for row, k in zip(a, kinds)])
 
 

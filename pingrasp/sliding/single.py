@@ -33,7 +33,8 @@ from ..errors import GraspWarning
 from ..results import Result, freeze
 from . import closed_form as cf
 from .integrate import drop_smooth, integrate_smooth
-from .inputs import check_slide_inputs, positive
+from ..io.arguments import check_number
+from .inputs import check_slide_inputs
 from .surfaces import rows_times, rowdot, scale_rows
 
 __all__ = ["slide", "SlideResult", "SlideEvent"]
@@ -519,7 +520,7 @@ def slide(stiffness, reference, f_n, mu, mu_k=None, m_max=None, model="ellipse",
     (np.float64(26.765), np.float64(10.794), array([ 0.651 , -0.9175]))
     """
     K, ref, fn, mus, muk, lam, surf, r0 = check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
-    tol = positive(tol, "tol")
+    tol = check_number(tol, "tol", positive=True, maximum=0.1)
     sim = _Slide(K, ref, fn, mus, muk, surf, r0, tol).run().finish()
     n_slip = sum(e.kind == "slip" for e in sim.events)
     msg = (f"{sim.N} samples, {len(sim.events)} events ({n_slip} slip, {len(sim.events) - n_slip} stick); "

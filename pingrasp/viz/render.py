@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InvalidGraspError
+from ..io.arguments import check_flag, check_output_path, check_type
 from ..results import Result
 from .scene import ELLIPSOID_BLOCK, Shape, grasp_shapes, hand_shapes, require_trimesh
 
@@ -154,8 +156,22 @@ def _write(shapes, stats, info, n_contacts, title, html, png) -> ViewSummary:
                        (info or {}).get("ellipsoid"), float((info or {}).get("force_scale", 0.0)), legend)
 
 
+def _check_outputs(html, png, meshes, title) -> None:
+    """Output paths, flags and titles checked before anything is drawn."""
+    for name, path in (("html", html), ("png", png)):
+        if path is not None:
+            check_output_path(path, name)
+    check_flag(meshes, "meshes")
+    if title is not None and not isinstance(title, str):
+        raise InvalidGraspError(f"title must be a string, got {title!r:.60}")
+
+
 def render_hand(hand, q=None, html=None, png=None, meshes: bool = True, title: str | None = None) -> ViewSummary:
     """Draw a hand at ``q`` (default configuration if None) to an HTML page and/or a PNG."""
+    from ..hand import Hand
+
+    check_type(hand, "hand", Hand, "a pingrasp.Hand")
+    _check_outputs(html, png, meshes, title)
     shapes, stats = hand_shapes(hand, q, meshes)
     return _write(shapes, stats, None, 0, title or f"{hand.name}", html, png)
 
@@ -167,8 +183,15 @@ def render_grasp(grasp, html=None, png=None, stiffness=None, meshes: bool = True
     if None; the rest of K_e is not drawn).
 
     """
-    from ..stiffness import grasp_stiffness
+    from ..grasp import Grasp
+    from ..stiffness import GraspStiffness, grasp_stiffness
 
+    check_type(grasp, "grasp", Grasp, "a pingrasp.Grasp")
+    if grasp.hand is None:
+        raise InvalidGraspError("render_grasp needs a grasp on a hand (Grasp.from_matrices has no geometry to draw)")
+    if stiffness is not None:
+        check_type(stiffness, "stiffness", GraspStiffness, "a GraspStiffness (from pingrasp.grasp_stiffness) or None")
+    _check_outputs(html, png, meshes, title)
     hand = grasp.hand
     shapes, stats = hand_shapes(hand, meshes=meshes, configuration=grasp.q)
     K_e = (stiffness if stiffness is not None else grasp_stiffness(grasp)).K_e
