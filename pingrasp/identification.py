@@ -14,11 +14,17 @@ import numpy as np
 
 from .errors import InfeasibleError, InvalidGraspError
 from .results import Result
-from .synthesis.arguments import check_count, check_number, check_real
+from .io.arguments import check_number
+from .synthesis.arguments import check_count, check_real
 from .synthesis.cut_qp import QPProblem, QPSettings, cut_rows, kkt_residuals, solve_qp
 from .validation import check_array
 
-__all__ = ["IdentificationResult", "IdentificationTolerances", "identify_joint_stiffness", "eigenvalue_errors"]
+__all__ = ["IdentificationResult", "IdentificationTolerances", "identify_joint_stiffness", "eigenvalue_errors",
+           "MAX_MARGIN_RATIO"]
+
+#: Largest pd_margin relative to the largest entry of the unconstrained fit (a floor far above the data's
+#: stiffness is no fit at all, and the QP then crawls).
+MAX_MARGIN_RATIO = 1e6
 
 
 @dataclass(frozen=True)
@@ -196,7 +202,10 @@ def identify_joint_stiffness(torques, deflections, pd_margin: float | None = Non
     if pd_margin is None:
         eps = tol.default_margin * scale
     else:
-        eps = check_number(pd_margin, "pd_margin", non_negative=True)
+        eps = check_number(pd_margin, "pd_margin", nonnegative=True)
+        if eps > MAX_MARGIN_RATIO * scale:   # proxsuite then crawls (28 s at 1e12 times the scale; 1e300 hung)
+            raise InvalidGraspError(f"pd_margin = {eps:g} exceeds {MAX_MARGIN_RATIO:g} times the largest fitted "
+                                    f"stiffness ({scale:.4g}): no data can support such a floor; lower pd_margin")
     I, J = np.triu_indices(m)
     nv = I.size
     # (K δθ)_a = Σ_b K_ab δθ_b ; design matrix rows (sample s, joint a), columns entries (i, j)

@@ -31,13 +31,12 @@ import numpy as np
 
 from ..analysis import analyze
 from ..contacts import PLANAR_CONTACT_ROWS
-from ..io.arguments import check_number
+from ..io.arguments import check_bounded_array, check_number
 from ..errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from ..grasp import Grasp, MatrixGrasp
 from ..results import Result, freeze
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import grasp_stiffness
-from ..validation import check_array
 from .norms import MODELS, friction_norm, friction_norm_derivative, friction_norm_gradient
 
 __all__ = ["SlipAnalysis", "slip_analysis", "contact_maps", "FRICTION_MODELS"]
@@ -184,7 +183,7 @@ def check_loads(setup: _Setup, f_b, name: str = "f_b") -> tuple[np.ndarray, bool
     """Loads as an (N, d) float array and whether one load (d,) was given; refuses NaN, wrong shapes and loads
     that a singular K_e cannot resist (naming those directions)."""
     d = setup.d
-    F = check_array(f_b, name)
+    F = check_bounded_array(f_b, name)
     single = F.ndim == 1
     if F.ndim not in (1, 2) or F.shape[-1] != d:
         raise InvalidGraspError(f"{name} must be a {'planar ' if setup.planar else ''}wrench of {d} components "
@@ -381,7 +380,7 @@ def _memo_key(value):
         if np.ndim(value) == 0:
             return ("scalar", float(value))
         return ("seq",) + tuple(None if v is None else float(v) for v in value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):   # not memoisable: friction_parameters says what is wrong
         return None
 
 

@@ -139,7 +139,8 @@ def check_choice(value, name: str, choices) -> str:
 
 def check_names(value, name: str, *, allow_empty: bool = False) -> tuple:
     """A sequence of strings (a single string is refused: it would be read one character at a time)."""
-    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)) or np.ndim(value) != 1 \
+            and not (isinstance(value, (list, tuple)) and not value):
         raise InvalidGraspError(f"{name} must be a list of names (strings), got {value!r:.80}")
     names = tuple(value)
     for item in names:
