@@ -4,7 +4,7 @@
 :class:`LineList`) so that every error can name the line. It uses PyYAML's safe loader (no Python tags),
 libyaml's C parser when it is installed (the pure-Python one took minutes on large files), refuses duplicate
 keys, and bounds what a hostile file can cost: its size (:data:`MAX_BYTES`), its nesting depth
-(:data:`MAX_DEPTH`) and the number of nodes it expands to through aliases (:data:`MAX_NODES`).
+(:data:`MAX_DEPTH`) and the number of values it holds or expands to through aliases (:data:`MAX_NODES`).
 """
 
 from __future__ import annotations
@@ -19,8 +19,10 @@ __all__ = ["LineDict", "LineList", "parse_yaml", "MAX_BYTES", "MAX_DEPTH", "MAX_
 MAX_BYTES = 5_000_000
 #: Deepest nesting of mappings and sequences.
 MAX_DEPTH = 50
-#: Most nodes constructed, counting every use of an alias (a "billion laughs" alias pyramid stops here).
-MAX_NODES = 1_000_000
+#: Most nodes, counted twice: as the parser composes them (PyYAML resolves every node's tag in Python, ~20 µs
+#: each: a 5 MB file of one-character list items took 45 s) and as they are constructed, every use of an alias
+#: included (a "billion laughs" alias pyramid stops here). The largest example grasp file has under 2,000.
+MAX_NODES = 100_000
 
 _BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
@@ -42,18 +44,38 @@ class _Limit(Exception):
 
 
 class _Loader(_BASE):
-    """Safe loader building LineDict/LineList, counting nodes and depth."""
+    """Safe loader building LineDict/LineList, counting nodes (as composed, and as expanded through aliases) and
+    nesting depth.
+
+    PyYAML constructs an aliased subtree once and shares it, so an alias pyramid costs nothing to load; but any
+    consumer that walks the data (``str()`` of a name, ``np.array`` of a matrix) expands it: 9 levels of 9
+    aliases are 387 million values. Hence the expanded size is bounded, not only the number of nodes."""
 
     def __init__(self, stream):
         super().__init__(stream)
-        self.nodes = 0
+        self.weights = {}
+        self.composed = 0
         self.depth = 0
 
+    def resolve(self, kind, value, implicit):
+        self.composed += 1     # called by the (C or Python) composer once per node
+        if self.composed > MAX_NODES:
+            raise _Limit(f"it has more than {MAX_NODES:,} values")
+        return super().resolve(kind, value, implicit)
+
     def construct_object(self, node, deep=False):
-        self.nodes += 1
-        if self.nodes > MAX_NODES:
-            raise _Limit(f"it expands to more than {MAX_NODES:,} values (aliases included)")
-        return super().construct_object(node, deep=deep)
+        obj = super().construct_object(node, deep=deep)
+        if node not in self.weights:   # the values this node stands for, every alias of a subtree counted in full
+            if isinstance(node, yaml.SequenceNode):
+                w = 1 + sum(self.weights.get(c, 1) for c in node.value)
+            elif isinstance(node, yaml.MappingNode):
+                w = 1 + sum(self.weights.get(k, 1) + self.weights.get(v, 1) for k, v in node.value)
+            else:
+                w = 1
+            if w > MAX_NODES:
+                raise _Limit(f"it expands to more than {MAX_NODES:,} values (aliases included)")
+            self.weights[node] = w
+        return obj
 
 
 def _nested(fn):
