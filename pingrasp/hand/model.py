@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidGraspError, SingularConfigurationError, URDFError, URDFWarning
-from ..io.arguments import check_bounded_array, check_count, check_number
+from ..io.arguments import check_bounded_array, check_count, check_flag, check_number
 from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
 from ..validation import check_array
@@ -514,7 +514,7 @@ class Hand:
         """:class:`pingrasp.kinematics.Kinematics` at ``q`` (Jacobians and Hessians computed once)."""
         from ..kinematics import Kinematics
 
-        return Kinematics(self, self.configuration(q), second_order=second_order)
+        return Kinematics(self, self.configuration(q), second_order=check_flag(second_order, "second_order"))
 
     def fingertip_jacobian(self, q, finger: str, frame: str = "world_aligned") -> np.ndarray:
         """Fingertip Jacobian J_θ (eq. 3.2), 6×m_i (planar hands: 3×m_i on [x, y, θz]).

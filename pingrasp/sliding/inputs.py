@@ -22,7 +22,7 @@ from ..io.arguments import check_bounded_array, check_number
 from ..validation import check_positive_definite, check_vector
 from .surfaces import Circle, Ellipse, Linearized, UnitSurface, wrap_limit_surface
 
-__all__ = ["check_slide_inputs", "positive", "soft_surface"]
+__all__ = ["check_slide_inputs", "check_model", "positive", "soft_surface"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -66,6 +66,7 @@ def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
         raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
     muk = min(muk, mus)
     r0 = ref[0].copy() if start is None else check_vector(start, "start", k)
+    check_model(model)
     if k == 2:
         if m_max is not None:
             warnings.warn("m_max is ignored for a point finger (k = 2: Coulomb circle)", GraspWarning,
@@ -85,6 +86,16 @@ def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
 
 
 _MODELS = ("ellipse", "linearized", "exact")
+
+
+def check_model(model) -> None:
+    """A soft-finger model name or a limit-surface object (checked for point fingers too, which ignore it: a
+    misspelt model should not pass unnoticed)."""
+    from ..friction import LimitSurface
+    if isinstance(model, LimitSurface) or (isinstance(model, str) and model in _MODELS):
+        return
+    raise InvalidGraspError(f"model must be one of {', '.join(map(repr, _MODELS))} or a pg.limit_surface object, "
+                            f"got {model!r:.60}")
 
 
 def soft_surface(model, lam: float, mu: float, fn0: float) -> UnitSurface:

@@ -19,15 +19,16 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InvalidGraspError
-from ..results import Result
+from ..errors import GraspWarning, InvalidGraspError
 from ..io.arguments import check_bounded_array, check_number
+from ..results import Result
 from ..validation import check_positive_definite
-from .inputs import positive, soft_surface
+from .inputs import check_model, positive, soft_surface
 from .surfaces import Circle, UnitSurface
 
 __all__ = ["plan_slide", "SlidePlan", "slide_under_force", "ForceSlide", "plan_sphere_slide", "SpherePlan",
@@ -105,7 +106,10 @@ def _stiffness_and_surface(stiffness, f_n, mu, m_max, model, N, name="path"):
         if (fn <= 0).any():
             raise InvalidGraspError(f"f_n must be positive at every sample; f_n[{int(np.argmax(fn <= 0))}] <= 0")
     mu = positive(mu, "mu")
+    check_model(model)
     if k == 2:
+        if m_max is not None:
+            warnings.warn("m_max is ignored for a point finger (k = 2: Coulomb circle)", GraspWarning, stacklevel=3)
         return K, fn, mu, Circle()
     if m_max is None:
         raise InvalidGraspError("m_max is required for a soft finger (k = 3)")

@@ -39,7 +39,7 @@ def _kinds(kinds, n: int) -> list[str]:
         return ["soft"] * n
     if isinstance(kinds, str):
         kinds = [kinds] * n
-    if not isinstance(kinds, (list, tuple, np.ndarray)):
+    if not isinstance(kinds, (list, tuple, np.ndarray)) or np.ndim(kinds) != 1:
         raise InvalidGraspError(f"kinds must be 'soft' or 'point' or one of them per contact, got {kinds!r:.60}")
     kinds = list(kinds)
     if len(kinds) != n or any(not isinstance(k, str) or k not in ("soft", "point") for k in kinds):
