@@ -227,6 +227,16 @@ def test_controllable_dimension_rtol():
         pg.controllable_dimension(five_bar_grasp(), rtol="abc")
 
 
+@pytest.mark.xfail(strict=True, reason=f"flags are read by truth value: geometric='no' is True; {_NOT_MINE}")
+@pytest.mark.parametrize("call", [lambda: pg.grasp_stiffness(jpl_rivet_grasp(), geometric="no"),
+                                  lambda: pg.grasp_stiffness(jpl_rivet_grasp(), geometric=None),
+                                  lambda: pg.stiffness_terms(jpl_rivet_grasp(), second_order="no"),
+                                  lambda: pg.selection_matrix("soft", planar="no")])
+def test_flags_must_be_booleans(call):
+    with pytest.raises(pg.InvalidGraspError):
+        call()
+
+
 def test_integers_too_large_for_a_float_everywhere_else():
     for fn in (lambda: pg.beam_compliance(0.05, 7e10, 1e-5, 1e-10, G=BIG), lambda: pg.scaled(np.eye(3), BIG),
                lambda: pg.max_load(_ex43(), [1, 0, 0, 0, 0, 0], mu=BIG),

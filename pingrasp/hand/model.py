@@ -78,6 +78,7 @@ class Hand:
             raise URDFError(f"a hand's name must be a non-empty string, got {name!r:.80}")
         if not isinstance(model, pin.Model):
             raise URDFError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        _check_movable(model, name)
         s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
         s["package_dirs"] = tuple(package_dirs or ())
         names = list(model.names)[1:]
@@ -195,6 +196,7 @@ class Hand:
         fingertips, package_dirs, planar = _from_urdf_arguments(fingertips, package_dirs, name, root, planar)
         desc = read_urdf(path)
         model = build_model(desc.path)
+        _check_movable(model, desc.path.name)
         defaults = dict(desc.defaults)
         if root is not None:
             model, defaults = _lock_above(model, desc, root, defaults)
@@ -554,6 +556,14 @@ class Hand:
         loops = f", {len(self.loops)} loop closures" if self.loops else ""
         return (f"Hand({self.name!r}, fingers={self.finger_names}, {len(self.actuated_joint_names)} actuated "
                 f"joints{loops}{', planar' if self.planar else ''})")
+
+
+def _check_movable(model: pin.Model, where: str) -> None:
+    """A hand has at least one movable joint (Pinocchio's frame Jacobians crash the interpreter on a model
+    with none: found by fuzzing, a URDF of one link)."""
+    if model.nv == 0:
+        raise URDFError(f"{where}: the robot has no movable joint (revolute, continuous or prismatic); a hand needs "
+                        "at least one")
 
 
 def _finite_vector(value, name: str, size: int) -> np.ndarray:
