@@ -106,7 +106,7 @@ def model_error(approx: LimitSurface, reference: LimitSurface, n: int = 181) -> 
     """
     _check_soft(approx, "approx")
     _check_soft(reference, "reference")
-    n = check_count(n, "n (the number of load directions)", minimum=2, maximum=100_000)
+    n = check_count(n, "n", minimum=2, maximum=100_000)   # the number of load directions
     x = _directions(reference, n)
     scale = np.array([reference.f_max, reference.f_max, reference.m_max])
     load = x * scale

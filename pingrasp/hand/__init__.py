@@ -1,6 +1,7 @@
 """Hands: URDF loading with checks (:mod:`.urdf`), where hands come from (:mod:`.registry`), closed loops and
-their batched solver (:mod:`.loops`), vectorised chain kinematics (:mod:`.chain_kinematics`), and the
-immutable :class:`Hand` (:mod:`.model`)."""
+their batched solver (:mod:`.loops`), vectorised chain kinematics (:mod:`.chain_kinematics`), the checks of a
+hand's inputs (:mod:`.inputs`), hands on arms (:mod:`.reduction`), and the immutable :class:`Hand`
+(:mod:`.model`)."""
 
 from .loops import LoopClosure, LoopSolver
 from .model import Hand

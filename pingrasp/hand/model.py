@@ -26,10 +26,11 @@ from ..errors import InvalidGraspError, SingularConfigurationError, URDFError, U
 from ..io.arguments import check_bounded_array, check_count, check_flag, check_number
 from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
-from ..validation import check_array
 from .loops import LoopClosure, LoopSolver, singular_value_ratio
 from .mimic import MimicCoupling, compose_mimic
 from .detect import detect_fingers
+from .inputs import check_movable, finite_vector, from_urdf_arguments
+from .reduction import lock_above
 from .registry import bundled_hands, ERD_HANDS, locate_hand
 from .transmissions import unused_transmissions
 from .urdf import build_model, read_urdf
@@ -78,7 +79,7 @@ class Hand:
             raise URDFError(f"a hand's name must be a non-empty string, got {name!r:.80}")
         if not isinstance(model, pin.Model):
             raise URDFError(f"model must be a pinocchio.Model, got {type(model).__name__}")
-        _check_movable(model, name)
+        check_movable(model, name)
         s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
         s["package_dirs"] = tuple(package_dirs or ())
         names = list(model.names)[1:]
@@ -193,13 +194,13 @@ class Hand:
         planar : bool, optional
             Model the hand in the world xy plane (default: the file's ``<pingrasp:planar/>``).
         """
-        fingertips, package_dirs, planar = _from_urdf_arguments(fingertips, package_dirs, name, root, planar)
+        fingertips, package_dirs, planar = from_urdf_arguments(fingertips, package_dirs, name, root, planar)
         desc = read_urdf(path)
         model = build_model(desc.path)
-        _check_movable(model, desc.path.name)
+        check_movable(model, desc.path.name)
         defaults = dict(desc.defaults)
         if root is not None:
-            model, defaults = _lock_above(model, desc, root, defaults)
+            model, defaults = lock_above(model, desc, root, defaults)
         if fingertips is None:
             fingertips = desc.fingers or detect_fingers(desc, model, root)
         if not fingertips:
@@ -402,14 +403,14 @@ class Hand:
 
     def configuration_from_values(self, values: np.ndarray) -> np.ndarray:
         """Tangent values (nv) -> Pinocchio configuration (nq; continuous joints are (cos, sin) pairs)."""
-        values = _finite_vector(values, "joint values", self.model.nv)
+        values = finite_vector(values, "joint values", self.model.nv)
         if self._q_is_values:
             return values
         return pin.integrate(self.model, pin.neutral(self.model), values)
 
     def values_from_configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration (nq) -> tangent values (nv)."""
-        q = _finite_vector(q, "configuration q", self.model.nq)
+        q = finite_vector(q, "configuration q", self.model.nq)
         if self._q_is_values:
             return q
         return pin.difference(self.model, pin.neutral(self.model), q)
@@ -468,7 +469,7 @@ class Hand:
         values, seeded = self._values_of(q)
         if self.loops:
             if seed is not None:
-                start = self.values_from_configuration(_finite_vector(seed, "seed (a configuration, nq)",
+                start = self.values_from_configuration(finite_vector(seed, "seed (a configuration, nq)",
                                                                       self.model.nq))
                 values[self.passive_v] = start[self.passive_v]
                 seeded = True
@@ -558,44 +559,6 @@ class Hand:
                 f"joints{loops}{', planar' if self.planar else ''})")
 
 
-def _check_movable(model: pin.Model, where: str) -> None:
-    """A hand has at least one movable joint (Pinocchio's frame Jacobians crash the interpreter on a model
-    with none: found by fuzzing, a URDF of one link)."""
-    if model.nv == 0:
-        raise URDFError(f"{where}: the robot has no movable joint (revolute, continuous or prismatic); a hand needs "
-                        "at least one")
-
-
-def _finite_vector(value, name: str, size: int) -> np.ndarray:
-    """A finite float vector of length ``size`` (a new array): the fast path costs one isfinite check."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        if not np.isfinite(value).all():
-            raise InvalidGraspError(f"{name} contains NaN or infinite entries")
-        return value.copy()
-    return check_array(value, name, (size,))
-
-
-def _from_urdf_arguments(fingertips, package_dirs, name, root, planar):
-    """Check the types of :meth:`Hand.from_urdf`'s optional arguments (a string where a list is expected would
-    otherwise be read character by character; ``planar="no"`` would be true)."""
-    if fingertips is not None:
-        if not isinstance(fingertips, Mapping):
-            raise URDFError(f"fingertips must be a mapping finger name -> tip frame, got {fingertips!r:.80}")
-        fingertips = dict(fingertips)
-    if isinstance(package_dirs, (str, Path)):
-        package_dirs = [str(package_dirs)]
-    elif package_dirs is not None:
-        if not isinstance(package_dirs, (list, tuple)) or not all(isinstance(d, (str, Path)) for d in package_dirs):
-            raise URDFError(f"package_dirs must be a list of folders, got {package_dirs!r:.80}")
-        package_dirs = [str(d) for d in package_dirs]
-    for label, value in (("name", name), ("root", root)):
-        if value is not None and (not isinstance(value, str) or not value):
-            raise URDFError(f"{label} must be a non-empty string, got {value!r:.80}")
-    if planar is not None and not isinstance(planar, (bool, np.bool_)):
-        raise URDFError(f"planar must be True, False or None (the file decides), got {planar!r:.80}")
-    return fingertips, package_dirs, planar
-
-
 def _reference_frame(frame: str):
     try:
         return {"world_aligned": pin.LOCAL_WORLD_ALIGNED, "local": pin.LOCAL}[frame]
@@ -610,38 +573,3 @@ def _frame_index(model: pin.Model) -> dict:
         if f.name not in out or f.type == pin.FrameType.BODY:
             out[f.name] = i
     return out
-
-
-def _lock_above(model: pin.Model, desc, root: str, defaults: dict):
-    """The model with every joint not below link ``root`` locked at its default (a fixed base), and the defaults
-    of the joints that remain."""
-    links = {c for _, c in desc.joint_links.values()} | {p for p, _ in desc.joint_links.values()}
-    if root not in links:
-        close = difflib.get_close_matches(str(root), sorted(links), n=3, cutoff=0.6)
-        raise URDFError(f"{desc.path.name}: root={root!r} is not a link of the URDF"
-                        + (f" (did you mean {', '.join(close)}?)" if close else ""))
-    keep = desc.joints_below(root)
-    with warnings.catch_warnings():   # the Hand built from this model warns about dangling tags, once
-        warnings.simplefilter("ignore", URDFWarning)
-        relations = compose_mimic(desc.mimic, set(model.names[1:]), desc.path.name)
-    keep -= {f for f, (leader, _, _) in relations.items() if leader not in keep}  # its leader is locked
-    lock = [model.getJointId(n) for n in model.names[1:] if n not in keep]
-    if not lock:
-        return model, defaults
-    if len(lock) == model.njoints - 1:
-        raise URDFError(f"{desc.path.name}: no movable joint lies below root={root!r}")
-    values = np.zeros(model.nv)
-    for jid in lock:
-        jm, name = model.joints[jid], model.names[jid]
-        lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
-        val = defaults.get(name, 0.0)
-        if jm.nq == 1 and np.isfinite(lo) and np.isfinite(hi) and lo < hi:
-            val = float(np.clip(val, lo, hi)) if name not in defaults else val
-        values[jm.idx_v] = val
-    if relations:  # locked followers of locked leaders
-        for f, (leader, m, b) in relations.items():
-            if f not in keep:
-                values[model.joints[model.getJointId(f)].idx_v] = m * values[model.joints[model.getJointId(leader)].idx_v] + b
-    q_ref = pin.integrate(model, pin.neutral(model), values)
-    reduced = pin.buildReducedModel(model, lock, q_ref)
-    return reduced, {j: v for j, v in defaults.items() if j in keep}
