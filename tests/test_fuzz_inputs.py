@@ -144,7 +144,7 @@ def urdf_documents(draw):
                  f'{draw(st.sampled_from(ORIGINS))}{"" if axis is None else f"<axis xyz={axis!r}/>"}'
                  f'{draw(st.sampled_from(LIMITS))}{extra}</joint>')
     for _ in range(draw(st.integers(0, 3))):
-        element = draw(st.sampled_from(["finger", "finger", "default", "loop", "planar"]))
+        element = draw(st.sampled_from(["finger", "finger", "default", "loop", "planar", "transmission"]))
         pick = st.sampled_from(NAMES + joints + [""])
         if element == "finger":
             body += f'<pingrasp:finger name="{draw(pick)}" tip="{draw(pick)}"/>'
@@ -153,6 +153,14 @@ def urdf_documents(draw):
         elif element == "loop":
             body += (f'<pingrasp:loop_closure name="L" frame_a="{draw(pick)}" frame_b="{draw(pick)}" '
                      f'actuated="{draw(pick)} {draw(pick)}" passive="{draw(pick)}" reference="{draw(NUMBERS)}"/>')
+        elif element == "transmission":
+            kind = draw(st.sampled_from(["transmission_interface/SimpleTransmission", "DifferentialTransmission",
+                                         "FourBarLinkageTransmission", "x"]))
+            body += (f'<transmission name="t"><type>{kind}</type>'
+                     + "".join(f'<joint name="{draw(pick)}"><mechanicalReduction>{draw(NUMBERS)}</mechanicalReduction>'
+                               f'</joint>' for _ in range(draw(st.integers(0, 2))))
+                     + "".join(f'<actuator name="m{i}"><mechanicalReduction>{draw(NUMBERS)}</mechanicalReduction>'
+                               f'</actuator>' for i in range(draw(st.integers(0, 2)))) + "</transmission>")
         else:
             body += "<pingrasp:planar/>"
     return f'<?xml version="1.0"?><robot name="fuzz" xmlns:pingrasp="urn:pingrasp:urdf">{body}</robot>'
@@ -167,7 +175,12 @@ def urdf_fuzz_body(text):
 
     def run():
         h = pg.Hand.from_urdf(path)
-        return [h.fingertip_jacobian(None, f) for f in h.finger_names] + [h.configuration(None)]
+        out = [h.fingertip_jacobian(None, f) for f in h.finger_names] + [h.configuration(None)]
+        try:
+            out.append(pg.Actuation.from_transmissions(h, 2.0).S)
+        except pg.PingraspError:
+            pass
+        return out
 
     _check(run)
 

@@ -227,6 +227,12 @@ def test_controllable_dimension_rtol():
         pg.controllable_dimension(five_bar_grasp(), rtol="abc")
 
 
+@pytest.mark.xfail(strict=True, reason=f"an empty batch reaches np.max of nothing: ValueError; {_NOT_MINE}")
+def test_an_empty_batch_of_joint_stiffnesses():
+    kind, result = outcome(lambda: pg.batch_grasp_stiffness(jpl_rivet_grasp(), np.zeros((0, 6, 6))))
+    assert kind == "error" or np.shape(result)[0] == 0
+
+
 @pytest.mark.xfail(strict=True, reason=f"flags are read by truth value: geometric='no' is True; {_NOT_MINE}")
 @pytest.mark.parametrize("call", [lambda: pg.grasp_stiffness(jpl_rivet_grasp(), geometric="no"),
                                   lambda: pg.grasp_stiffness(jpl_rivet_grasp(), geometric=None),
