@@ -24,9 +24,10 @@ import pinocchio as pin
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
-from .grasp_contacts import ContactState, resolve_contacts
-from .grasp_matrices import ContactMatrices, contact_matrices as build_contact_matrices
+from .grasp_contacts import ContactSet, ContactState, resolve_contacts
+from .grasp_matrices import ContactMatrices, stacked_contact_matrices
 from .hand import Hand
+from .hand_tables import kinds_layout
 from .kinematics import Kinematics
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
@@ -40,8 +41,16 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
 def as_se3(pose, name: str = "object_pose") -> pin.SE3:
-    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated.
+    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated (a new object).
+
+    Rotations that are orthonormal to round-off are kept; others (printed, rounded) are re-orthonormalised by an
+    SVD.
 
     Examples
     --------
@@ -52,10 +61,20 @@ def as_se3(pose, name: str = "object_pose") -> pin.SE3:
         return pin.SE3.Identity()
     M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
     R = M[:3, :3]
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0 or np.abs(M[3] - [0, 0, 0, 1]).max() > 1e-9:
+    err = float(np.abs(R.T @ R - _EYE3).max())
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    bottom = M[3].tolist()
+    if err > 1e-6 or det < 0 or max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > 1e-9:
         raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
-    U, _, Vt = np.linalg.svd(R)  # re-orthonormalise printed rotations
-    return pin.SE3(U @ Vt, M[:3, 3].copy())
+    if err > 4e-16:   # re-orthonormalise printed rotations
+        U, _, Vt = np.linalg.svd(R)
+        R = U @ Vt
+    return pin.SE3(R, M[:3, 3])
+
+
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
 
 
 def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
@@ -114,22 +133,27 @@ class Grasp:
         contacts = _contact_list(contacts)
         s = self.__dict__
         s["hand"], s["planar"] = hand, bool(hand.planar)
-        s["q"] = _frozen(hand.configuration(q))
+        s["q"] = _readonly(hand.configuration(q))   # a new array
         s["object_pose"] = as_se3(object_pose)
         if self.planar and abs(self.object_pose.rotation[2, 2] - 1.0) > 1e-9:
             raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
         with hand.scratch_data() as data:   # the kinematics are used here, once; the grasp keeps their results
             kin = Kinematics(hand, self.q, second_order=True, data=data)
-            states, offsets, reaches = resolve_contacts(hand, kin, self.object_pose, contacts, self.planar)
-            _check_distinct(states)
-            chain = set().union(*(st.joint_names for st in states))
-            s["joint_names"] = tuple(n for n in hand.actuated_joint_names if n in chain)
-            s["contacts"] = states
-            cols = np.array([hand.actuated_joint_names.index(n) for n in self.joint_names], dtype=int)
-            J, dJ = kin.contact_jacobians([(st.joint_id, st.placement) for st in states], cols, second_order=True)
-        s["contact_jacobians"], s["contact_jacobian_derivatives"] = _frozen(J), _frozen(dJ)
-        s["joint_stiffness"] = _frozen(self._check_stiffness(joint_stiffness))
-        check_grasp_physics(self, offsets, reaches)
+            cs, layout, offsets, reaches = resolve_contacts(hand, kin, self.object_pose, contacts, self.planar)
+            if layout.shared_joints:   # contacts on one link: each point once
+                _check_distinct(cs)
+            s["joint_names"] = layout.joint_names
+            J, T, dJ = kin.local_jacobians_factored(cs.joint_ids, cs.joint_adjoints, layout.columns)
+        s["_contact_set"], s["_layout"], s["_joint_hessians"] = cs, layout, T
+        J.flags.writeable = False
+        s["contact_jacobians"] = J
+        if dJ is not None:
+            dJ.flags.writeable = False
+            s["contact_jacobian_derivatives"] = dJ
+        else:   # dJ = Ad T, made on first use (contact_jacobian_derivatives)
+            T.flags.writeable = False
+        s["joint_stiffness"] = _readonly(self._check_stiffness(joint_stiffness))   # a validated copy
+        check_grasp_physics(self, cs, offsets, reaches)
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Grasp is read-only (cannot set {key!r}); use grasp.with_joint_stiffness(K) or "
@@ -151,16 +175,21 @@ class Grasp:
     # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
     @cached_property
+    def contacts(self) -> tuple:
+        """The resolved contacts (:class:`ContactState`, read-only views of the grasp's stacked contact arrays)."""
+        return self._contact_set.states()
+
+    @cached_property
     def contact_matrices(self) -> ContactMatrices:
         """H, D = H ^P_BJ, C̃, Γ(w_i), W_xx of the contacts (:mod:`pingrasp.grasp_matrices`)."""
-        st = self.contacts
-        return build_contact_matrices([s.H for s in st], np.array([s.wrench for s in st]), [s.compliance for s in st],
-                                self.contact_transforms, self.planar)
+        cs = self._contact_set
+        return stacked_contact_matrices(cs.rows, cs.signs, cs.bounds, cs.wrenches, cs.C, cs.J_B, self.planar,
+                                        cs.layout)
 
     @property
     def contact_transforms(self) -> np.ndarray:
-        """^P_BJ_i of every contact, (n_c, 6, 6) (eq. 1.4)."""
-        return np.array([s.J_B for s in self.contacts])
+        """^P_BJ_i of every contact, (n_c, 6, 6) (eq. 1.4), read-only."""
+        return self._contact_set.J_B
 
     @cached_property
     def joint_compliance(self) -> np.ndarray:
@@ -172,23 +201,45 @@ class Grasp:
         """Pinocchio tangent indices of ``joint_names``."""
         return np.array([self.hand.idx_v(n) for n in self.joint_names], dtype=int)
 
-    @property
+    @cached_property
     def transmitted_jacobian(self) -> np.ndarray:
-        """B = H J_θ (n × m), the transmitted rows of the stacked contact Jacobians (eqs. 3.16–3.17)."""
+        """B = H J_θ (n × m), the transmitted rows of the stacked contact Jacobians (eqs. 3.16–3.17), read-only."""
         J = self.contact_jacobians
-        return self.contact_matrices.transmitted(J.reshape(-1, J.shape[2]))
+        return _readonly(self.contact_matrices.transmitted(J.reshape(-1, J.shape[2])))
+
+    @cached_property
+    def contact_jacobian_derivatives(self) -> np.ndarray | None:
+        """∂J_θ,i/∂θ of every contact frame (n_c, 6, m, m), ``[i, :, j, k] = ∂J_i[:, j]/∂θ_k`` in F_i axes (eq. 3.2;
+        through the loop closures), read-only."""
+        T = self._joint_hessians
+        n, m = T.shape[0], T.shape[2]
+        return _readonly((self._contact_set.joint_adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m))
+
+    @cached_property
+    def geometric_terms(self) -> tuple | None:
+        """(G, W_θx, [Bᵀ W_θx]): the joint-space geometric stiffness, the mixed term and the right-hand sides of
+        the geometric solve (docs/exact-stiffness.md §0), read-only; None without ∂J_θ/∂θ."""
+        const, T = self.contact_matrices, self.__dict__.get("_joint_hessians")
+        if "contact_jacobian_derivatives" not in self.__dict__ and T is not None:
+            # ⟨w_i, Ad_i T_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩: contract the joints' Hessians without forming dJ
+            n, m = T.shape[0], T.shape[2]
+            w = (const.wrenches[:, None, :] @ self._contact_set.joint_adjoints).reshape(6 * n)
+            w_dJ = (w @ T.reshape(6 * n, m * m)).reshape(m, m)
+        else:
+            dJ = self.contact_jacobian_derivatives
+            if dJ is None:
+                return None
+            w_dJ = const.contract(dJ)
+        return const.geometric_terms(self.contact_jacobians, self.transmitted_jacobian, w_dJ)
 
     @cached_property
     def jacobian_condition(self) -> dict:
         """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
         grows like 1/σ_min² and its domain of validity shrinks)."""
-        B, out, r = self.transmitted_jacobian, {}, 0
-        for st in self.contacts:
-            n_i = st.H.shape[0]
-            cols = [self.joint_names.index(j) for j in st.joint_names]
-            out[st.label] = float(np.linalg.cond(B[r:r + n_i, cols]))
-            r += n_i
-        return out
+        cs = self._contact_set
+        groups = self._layout.condition_groups if self.hand is not None else None
+        return dict(zip([c.label for c in cs.contacts],
+                        contact_conditions(self.contact_jacobians, cs, self.joint_names, groups).tolist()))
 
     @property
     def n_joints(self) -> int:
@@ -205,7 +256,8 @@ class Grasp:
         """Net wrench of the contact forces on the object, in B coordinates (zero for internal preload).
 
         A wrench in P_i maps to B by the dual of the twist map ^P_BJ_i (eqs. 3.12–3.13)."""
-        total = np.einsum("iab,ia->b", self.contact_transforms, np.array([s.wrench for s in self.contacts]))
+        cs = self._contact_set
+        total = np.einsum("iab,ia->b", cs.J_B, cs.wrenches)
         return total[PLANAR_TWIST_ROWS] if self.planar else total
 
     def kinematics(self) -> Kinematics:
@@ -277,14 +329,38 @@ def _contact_list(contacts) -> list:
     return contacts
 
 
-def _check_distinct(states) -> None:
+def _check_distinct(cs) -> None:
     seen = {}
-    for st in states:
-        key = (st.joint_id, tuple(np.round(st.frames[0, :3, 3], 9).tolist()))
+    for c, jid, p in zip(cs.contacts, cs.joint_ids, np.round(cs.points, 9).tolist()):
+        key = (jid, tuple(p))
         if key in seen:
-            raise InvalidGraspError(f"contacts {seen[key]} and {st.label} are the same contact (same link and point); "
+            raise InvalidGraspError(f"contacts {seen[key]} and {c.label} are the same contact (same link and point); "
                                     "give each contact once")
-        seen[key] = st.label
+        seen[key] = c.label
+
+
+def contact_conditions(J: np.ndarray, cs, joint_names, groups=None) -> np.ndarray:
+    """cond(B_i) of every contact (n_c,): B_i = H_i J_θ,i on the transmitted rows and the contact's own joints
+    (its chain), one batched singular-value call per shape of B_i (signs of rows do not change them). ``groups``:
+    the gather indices of :attr:`pingrasp.hand_tables.ContactLayout.condition_groups`, if known."""
+    if groups is None:
+        position = {n: k for k, n in enumerate(joint_names)}
+        b, local_rows, found = cs.layout.bounds_list, (cs.rows % 6).tolist(), {}
+        for i in range(len(cs)):
+            found.setdefault((b[i + 1] - b[i], len(cs.chains[i])), []).append(i)
+        groups = [(np.array(idx), np.array([local_rows[b[i]:b[i + 1]] for i in idx]),
+                   np.array([[position[n] for n in cs.chains[i]] for i in idx]).reshape(len(idx), -1))
+                  for idx in found.values()]
+    out = np.empty(len(cs))
+    for idx, r, k in groups:
+        if r.shape[1] == 0 or k.shape[1] == 0:
+            out[idx] = np.inf
+            continue
+        sv = np.linalg.svd(J[idx[:, None, None], r[:, :, None], k[:, None, :]], compute_uv=False)
+        with np.errstate(all="ignore"):
+            cond = sv[:, 0] / sv[:, -1]
+        out[idx] = np.where(np.isnan(cond), np.inf, cond)
+    return out
 
 
 class MatrixGrasp(Grasp):
@@ -294,41 +370,59 @@ class MatrixGrasp(Grasp):
     def __init__(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance=None, forces=None,
                  jacobian_derivatives=None):
         J_theta, J_B, kinds = _matrix_lists(J_theta, J_B, kinds, structural_compliance, forces, jacobian_derivatives)
-        first = check_array(J_theta[0], "J_theta[0]")
-        planar = first.ndim == 2 and first.shape[0] == 3
+        for kind in kinds:
+            selection_matrix(kind)   # validates the kind
+        J_theta = _matrices(J_theta, "J_theta", None)
+        planar = J_theta[0].ndim == 2 and J_theta[0].shape[0] == 3
         d = 3 if planar else 6
-        emb = PLANAR_CONTACT_ROWS.T if planar else np.eye(6)  # contact coords -> spatial P rows
-        embB = np.eye(6)[:, PLANAR_TWIST_ROWS] if planar else np.eye(6)
-        sizes = [check_array(J, f"J_theta[{i}]", (d, None)).shape[1] for i, J in enumerate(J_theta)]
-        m, offsets = sum(sizes), np.cumsum([0] + sizes)
-        names = tuple(f"theta{k + 1}" for k in range(m))
+        for i, Ji in enumerate(J_theta):
+            if Ji.ndim != 2 or Ji.shape[0] != d:
+                check_array(Ji, f"J_theta[{i}]", (d, None))
+        J_B = _matrices(J_B, "J_B", (d, d))
+        sizes = [Ji.shape[1] for Ji in J_theta]
+        m, offsets = sum(sizes), np.cumsum([0] + sizes).tolist()
         nc = len(kinds)
         J = np.zeros((nc, 6, m))
-        dJ = np.zeros((nc, 6, m, m))
-        states = []
-        for i, kind in enumerate(kinds):
-            H = selection_matrix(kind, planar)
-            cols = slice(offsets[i], offsets[i + 1])
-            J[i][:, cols] = emb @ check_array(J_theta[i], f"J_theta[{i}]")
-            A = emb @ check_array(J_B[i], f"J_B[{i}]", (d, d)) @ embB.T  # planar [x, y, θz] -> [l, n, ω], embedded
-            if jacobian_derivatives is not None:
+        if planar:   # contact coordinates [l, n, ω] -> spatial P rows; object [x, y, θz] -> spatial B
+            emb, embB = PLANAR_CONTACT_ROWS.T, np.eye(6)[:, PLANAR_TWIST_ROWS]
+            A = emb @ np.asarray(J_B) @ embB.T
+            for i, Ji in enumerate(J_theta):
+                J[i, :, offsets[i]:offsets[i + 1]] = emb @ Ji
+        else:
+            emb, A = None, J_B if isinstance(J_B, np.ndarray) else np.array(J_B)
+            for i, Ji in enumerate(J_theta):
+                J[i, :, offsets[i]:offsets[i + 1]] = Ji
+        names = tuple(f"theta{k + 1}" for k in range(m))
+        dJ = None
+        if jacobian_derivatives is not None:
+            dJ = np.zeros((nc, 6, m, m))
+            for i in range(nc):
+                cols = slice(offsets[i], offsets[i + 1])
                 dJi = check_array(jacobian_derivatives[i], f"jacobian_derivatives[{i}]", (d, sizes[i], sizes[i]))
-                dJ[i][:, cols, cols] = np.einsum("ab,bjk->ajk", emb, dJi)
-            f = np.zeros(H.shape[0]) if forces is None or forces[i] is None else check_array(forces[i], f"forces[{i}]")
-            if f.shape != (H.shape[0],):
-                raise InvalidGraspError(f"forces[{i}] ({kind}) must have {H.shape[0]} components "
-                                        f"{component_names(kind, planar)}, got shape {f.shape}")
-            Cs = np.zeros((6, 6))
-            if structural_compliance is not None and structural_compliance[i] is not None:
-                Cs = emb @ check_positive_semidefinite(structural_compliance[i], f"structural_compliance[{i}]", d) @ emb.T
-            states.append(ContactState(Contact(finger=f"finger{i + 1}", kind=kind), -1, _frozen(np.tile(np.eye(4), (3, 1, 1))),
-                                       _frozen(A), H, _frozen(f), _frozen(H.T @ f), _frozen(Cs), _frozen(H @ Cs @ H.T),
-                                       names[cols]))
+                dJ[i][:, cols, cols] = dJi if emb is None else np.einsum("ab,bjk->ajk", emb, dJi)
+        Cs = None
+        if structural_compliance is not None:
+            Cs = np.zeros((nc, 6, 6))
+            for i, Ci in enumerate(structural_compliance):
+                if Ci is not None:
+                    Ci = check_positive_semidefinite(Ci, f"structural_compliance[{i}]", d)
+                    Cs[i] = Ci if emb is None else emb @ Ci @ emb.T
+        frames = _IDENTITY_FRAMES[:nc] if nc <= 8 else np.broadcast_to(np.eye(4), (nc, 3, 4, 4))
+        cs = ContactSet(kinds_layout(kinds, planar), (-1,) * nc, A, None, _matrix_forces(forces, kinds, planar), Cs,
+                        tuple(names[offsets[i]:offsets[i + 1]] for i in range(nc)), frames=frames,
+                        points=np.zeros((nc, 3)))
         s = self.__dict__
-        s.update(hand=None, planar=planar, q=None, object_pose=pin.SE3.Identity(),
-                 joint_names=names, contacts=tuple(states), contact_jacobians=_frozen(J))
-        s["contact_jacobian_derivatives"] = _frozen(dJ) if jacobian_derivatives is not None else None
+        s.update(hand=None, planar=planar, q=None, joint_names=names, _contact_set=cs)
+        J.flags.writeable = False
+        if dJ is not None:
+            dJ.flags.writeable = False
+        s["contact_jacobians"], s["contact_jacobian_derivatives"] = J, dJ
         s["joint_stiffness"] = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))
+
+    @cached_property
+    def object_pose(self) -> pin.SE3:
+        """The identity (a matrix grasp's object frame is the one its ^P_BJ_i refer to)."""
+        return pin.SE3.Identity()
 
     @property
     def joint_indices_v(self) -> np.ndarray:
@@ -337,6 +431,37 @@ class MatrixGrasp(Grasp):
     @property
     def joint_values(self) -> dict:
         raise InvalidGraspError("a grasp built from matrices has no joint values")
+
+
+_IDENTITY_FRAMES = np.broadcast_to(np.eye(4), (8, 3, 4, 4))
+
+
+def _matrices(items, name: str, shape) -> list | np.ndarray:
+    """Validated float matrices: one stacked conversion and one finiteness test when all are real arrays of one
+    shape (a stack (n, ...)); otherwise each by :func:`check_array`, with its message (a list)."""
+    if all(isinstance(x, np.ndarray) and x.dtype.kind in "fiu" for x in items):
+        try:
+            out = np.array(items, dtype=float)
+        except ValueError:   # several shapes
+            out = None
+        if out is not None and out.ndim == 3 and (shape is None or out.shape[1:] == shape) and np.isfinite(out).all():
+            return out
+    return [check_array(x, f"{name}[{i}]", shape) for i, x in enumerate(items)]
+
+
+def _matrix_forces(forces, kinds, planar: bool) -> np.ndarray | None:
+    """The transmitted forces of a matrix grasp, concatenated (None: all zero)."""
+    if forces is None or all(f is None for f in forces):
+        return None
+    out = []
+    for i, (f, kind) in enumerate(zip(forces, kinds)):
+        n_i = selection_matrix(kind, planar).shape[0]
+        f = np.zeros(n_i) if f is None else check_array(f, f"forces[{i}]")
+        if f.shape != (n_i,):
+            raise InvalidGraspError(f"forces[{i}] ({kind}) must have {n_i} components "
+                                    f"{component_names(kind, planar)}, got shape {f.shape}")
+        out.append(f)
+    return np.concatenate(out)
 
 
 def _matrix_lists(J_theta, J_B, kinds, structural_compliance, forces, jacobian_derivatives):

@@ -13,11 +13,13 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
 
 from .errors import GraspWarning
+from .hand_tables import hand_tables
 
 __all__ = ["check_grasp_physics", "BALANCE_RTOL", "FAR_CONTACT", "CONDITION_WARN"]
 
@@ -34,11 +36,17 @@ def _warn(message: str) -> None:
     warnings.warn(message, GraspWarning, stacklevel=4)
 
 
-def check_friction(contacts) -> None:
-    """Friction cone, pulling contacts and soft-finger torsion limit of each contact's preload."""
-    for st in contacts:
-        c, w = st.contact, st.wrench
-        fn, ft = w[2], float(np.hypot(w[0], w[1]))
+def check_friction(contacts, wrenches=None) -> None:
+    """Friction cone, pulling contacts and soft-finger torsion limit of each contact's preload.
+
+    ``contacts``: ContactStates, or Contacts with their wrenches (n_c × 6, array or nested lists) in ``wrenches``."""
+    if wrenches is None:
+        wrenches = [st.wrench.tolist() for st in contacts]
+        contacts = [st.contact for st in contacts]
+    elif isinstance(wrenches, np.ndarray):
+        wrenches = wrenches.tolist()
+    for c, w in zip(contacts, wrenches):   # a few scalar tests per contact, on Python floats
+        fn, ft = w[2], math.hypot(w[0], w[1])
         if fn < 0:
             _warn(f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it sticks")
         elif c.kind != "complete" and c.mu is not None and ft > c.mu * fn * (1 + 1e-9):
@@ -48,14 +56,19 @@ def check_friction(contacts) -> None:
             _warn(f"contact {c.label}: torsion {abs(w[5]):.4g} exceeds m_max = {c.m_max:.4g}")
 
 
-def check_balance(resultant: np.ndarray, wrenches: np.ndarray, lever: float) -> None:
-    """The contact forces' resultant (6-vector, B axes) against their magnitudes (moments over ``lever``, m)."""
-    scale = np.abs(wrenches[:, :3]).sum() + np.abs(wrenches[:, 3:]).sum() / max(lever, 1e-9)
+def check_balance(resultant, wrenches, lever: float) -> None:
+    """The contact forces' resultant (6-vector, B axes) against their magnitudes (moments over ``lever``, m);
+    arrays or (nested) lists."""
+    lever = max(lever, 1e-9)
+    if isinstance(wrenches, np.ndarray):
+        wrenches = wrenches.tolist()
+    scale = sum(abs(x) for w in wrenches for x in w[:3]) + sum(abs(x) for w in wrenches for x in w[3:]) / lever
     if scale == 0.0:
         return
-    size = np.abs(resultant[:3]).sum() + np.abs(resultant[3:]).sum() / max(lever, 1e-9)
+    r = resultant.tolist() if isinstance(resultant, np.ndarray) else list(resultant)
+    size = sum(abs(x) for x in r[:3]) + sum(abs(x) for x in r[3:]) / lever
     if size > BALANCE_RTOL * scale:
-        _warn(f"the contact forces do not balance: their resultant on the object is {np.round(resultant, 4).tolist()} "
+        _warn(f"the contact forces do not balance: their resultant on the object is {[round(x, 4) for x in r]} "
               "(B axes, [f; m]); the grasp assumes an external load balances it. Check the contact normals (the "
               "default is the frame's +z axis) and forces")
 
@@ -76,19 +89,24 @@ def check_conditioning(conditions: dict) -> None:
                   "like 1/σ_min² and holds only for very small motions")
 
 
-def check_joint_limits(hand, values: np.ndarray) -> None:
-    """Actuated joint values outside the URDF position limits."""
+def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
+    """Actuated joint values (tangent values, nv) outside the URDF position limits. ``bounds``: (lower, upper)
+    over the tangent coordinates with the tolerance applied and ±inf off the actuated joints
+    (:attr:`pingrasp.hand_tables.HandTables.actuated_limits`), to test all joints in one go."""
+    if bounds is not None and not ((values < bounds[0]) | (values > bounds[1])).any():
+        return
     lo, hi = hand.joint_limits
     a = hand.actuated_v
-    bad = np.flatnonzero((values[a] < lo[a] - 1e-9) | (values[a] > hi[a] + 1e-9))
-    for k in bad[:5]:
-        v = a[k]
-        _warn(f"joint {hand.actuated_joint_names[k]!r} = {values[v]:.4g} is outside its URDF limits "
-              f"[{lo[v]:.4g}, {hi[v]:.4g}]")
+    bad = np.flatnonzero((values[a] < lo[a] - 1e-9) | (values[a] > hi[a] + 1e-9))[:5].tolist()
+    v = a[bad].tolist()
+    for k, x, low, up in zip(bad, values[v].tolist(), lo[v].tolist(), hi[v].tolist()):
+        _warn(f"joint {hand.actuated_joint_names[k]!r} = {x:.4g} is outside its URDF limits [{low:.4g}, {up:.4g}]")
 
 
-def check_grasp_physics(grasp, offsets: np.ndarray, reaches: np.ndarray) -> None:
-    """Every check of the module docstring on a freshly built grasp.
+def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None) -> None:
+    """Every check of the module docstring on a freshly built grasp with contact set ``cs``
+    (:class:`~pingrasp.grasp_contacts.ContactSet`); ``reaches`` is None when no contact point is farther than
+    ``FAR_CONTACT[0]`` from its frame's origin.
 
     Examples
     --------
@@ -102,12 +120,16 @@ def check_grasp_physics(grasp, offsets: np.ndarray, reaches: np.ndarray) -> None
     >>> "outside the friction cone" in str(w[0].message)
     True
     """
-    check_friction(grasp.contacts)
-    wrenches = np.array([s.wrench for s in grasp.contacts])
-    lever = float(np.max(np.linalg.norm(np.array([s.frames[1, :3, 3] for s in grasp.contacts]), axis=1), initial=0.0))
-    if len(grasp.contacts) > 1:
-        resultant = np.einsum("iab,ia->b", grasp.contact_transforms, wrenches)   # spatial, also for planar grasps
+    contacts, wrenches = cs.contacts, cs.wrenches.tolist()
+    check_friction(contacts, wrenches)
+    if len(contacts) > 1:
+        p_B = grasp.object_pose.translation.tolist()
+        lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
+        resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
         check_balance(resultant, wrenches, max(lever, 1e-3))
-    check_far_contacts([s.label for s in grasp.contacts], offsets, reaches)
+    if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
+        check_far_contacts([c.label for c in contacts], offsets, reaches)
     check_conditioning(grasp.jacobian_condition)
-    check_joint_limits(grasp.hand, grasp.hand.values_from_configuration(grasp.q))
+    hand = grasp.hand
+    values = grasp.q if hand.model.nq == hand.model.nv else hand.values_from_configuration(grasp.q)
+    check_joint_limits(hand, values, hand_tables(hand).actuated_limits)

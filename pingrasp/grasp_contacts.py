@@ -18,9 +18,11 @@ import pinocchio as pin
 from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
+from .grasp_checks import FAR_CONTACT
+from .hand_tables import hand_tables
 from .validation import check_array, check_symmetric, check_vector
 
-__all__ = ["ContactState", "resolve_contacts", "contact_frames", "adjoint"]
+__all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "adjoint", "skew_stack"]
 
 
 @dataclass(frozen=True)
@@ -93,10 +95,25 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (n, 3) arrays (np.cross costs ~50 µs of axis juggling at these sizes)."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+# skew(u) as a linear map of u: (u @ _SKEW).reshape(..., 3, 3) == skew(u), one matrix product for a whole stack
+# (np.cross and np.stack cost tens of µs of axis juggling at these sizes)
+_SKEW = np.zeros((3, 9))
+for _a, _b, _c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+    _SKEW[_c, 3 * _a + _b], _SKEW[_c, 3 * _b + _a] = -1.0, 1.0
+_SKEW.flags.writeable = False
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
+
+
+def skew_stack(u: np.ndarray) -> np.ndarray:
+    """Cross-product matrices (..., 3, 3) of a stack of 3-vectors (..., 3): ``skew_stack(u) @ v == u × v``.
+
+    Examples
+    --------
+    >>> (skew_stack(np.array([[1.0, 2.0, 3.0]])) @ np.array([0.0, 0.0, 1.0])).tolist()
+    [[2.0, -1.0, 0.0]]
+    """
+    return (u @ _SKEW).reshape(u.shape[:-1] + (3, 3))
 
 
 def contact_frames(normals: np.ndarray, tangents: list) -> np.ndarray:
@@ -108,47 +125,59 @@ def contact_frames(normals: np.ndarray, tangents: list) -> np.ndarray:
     >>> contact_frames(np.array([[0.0, 0.0, 2.0]]), [None])[0].tolist()
     [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
-    norm = np.sqrt((normals * normals).sum(axis=1))
-    bad = np.flatnonzero(~(norm > 1e-12))
-    if bad.size:
-        raise InvalidGraspError(f"contact normal must be a non-zero finite vector, got {normals[bad[0]].tolist()}")
-    n = normals / norm[:, None]
-    t = np.eye(3)[np.argmin(np.abs(n), axis=1)]
-    for i, tan in enumerate(tangents):
-        if tan is not None:
-            t[i] = tan
-    t = t - (t * n).sum(axis=1)[:, None] * n
-    tn = np.sqrt((t * t).sum(axis=1))
-    given = np.array([tan is not None for tan in tangents])
-    ref = np.array([np.linalg.norm(tan) if tan is not None else 1.0 for tan in tangents])
-    bad = np.flatnonzero(given & ~(tn > 1e-9 * np.maximum(ref, 1e-300)))
-    if bad.size:
-        raise InvalidGraspError(f"contact tangent {tangents[bad[0]].tolist()} is parallel to the normal "
-                                f"{normals[bad[0]].tolist()}")
-    ll = t / tn[:, None]
-    return np.stack([ll, _cross(n, ll), n], axis=2)
+    norm = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    if not norm.min() > 1e-12:   # also NaN
+        bad = int(np.flatnonzero(~(norm > 1e-12))[0])
+        raise InvalidGraspError(f"contact normal must be a non-zero finite vector, got {normals[bad].tolist()}")
+    out = np.empty((normals.shape[0], 3, 3))
+    n = out[:, :, 2]
+    np.divide(normals, norm[:, None], out=n)
+    t = _EYE3[np.abs(n).argmin(axis=1)]
+    given = [i for i, tan in enumerate(tangents) if tan is not None]
+    if given:
+        t[given] = [tangents[i] for i in given]
+    t -= np.einsum("ij,ij->i", t, n)[:, None] * n
+    tn = np.sqrt(np.einsum("ij,ij->i", t, t))
+    for i in given:
+        if not tn[i] > 1e-9 * max(float(np.linalg.norm(tangents[i])), 1e-300):
+            raise InvalidGraspError(f"contact tangent {tangents[i].tolist()} is parallel to the normal "
+                                    f"{normals[i].tolist()}")
+    np.divide(t, tn[:, None], out=out[:, :, 0])
+    out[:, :, 1] = (skew_stack(n) @ out[:, :, 0, None])[:, :, 0]
+    return out
 
 
 def adjoint(R: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Spatial transformations (n, 6, 6) [[R, p̂ R], [0, R]] of the SE(3) elements (R (n,3,3), p (n,3)): Pinocchio's
-    ``SE3.action`` (twists [v; ω] of the child frame → parent frame)."""
-    n = R.shape[0]
-    P = np.zeros((n, 3, 3))
-    P[:, 0, 1], P[:, 0, 2], P[:, 1, 2] = -p[:, 2], p[:, 1], -p[:, 0]
-    P[:, 1, 0], P[:, 2, 0], P[:, 2, 1] = p[:, 2], -p[:, 1], p[:, 0]
-    out = np.zeros((n, 6, 6))
-    out[:, :3, :3] = out[:, 3:, 3:] = R
-    out[:, :3, 3:] = P @ R
+    """Spatial transformations (..., 6, 6) [[R, p̂ R], [0, R]] of the SE(3) elements (R (..., 3, 3), p (..., 3)):
+    Pinocchio's ``SE3.action`` (twists [v; ω] of the child frame → parent frame).
+
+    Examples
+    --------
+    >>> adjoint(np.eye(3)[None], np.array([[0.0, 0.0, 1.0]]))[0, :3, 3:].tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    """
+    out = np.zeros(R.shape[:-2] + (6, 6))
+    out[..., :3, :3] = R
+    out[..., 3:, 3:] = R
+    out[..., :3, 3:] = skew_stack(p) @ R
     return out
 
 
 def _rows(contacts, attr: str, defaults: np.ndarray, sizes, what: str) -> np.ndarray:
-    """Stack the 3-vectors ``getattr(c, attr)`` of the contacts over ``defaults`` (rows for None), validated in
-    bulk: one conversion and one finiteness test for all contacts (per-contact checks only to word an error)."""
-    out = defaults.copy()
+    """Stack the 3-vectors ``getattr(c, attr)`` of the contacts over ``defaults`` (rows for None; ``defaults``
+    itself when no contact gives one), validated in bulk: one conversion and one finiteness test for all contacts
+    (per-contact checks only to word an error)."""
     given = [(i, getattr(c, attr)) for i, c in enumerate(contacts) if getattr(c, attr) is not None]
     if not given:
-        return out
+        return defaults
+    if len(given) == len(contacts) and 3 in sizes:   # all given: no defaults to keep
+        try:
+            vals = np.array([v for _, v in given], dtype=float)
+            if vals.shape == (len(contacts), 3) and np.isfinite(vals).all():
+                return vals
+        except (TypeError, ValueError, OverflowError):
+            pass
+    out = defaults.copy()
     try:
         vals = np.array([v for _, v in given], dtype=float)
         ok = vals.ndim == 2 and vals.shape[1] in sizes and np.isfinite(vals).all()
@@ -184,19 +213,26 @@ def _points_and_normals(contacts, R_f, p_f, planar: bool):
     return points, normals, tangents
 
 
-def _forces(contacts, H_list, planar: bool) -> np.ndarray:
-    """The contacts' transmitted forces, concatenated (validated in bulk)."""
-    sizes = [H.shape[0] for H in H_list]
-    flat = []
+def _forces(contacts, layout, planar: bool) -> np.ndarray | None:
+    """The contacts' transmitted forces, concatenated (validated in bulk; None when no contact has one)."""
+    b = layout.bounds_list
+    sizes = [b[i + 1] - b[i] for i in range(len(contacts))]
+    forces = [c.force for c in contacts]
+    if all(f is None for f in forces):
+        return None
     try:
-        for c, n_i in zip(contacts, sizes):
-            if c.force is None:
-                flat.extend([0.0] * n_i)
-            elif len(c.force) != n_i:
-                raise ValueError
-            else:
-                flat.extend(c.force)
-        out = np.array(flat, dtype=float)
+        if all(type(f) is np.ndarray and f.shape == (n_i,) for f, n_i in zip(forces, sizes)):
+            out = np.concatenate(forces).astype(float, copy=False)
+        else:
+            flat = []
+            for f, n_i in zip(forces, sizes):
+                if f is None:
+                    flat.extend([0.0] * n_i)
+                elif len(f) != n_i:
+                    raise ValueError
+                else:
+                    flat.extend(f)
+            out = np.array(flat, dtype=float)
         if out.shape == (sum(sizes),) and np.isfinite(out).all():
             return out
     except (TypeError, ValueError, OverflowError):
@@ -230,6 +266,23 @@ def _structural_compliance(c, hand, kin, X_OP, placement, joint_id, joint_names,
     return check_symmetric(arr, f"structural_compliance of contact {c.label} (6x6, F_i coordinates)", 6)
 
 
+def _bulk_compliances(contacts, planar: bool):
+    """The given structural compliances as one (k, 6, 6) stack and their contact indices, when every one is a plain
+    finite symmetric 6×6 float matrix (the common case: one conversion and one test for all); None otherwise (then
+    each is read by :func:`_structural_compliance`, with its message)."""
+    vals = [c.structural_compliance for c in contacts]
+    idx = [i for i, v in enumerate(vals) if v is not None]
+    if not idx:
+        return None, idx
+    vals = [vals[i] for i in idx]
+    if planar or not all(type(v) is np.ndarray and v.shape == (6, 6) and v.dtype == np.float64 for v in vals):
+        return None
+    Cs = np.array(vals)
+    if not np.isfinite(Cs).all() or not (Cs == Cs.transpose(0, 2, 1)).all():
+        return None
+    return Cs, idx
+
+
 def _check_compliances_psd(contacts, Cs: np.ndarray, given) -> None:
     """Positive semi-definite structural compliances, all in one batched eigenvalue call."""
     idx = [i for i, g in enumerate(given) if g]
@@ -244,62 +297,179 @@ def _check_compliances_psd(contacts, Cs: np.ndarray, given) -> None:
                                 f"smallest eigenvalue is {ev[bad[0], 0]:.6g}")
 
 
-def _homogeneous(R: np.ndarray, p: np.ndarray) -> np.ndarray:
-    T = np.zeros(R.shape[:-2] + (4, 4))
-    T[..., :3, :3] = R
-    T[..., :3, 3] = p
-    T[..., 3, 3] = 1.0
-    return T
+class ContactSet:
+    """The contacts of a grasp resolved with stacked, read-only arrays (what :class:`ContactState` views).
+
+    Attributes
+    ----------
+    layout : KindsLayout
+        Transmitted rows, signs and bounds of the contacts' kinds (:func:`pingrasp.hand_tables.kinds_layout`).
+    kinds : tuple of str
+    contacts : tuple of Contact
+        The user's contacts (matrix grasps: ``Contact(finger="finger<i>", kind=...)``, made on first use).
+    joint_ids : tuple of int
+    frames : (n_c, 3, 4, 4) array
+        X_OP, X_BP and the placement of F_i on its joint (:class:`ContactState`; made on first use).
+    points : (n_c, 3) array
+        The contact points in world coordinates.
+    J_B : (n_c, 6, 6) array
+        ^P_BJ_i (eq. 1.4).
+    joint_adjoints : (n_c, 6, 6) array or None
+        Ad(X_jF⁻¹): a joint's LOCAL twist → the twist of F_i in F_i axes (None for matrix grasps).
+    rows, signs, bounds : arrays
+        As in the layout.
+    forces : (n,) array
+    wrenches : (n_c, 6) array
+    structural_compliances : (n_c, 6, 6) array
+    C : (n, n) array
+        blkdiag(H_i C_s,i H_iᵀ) (eq. 3.20).
+    chains : tuple of tuples of str
+    """
+
+    __slots__ = ("layout", "given_contacts", "joint_ids", "given_frames", "frame_parts", "points", "J_B",
+                 "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "chains")
+
+    def __init__(self, layout, joint_ids, J_B, joint_adjoints, forces, Cs, chains, contacts=None, frames=None,
+                 frame_parts=None, points=None):
+        n_c, n = len(layout.kinds), layout.n
+        wrenches = np.zeros((n_c, 6))
+        if forces is None:
+            forces = np.zeros(n)
+        else:
+            wrenches.put(layout.rows, forces if layout.positive else layout.signs * forces)
+        C = np.zeros((n, n))
+        if Cs is not None:
+            C.put(layout.block_target, Cs.take(layout.block_source))
+            if not layout.positive:
+                C *= layout.signs[:, None] * layout.signs
+        else:
+            Cs = np.zeros((n_c, 6, 6))
+        self.layout, self.given_contacts, self.joint_ids, self.chains = layout, contacts, tuple(joint_ids), chains
+        self.given_frames, self.frame_parts, self.points = frames, frame_parts, points
+        self.J_B, self.joint_adjoints, self.forces = J_B, joint_adjoints, forces
+        self.wrenches, self.structural_compliances, self.C = wrenches, Cs, C
+        for a in (J_B, joint_adjoints, forces, wrenches, Cs, C, points):
+            if a is not None and a.flags.writeable:
+                a.flags.writeable = False
+
+    def __len__(self) -> int:
+        return len(self.layout.kinds)
+
+    kinds = property(lambda self: self.layout.kinds)
+    rows = property(lambda self: self.layout.rows)
+    signs = property(lambda self: self.layout.signs)
+    bounds = property(lambda self: self.layout.bounds)
+
+    @property
+    def H(self) -> tuple:
+        """H_i of every contact (eq. 3.6)."""
+        return tuple(selection_matrix(k, self.layout.planar) for k in self.layout.kinds)
+
+    @property
+    def contacts(self) -> tuple:
+        if self.given_contacts is None:
+            self.given_contacts = tuple(Contact(finger=f"finger{i + 1}", kind=k) for i, k in enumerate(self.kinds))
+        return self.given_contacts
+
+    @property
+    def frames(self) -> np.ndarray:
+        if self.given_frames is None:
+            self.given_frames = _frames(*self.frame_parts)
+        return self.given_frames
+
+    def states(self) -> tuple:
+        """One :class:`ContactState` per contact, holding read-only views of the stacked arrays."""
+        b, C, f, H, frames = self.layout.bounds_list, self.C, self.forces, self.H, self.frames
+        return tuple(ContactState(c, self.joint_ids[i], frames[i], self.J_B[i], H[i], f[b[i]:b[i + 1]],
+                                  self.wrenches[i], self.structural_compliances[i], C[b[i]:b[i + 1], b[i]:b[i + 1]],
+                                  self.chains[i]) for i, c in enumerate(self.contacts))
+
+
+def _frames(R_OP: np.ndarray, points: np.ndarray, object_pose: pin.SE3, T_j: np.ndarray) -> np.ndarray:
+    """X_OP, X_BP = X_B⁻¹ X_OP and X_jF = X_j⁻¹ X_OP of every contact, (n_c, 3, 4, 4), read-only."""
+    n_c = R_OP.shape[0]
+    R_B, p_B = object_pose.rotation, object_pose.translation
+    R_j, p_j = T_j[:, :3, :3], T_j[:, :3, 3]
+    frames = np.zeros((n_c, 3, 4, 4))
+    frames[:, :, 3, 3] = 1.0
+    frames[:, 0, :3, :3], frames[:, 0, :3, 3] = R_OP, points
+    frames[:, 1, :3, :3], frames[:, 1, :3, 3] = R_B.T @ R_OP, (points - p_B) @ R_B
+    frames[:, 2, :3, :3] = R_j.transpose(0, 2, 1) @ R_OP
+    frames[:, 2, :3, 3] = ((points - p_j)[:, None, :] @ R_j)[:, 0]
+    frames.flags.writeable = False
+    return frames
+
+
+def _compliances(contacts, hand, kin, frame_parts, jids, chains, planar: bool) -> np.ndarray | None:
+    """C_s,i of every contact (n_c, 6, 6), zero for rigid ones (None: all rigid); checks each contact's chain
+    (raising for a contact that no actuated joint moves) in the contacts' order, as the per-contact path did."""
+    n_c = len(contacts)
+    for c, chain in zip(contacts, chains):
+        if not chain:
+            raise InvalidGraspError(f"contact {c.label} is on a link that no actuated joint moves")
+    bulk = _bulk_compliances(contacts, planar)
+    if bulk is not None:
+        vals, idx = bulk
+        if not idx:
+            return None
+        Cs = np.zeros((n_c, 6, 6))
+        Cs[idx] = vals
+        diagonal = vals.reshape(len(idx), 36)[:, ::7]
+        if (vals.reshape(len(idx), 36).sum(axis=1) == diagonal.sum(axis=1)).all() and (vals >= 0).all():
+            return Cs   # diagonal with non-negative entries (its eigenvalues): positive semi-definite
+        _check_compliances_psd(contacts, Cs, [i in idx for i in range(n_c)])
+        return Cs
+    frames = _frames(*frame_parts)
+    Cs, given = np.zeros((n_c, 6, 6)), [False] * n_c
+    for i, c in enumerate(contacts):
+        if c.structural_compliance is not None:
+            Cs[i] = _structural_compliance(c, hand, kin, pin.SE3(frames[i, 0]), pin.SE3(frames[i, 2]), jids[i],
+                                           chains[i], planar)
+            given[i] = True
+    _check_compliances_psd(contacts, Cs, given)
+    return Cs
+
+
+_OFF_DIAGONAL = 1.0 - np.eye(6)
+_OFF_DIAGONAL.flags.writeable = False
 
 
 def resolve_contacts(hand, kin, object_pose: pin.SE3, contacts, planar: bool):
-    """The :class:`ContactState` of every contact of a grasp at the kinematic state ``kin`` (module docstring),
-    and for the construction checks each contact point's distance from its frame's origin and the distance of
-    that origin from the first joint of its chain (the finger's reach).
+    """The :class:`ContactSet` of a grasp's contacts at the kinematic state ``kin`` (module docstring), the
+    contacts' :class:`~pingrasp.hand_tables.ContactLayout`, and for the construction checks each contact point's
+    distance from its frame's origin and the distance of that origin from the first joint of its chain (the finger's
+    reach; None when every point is its frame's origin).
 
-    The arrays of all contacts are computed stacked and frozen once; each state holds read-only views."""
-    model = hand.model
-    fids = [hand.finger_frame_id(c.finger) if c.finger is not None else hand.frame_id(c.frame, what=f"contact {c.label}")
-            for c in contacts]
-    jids = [model.frames[f].parentJoint for f in fids]
-    T_j = np.array([kin.data.oMi[j].homogeneous for j in jids])
-    T_f = T_j @ np.array([hand.frame_placement(f) for f in fids])
-    points, normals, tangents = _points_and_normals(contacts, T_f[:, :3, :3], T_f[:, :3, 3], planar)
+    All contacts are computed stacked, in a fixed number of numpy calls (a loop of small numpy calls per contact
+    dominated the construction of small grasps)."""
+    lay = hand_tables(hand).contact_layout(contacts, planar)
+    jids = lay.joint_ids
+    oMi = kin.data.oMi
+    T_j = np.array([oMi[j].homogeneous for j in jids])
+    T_f = T_j @ lay.placements
+    p_f = T_f[:, :3, 3]
+    points, normals, tangents = _points_and_normals(contacts, T_f[:, :3, :3], p_f, planar)
     R_OP = contact_frames(normals, tangents)
-    R_B, p_B = object_pose.rotation, object_pose.translation
-    R_BP, p_BP = R_B.T @ R_OP, (points - p_B) @ R_B
-    R_PB = R_BP.transpose(0, 2, 1)
-    J_B = adjoint(R_PB, -(R_PB @ p_BP[:, :, None])[:, :, 0])      # Ad(X_BP⁻¹), eq. 1.4
-    R_j, p_j = T_j[:, :3, :3], T_j[:, :3, 3]
-    frames = np.stack([_homogeneous(R_OP, points), _homogeneous(R_BP, p_BP),
-                       _homogeneous(R_j.transpose(0, 2, 1) @ R_OP, ((points - p_j)[:, None, :] @ R_j)[:, 0])], axis=1)
-    H_list = [selection_matrix(c.kind, planar) for c in contacts]
-    forces = _forces(contacts, H_list, planar)
     n_c = len(contacts)
-    Cs, given, chains = np.zeros((n_c, 6, 6)), [False] * n_c, []
-    for i, c in enumerate(contacts):
-        chains.append(tuple(hand.chain_joints(jids[i])))
-        if not chains[-1]:
-            raise InvalidGraspError(f"contact {c.label} is on a link that no actuated joint moves")
-        if c.structural_compliance is not None:
-            C = _structural_compliance(c, hand, kin, pin.SE3(frames[i, 0]), pin.SE3(frames[i, 2]), jids[i],
-                                       chains[-1], planar)
-            Cs[i], given[i] = C, True
-    _check_compliances_psd(contacts, Cs, given)
-    origins = T_f[:, :3, 3]
-    roots = np.array([kin.data.oMi[model.supports[j][1]].translation for j in jids])
-    offsets = np.sqrt(((points - origins) ** 2).sum(axis=1))
-    reaches = np.sqrt(((origins - roots) ** 2).sum(axis=1))
-    return _states(contacts, jids, frames, J_B, H_list, forces, Cs, chains), offsets, reaches
+    # X_PB = X_BP⁻¹ and X_Fj = X_jF⁻¹ share their form: rotation R_OPᵀ R, translation R_OPᵀ (origin − p)
+    R_PO = R_OP.transpose(0, 2, 1)
+    rot, org = np.empty((2, n_c, 3, 3)), np.empty((2, n_c, 3, 1))
+    rot[0], rot[1] = R_PO @ object_pose.rotation, R_PO @ T_j[:, :3, :3]
+    org[0, :, :, 0], org[1, :, :, 0] = object_pose.translation - points, T_j[:, :3, 3] - points
+    Ad = adjoint(rot, (R_PO @ org)[..., 0])                   # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
+    forces = _forces(contacts, lay.kinds, planar)
+    parts = (R_OP, points, object_pose, T_j)
+    Cs = _compliances(contacts, hand, kin, parts, jids, lay.chains, planar)
+    offsets = reaches = None
+    if points is not p_f:
+        gap = points - p_f
+        offsets = np.sqrt((gap * gap).sum(axis=1))
+        if (offsets > FAR_CONTACT[0]).any():   # closer points are never far
+            roots = lay.root_origins if lay.root_origins is not None else np.array(
+                [oMi[i.root_joint].translation for i in lay.infos])
+            gap = p_f - roots
+            reaches = np.sqrt((gap * gap).sum(axis=1))
+    cs = ContactSet(lay.kinds, jids, Ad[0], Ad[1], forces, Cs, lay.chains, tuple(contacts), frame_parts=parts,
+                    points=points)
+    return cs, lay, offsets, reaches
 
-
-def _states(contacts, jids, frames, J_B, H_list, forces, Cs, chains) -> tuple:
-    sizes = np.cumsum([0] + [H.shape[0] for H in H_list])
-    wrenches = np.zeros((len(contacts), 6))
-    for i, H in enumerate(H_list):
-        wrenches[i] = H.T @ forces[sizes[i]:sizes[i + 1]]
-    compliances = [H @ Cs[i] @ H.T for i, H in enumerate(H_list)]
-    for a in (frames, J_B, forces, wrenches, Cs):
-        a.flags.writeable = False
-    return tuple(ContactState(c, jids[i], frames[i], J_B[i], H_list[i], forces[sizes[i]:sizes[i + 1]], wrenches[i],
-                              Cs[i], _frozen(compliances[i]), chains[i]) for i, c in enumerate(contacts))

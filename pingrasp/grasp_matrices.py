@@ -14,14 +14,15 @@ Planar grasps keep the spatial 6-vectors internally; a planar contact's transmit
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from .contacts import PLANAR_CONTACT_ROWS
 from .spatial import skew
 
-__all__ = ["ContactMatrices", "contact_matrices", "geometric_wrench_matrix", "block_diagonal"]
+__all__ = ["ContactMatrices", "contact_matrices", "stacked_contact_matrices", "geometric_wrench_matrix",
+           "block_diagonal"]
 
 
 def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
@@ -62,9 +63,24 @@ def block_diagonal(blocks) -> np.ndarray:
     return out
 
 
-@dataclass(frozen=True)
+# Γ(w) as a linear map of w = [f; m]: (w @ _GAMMA).reshape(6, 6) == geometric_wrench_matrix(w), and the same for
+# sym Γ(w) — one matrix product for all contacts
+_GAMMA = np.zeros((6, 36))
+for _a, _b, _c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):   # skew(f) in the (v, ω) block, ½ skew(m) in the (ω, ω) block
+    _GAMMA[_c, 6 * _a + 3 + _b], _GAMMA[_c, 6 * _b + 3 + _a] = -1.0, 1.0
+    _GAMMA[3 + _c, 6 * (3 + _a) + 3 + _b], _GAMMA[3 + _c, 6 * (3 + _b) + 3 + _a] = -0.5, 0.5
+_SYM_GAMMA = 0.5 * (_GAMMA + _GAMMA.reshape(6, 6, 6).transpose(0, 2, 1).reshape(6, 36))
+_GAMMA.flags.writeable = _SYM_GAMMA.flags.writeable = False
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
 class ContactMatrices:
-    """K_θ- and configuration-independent data of a grasp's contacts (read-only arrays).
+    """K_θ- and configuration-independent data of a grasp's contacts (read-only arrays). The second-order terms
+    (``Gam``, ``negGamA``, ``W_xx``) and the dense ``H`` and ``P`` are computed on first use: K_b needs none of them.
 
     Attributes
     ----------
@@ -96,28 +112,106 @@ class ContactMatrices:
         Transmitted components per contact.
     """
 
-    rows: np.ndarray
-    signs: np.ndarray
-    H: np.ndarray
-    A: np.ndarray
-    D: np.ndarray
-    C: np.ndarray
-    W: np.ndarray
-    Gam: np.ndarray
-    negGamA: np.ndarray
-    W_xx: np.ndarray
-    positive: bool
-    P: np.ndarray | None
-    sizes: np.ndarray
+    def __init__(self, rows, signs, bounds, wrenches, C, A, planar: bool, layout=None):
+        self.rows, self.signs, self.C, self.A, self.planar = rows, signs, C, A, bool(planar)
+        self.layout = layout   # the contacts' KindsLayout (pingrasp.hand_tables), when known
+        self.wrenches = wrenches
+        self.positive = not planar or bool((signs > 0).all())   # spatial H rows are rows of I₆; planar ω is −ω_m
+        nc = A.shape[0]
+        D = A.reshape(6 * nc, 6)[rows]
+        self.D = _readonly(D if self.positive else signs[:, None] * D)
+        self.W = wrenches.reshape(-1)
+        self.bounds = bounds
+
+    @cached_property
+    def sizes(self) -> np.ndarray:
+        return _readonly(np.diff(self.bounds))
+
+    @cached_property
+    def H(self) -> np.ndarray:
+        n, nc = self.rows.size, self.A.shape[0]
+        Hs = np.zeros((n, 6 * nc))
+        Hs[np.arange(n), self.rows] = self.signs
+        return _readonly(Hs)
+
+    @cached_property
+    def P(self) -> np.ndarray | None:
+        return _readonly(block_diagonal([PLANAR_CONTACT_ROWS] * self.A.shape[0])) if self.planar else None
+
+    @cached_property
+    def Gam(self) -> np.ndarray:
+        return _readonly((self.wrenches @ _GAMMA).reshape(-1, 6, 6))
+
+    @cached_property
+    def negGamA(self) -> np.ndarray:
+        return _readonly(np.negative((self.Gam @ self.A).reshape(-1, 6)))
+
+    @cached_property
+    def W_xx(self) -> np.ndarray:
+        symGA = (self.wrenches @ _SYM_GAMMA).reshape(-1, 6, 6) @ self.A
+        return _readonly(self.A.reshape(-1, 6).T @ symGA.reshape(-1, 6))
+
+    def geometric_stiffness(self, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
+        """G = Σ_i ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i (m × m) for contact Jacobians J (n_c, 6, m) and their
+        derivatives dJ (n_c, 6, m, m) (docs/exact-stiffness.md §0; see :func:`pingrasp.stiffness.joint_geometric_stiffness`)."""
+        nc, _, k = J.shape
+        GJ = (self.Gam @ J).reshape(6 * nc, k)   # blkdiag Γ(w_i) J, without the zeros
+        return self.contract(dJ) + J.reshape(6 * nc, k).T @ GJ
+
+    def contract(self, dJ: np.ndarray) -> np.ndarray:
+        """Σ_i ⟨w_i, dJ_i⟩ (m × m) for stacked derivatives dJ (n_c, 6, m, m)."""
+        nc, _, m, _ = dJ.shape
+        return (self.W @ dJ.reshape(6 * nc, m * m)).reshape(m, m)
+
+    def geometric_terms(self, J: np.ndarray, B: np.ndarray, w_dJ: np.ndarray) -> tuple:
+        """(G, W_θx = −Σ_i J_iᵀ Γ(w_i) A_i, [Bᵀ W_θx]) for contact Jacobians J (n_c, 6, m), B = H J and
+        w_dJ = Σ_i ⟨w_i, ∂J_i/∂θ⟩ (:meth:`contract`), read-only (docs/exact-stiffness.md §0).
+
+        One product gives every Γ term: with Q_i = [J_i A_i], Σ_i Q_iᵀ Γ(w_i) Q_i = [[Σ JᵀΓJ, Σ JᵀΓA], [Σ AᵀΓJ,
+        Σ AᵀΓA]]; its last block, symmetrised, is W_xx (kept if W_xx was not computed yet)."""
+        nc, _, m = J.shape
+        n = B.shape[0]
+        Q = np.empty((nc, 6, m + 6))
+        Q[:, :, :m], Q[:, :, m:] = J, self.A
+        Qf = Q.reshape(6 * nc, m + 6)
+        P = Qf.T @ (self.Gam @ Q).reshape(6 * nc, m + 6)
+        G = w_dJ + P[:m, :m]
+        rhs = np.empty((m, n + 6))
+        rhs[:, :n] = B.T
+        np.negative(P[:m, m:], out=rhs[:, n:])
+        if "W_xx" not in self.__dict__:
+            Wxx = P[m:, m:] + P[m:, m:].T
+            Wxx *= 0.5
+            self.__dict__["W_xx"] = _readonly(Wxx)
+        rhs.flags.writeable = False
+        return _readonly(G), rhs[:, n:], rhs
 
     def Gbig(self) -> np.ndarray:
         """blkdiag Γ(w_i) (6n_c × 6n_c)."""
         return block_diagonal(self.Gam)
 
+    def embed(self, K_c: np.ndarray) -> np.ndarray:
+        """K_p = Hᵀ K_c H (eq. 3.21) for a transmitted contact stiffness K_c (n × n), in concatenated contact
+        coordinates (planar: [l, n, ω] per contact)."""
+        if self.layout is not None and self.positive and not self.planar:
+            nc = self.A.shape[0]
+            Kp = np.zeros((6 * nc, 6 * nc))
+            Kp.put(self.layout.scatter, K_c)
+            return Kp
+        Kp = self.H.T @ K_c @ self.H
+        return self.P @ Kp @ self.P.T if self.P is not None else Kp
+
     def transmitted(self, X: np.ndarray) -> np.ndarray:
         """The transmitted rows of a stacked (6n_c, ...) array, with their signs: H X."""
         out = X[self.rows]
         return out if self.positive else self.signs.reshape((-1,) + (1,) * (X.ndim - 1)) * out
+
+
+def stacked_contact_matrices(rows, signs, bounds, wrenches, C, A, planar: bool, layout=None) -> ContactMatrices:
+    """:class:`ContactMatrices` from stacked data: transmitted rows and signs (n,), contact bounds (n_c + 1,),
+    wrenches (n_c, 6), C̃ (n × n) and ^P_BJ_i (n_c, 6, 6), all read-only (they are kept, not copied); ``layout``
+    the contacts' :class:`~pingrasp.hand_tables.KindsLayout` if known."""
+    return ContactMatrices(rows, signs, bounds, wrenches, C, A, planar, layout)
 
 
 def contact_matrices(H_list, wrenches: np.ndarray, compliances, A: np.ndarray, planar: bool) -> ContactMatrices:
@@ -134,34 +228,26 @@ def contact_matrices(H_list, wrenches: np.ndarray, compliances, A: np.ndarray, p
     A : (n_c, 6, 6) array
         ^P_BJ_i.
     planar : bool
+
+    Examples
+    --------
+    >>> from pingrasp.contacts import selection_matrix
+    >>> cm = contact_matrices([selection_matrix("point")], np.array([[0, 0, 1.0, 0, 0, 0]]), [np.zeros((3, 3))],
+    ...                       np.eye(6)[None], False)
+    >>> cm.rows.tolist(), cm.W_xx[:3, 3:].tolist()
+    ([0, 1, 2], [[0.0, -0.5, 0.0], [0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
     """
     nc = len(H_list)
-    rows, signs = [], []
+    rows, signs, bounds = [], [], [0]
     for i, H in enumerate(H_list):
         k = np.argmax(np.abs(H), axis=1)
         rows.append(6 * i + k)
         signs.append(H[np.arange(H.shape[0]), k])
+        bounds.append(bounds[-1] + H.shape[0])
     rows, signs = np.concatenate(rows).astype(int), np.concatenate(signs).astype(float)
-    n = rows.size
-    Hs = np.zeros((n, 6 * nc))
-    Hs[np.arange(n), rows] = signs
-    A = np.asarray(A, dtype=float)
-    wrenches = np.asarray(wrenches, dtype=float).reshape(nc, 6)
-    Gam = np.zeros((nc, 6, 6))
-    f, mo = wrenches[:, :3], wrenches[:, 3:]
-    for a, b, c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # skew(f) and ½ skew(m), vectorised over contacts
-        Gam[:, a, 3 + b] = -f[:, c]
-        Gam[:, b, 3 + a] = f[:, c]
-        Gam[:, 3 + a, 3 + b] = -0.5 * mo[:, c]
-        Gam[:, 3 + b, 3 + a] = 0.5 * mo[:, c]
-    symG = 0.5 * (Gam + Gam.transpose(0, 2, 1))
-    Af = A.reshape(6 * nc, 6)
-    P = block_diagonal([PLANAR_CONTACT_ROWS] * nc) if planar else None
-    out = ContactMatrices(rows=rows, signs=signs, H=Hs, A=A, D=signs[:, None] * Af[rows],
-                          C=block_diagonal(compliances), W=wrenches.reshape(-1), Gam=Gam,
-                          negGamA=-(Gam @ A).reshape(6 * nc, 6), W_xx=np.einsum("iba,ibc,icd->ad", A, symG, A),
-                          positive=bool(np.all(signs > 0)), P=P,
-                          sizes=np.array([H.shape[0] for H in H_list], dtype=int))
-    for name in ("rows", "signs", "H", "A", "D", "C", "W", "Gam", "negGamA", "W_xx", "sizes"):
-        getattr(out, name).flags.writeable = False
-    return out
+    A = np.array(A, dtype=float)
+    wrenches = np.array(wrenches, dtype=float).reshape(nc, 6)
+    C = block_diagonal(compliances)
+    for a in (rows, signs, A, wrenches, C):
+        a.flags.writeable = False
+    return ContactMatrices(rows, signs, _readonly(np.array(bounds)), wrenches, C, A, planar)

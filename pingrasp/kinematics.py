@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from .pinocchio_compat import frame_jacobian, kinematic_hessian
+from .pinocchio_compat import frame_jacobian, hessian_is_column_major, kinematic_hessian
 
 __all__ = ["Kinematics"]
 
@@ -62,7 +62,8 @@ class Kinematics:
     def __init__(self, hand, q: np.ndarray, second_order: bool = True, data=None):
         self.hand = hand
         self.second_order = bool(second_order or hand.loops)
-        self.q = _readonly(np.array(q, dtype=float))
+        q = np.asarray(q, dtype=float)
+        self.q = q if not q.flags.writeable else _readonly(q.copy())   # a read-only q is shared, not copied
         model = hand.model
         self.data = data = model.createData() if data is None else data
         pin.computeJointJacobians(model, data, self.q)
@@ -72,10 +73,11 @@ class Kinematics:
         # open chains without mimic joints: S is a column selection, kept implicit (the fast path)
         self.selection = not hand.loops and not hand.mimic
         self.dS = None
-        S = np.array(hand.actuation_matrix)
         if hand.loops:
-            S, self.dS = self._loop_maps(S)
-        self.S = _readonly(S)
+            S, self.dS = self._loop_maps(np.array(hand.actuation_matrix))
+            self.S = _readonly(S)
+        else:
+            self.S = hand.actuation_matrix    # read-only, shared: without loops S does not depend on q
 
     def _loop_maps(self, S: np.ndarray):
         """S and ∂S/∂θ through the loops: ψ̇ = −R_ψ⁻¹ R_θ θ̇ and ∂²ψ/∂θ_j∂θ_k = −R_ψ⁻¹ S_jᵀ ∇²r S_k (eq. 9.1)."""
@@ -173,3 +175,77 @@ class Kinematics:
             if second_order:
                 dJ[i] = self.frame_hessian_q(jid, placement, rf)[:, tv][:, :, tv]
         return J, dJ
+
+    def local_jacobians(self, joint_ids: Sequence[int], adjoints: np.ndarray, columns: np.ndarray,
+                        second_order: bool = True):
+        """:meth:`contact_jacobians` in ``LOCAL`` axes for frames given by their joints and the adjoints
+        Ad(X_jF⁻¹) (n, 6, 6) of their placements: J_F = Ad J_j and ∂J_F/∂q = Ad ∂J_j/∂q (F rides its joint), so
+        one Pinocchio call per joint and per order, then a few stacked products for all frames.
+
+        Returns ``(J (n, 6, m), dJ (n, 6, m, m) or None)`` over ``columns`` (indices into
+        ``hand.actuated_joint_names``), through the loop closures and mimic couplings (eq. 9.2)."""
+        J, T, dJ = self.local_jacobians_factored(joint_ids, adjoints, columns, second_order)
+        if T is not None:
+            n, m = T.shape[0], T.shape[2]
+            dJ = (adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m)
+        return J, dJ
+
+    def local_jacobians_factored(self, joint_ids: Sequence[int], adjoints: np.ndarray, columns: np.ndarray,
+                                 second_order: bool = True):
+        """:meth:`local_jacobians` with the derivatives left factored where that is cheaper: returns
+        ``(J, T, dJ)`` with either ``T`` (n, 6, m, m), the joints' own LOCAL Hessians over the columns, so that
+        dJ = Ad T (open chains without mimic joints: contractions ⟨w, dJ⟩ = ⟨Adᵀw, T⟩ need no product), or ``dJ``
+        itself (loops, mimic joints); both None without ``second_order``."""
+        model, data = self.hand.model, self.data
+        n, nv, local = len(joint_ids), model.nv, pin.LOCAL
+        Jj = np.array([pin.getJointJacobian(model, data, j, local) for j in joint_ids]).reshape(n, 6, nv)
+        raw = None
+        if second_order:
+            if not self.second_order:
+                raise RuntimeError("this Kinematics was built with second_order=False")
+            raw = np.array([pin.getJointKinematicHessian(model, data, j, local) for j in joint_ids])
+        columns = np.asarray(columns, dtype=int)
+        m = columns.size
+        if self.selection:   # open chains, no mimic: S selects the columns
+            tv = self.hand.actuated_v[columns]
+            J = adjoints @ Jj.take(tv, axis=2)
+            if raw is None:
+                return J, None, None
+            return J, raw.reshape(n, -1).take(_hessian_gather(nv, tv), axis=1), None   # T[:, :, tv][:, :, :, tv]
+        S = self.S[:, columns]
+        Jq = adjoints @ Jj
+        J = Jq @ S
+        if raw is None:
+            return J, None, None
+        T = _hessian_layout(raw, n, nv)                                # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
+        T = (adjoints @ T.reshape(n, 6, nv * nv)).reshape(n, 6, nv, nv)
+        dJ = S.T @ (T @ S)                                             # Σ_cb T[:, :, c, b] S_cj S_bk
+        if self.dS is not None:
+            dS = self.dS[:, columns][:, :, columns]
+            dJ += (Jq @ dS.reshape(nv, m * m)).reshape(n, 6, m, m)
+        return J, None, dJ
+
+
+def _hessian_layout(raw: np.ndarray, n: int, nv: int) -> np.ndarray:
+    """Stacked raw kinematic Hessians (as the binding returns them) in the layout T[i, a, c, b] = ∂J_i[a, c]/∂q_b
+    (see :func:`pingrasp.pinocchio_compat.kinematic_hessian`)."""
+    if hessian_is_column_major():
+        return raw.reshape(n, nv, nv, 6).transpose(0, 3, 2, 1)
+    return raw.reshape(n, 6, nv, nv)
+
+
+_GATHER: dict = {}
+
+
+def _hessian_gather(nv: int, tv: np.ndarray) -> np.ndarray:
+    """Flat indices (6, m, m) into one raw Hessian buffer that read T[:, tv][:, :, tv] (cached per column set)."""
+    key = (nv, tv.tobytes())
+    idx = _GATHER.get(key)
+    if idx is None:
+        a, c, b = np.arange(6)[:, None, None], tv[None, :, None], tv[None, None, :]
+        idx = b * nv * 6 + c * 6 + a if hessian_is_column_major() else a * nv * nv + c * nv + b
+        idx.flags.writeable = False
+        if len(_GATHER) > 256:
+            _GATHER.clear()
+        _GATHER[key] = idx
+    return idx

@@ -97,6 +97,9 @@ def _equal(a: Any, b: Any) -> bool:
         return a is b
 
 
+_FIELD_NAMES: dict = {}   # dataclass field names per Result class (dataclasses.fields costs µs per call)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Result:
     """Base of pingrasp's result records (see the module docstring).
@@ -118,8 +121,15 @@ class Result:
     _private_fields = ()
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            freeze(getattr(self, f.name))
+        names = _FIELD_NAMES.get(type(self))
+        if names is None:
+            names = _FIELD_NAMES[type(self)] = tuple(f.name for f in dataclasses.fields(self))
+        for name in names:
+            a = getattr(self, name)
+            if type(a) is np.ndarray:
+                a.setflags(write=False)
+            else:
+                freeze(a)
 
     def as_dict(self) -> dict:
         """The fields as JSON-ready data (arrays as nested lists)."""

@@ -71,10 +71,7 @@ def joint_geometric_stiffness(const: ContactMatrices, J: np.ndarray, dJ: np.ndar
     """G = Σ_i ⟨w_i, ∂J_i/∂θ⟩ + J_iᵀ Γ(w_i) J_i (docs/exact-stiffness.md §0; with total derivatives ∂J_i/∂θ
     through loop closures it includes the loop forces, eq. 9.3). J (n_c, 6, k), dJ (n_c, 6, k, k); symmetric
     up to round-off."""
-    nc, _, k = J.shape
-    Jf = J.reshape(6 * nc, k)
-    GJ = np.einsum("iab,ibk->iak", const.Gam, J).reshape(6 * nc, k)   # blkdiag Γ(w_i) J, without the zeros
-    return (const.W @ dJ.reshape(6 * nc, k * k)).reshape(k, k) + Jf.T @ GJ
+    return const.geometric_stiffness(J, dJ)
 
 
 def contact_compliance(B: np.ndarray, K_theta: np.ndarray, C_tilde: np.ndarray) -> np.ndarray:
@@ -122,6 +119,18 @@ def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
+_EYES: dict = {}
+
+
+def _eye(n: int) -> np.ndarray:
+    """A read-only identity of size n (shared: potrs copies its right-hand side)."""
+    I = _EYES.get(n)
+    if I is None:
+        I = _EYES[n] = np.eye(n)
+        I.flags.writeable = False
+    return I
+
+
 class StiffnessTerms:
     """Everything of the stiffness of one grasp that does not depend on K_θ.
 
@@ -133,26 +142,44 @@ class StiffnessTerms:
     def __init__(self, grasp, const: ContactMatrices, J: np.ndarray, dJ: np.ndarray | None):
         # J (n_c, 6, m) and dJ (n_c, 6, m, m): contact Jacobians over the grasp's joints and their derivatives,
         # in contact axes
-        self.grasp = grasp
-        self.const = const
-        self.planar = bool(grasp.planar)
-        self.second_order = dJ is not None
         nc, m = J.shape[0], J.shape[2]
         Jf = J.reshape(6 * nc, m)
-        self.B = const.transmitted(Jf)
-        self.m, self.n = m, const.D.shape[0]
-        self.D, self.C = const.D, const.C
-        if self.second_order:
+        G = W_tx = None
+        if dJ is not None:
             # G is symmetric up to round-off (the structure equation); the factorisations read one triangle
-            self.G = joint_geometric_stiffness(const, J, dJ)
-            W_tx = Jf.T @ const.negGamA
-            self.W_tx = W_tx
-            self.W_xx = const.W_xx
-        else:
-            m = self.m
-            self.G = np.zeros((m, m))
-            self.W_tx = np.zeros((m, 6))
-            self.W_xx = np.zeros((6, 6))
+            G, W_tx = joint_geometric_stiffness(const, J, dJ), Jf.T @ const.negGamA
+        self._setup(grasp, const, const.transmitted(Jf), G, W_tx)
+
+    @classmethod
+    def from_arrays(cls, grasp, const: ContactMatrices, B: np.ndarray, G: np.ndarray | None = None,
+                    W_tx: np.ndarray | None = None) -> "StiffnessTerms":
+        """Terms from B (n × m) and, for the second order, G (m × m) and W_θx (m × 6) already computed (they are
+        kept, not copied: pass read-only arrays)."""
+        self = cls.__new__(cls)
+        self._setup(grasp, const, B, G, W_tx)
+        return self
+
+    def _setup(self, grasp, const, B, G, W_tx) -> None:
+        self.grasp, self.const, self.planar = grasp, const, bool(grasp.planar)
+        self.second_order = G is not None
+        self.B, self.D, self.C = B, const.D, const.C
+        self.m, self.n = B.shape[1], const.D.shape[0]
+        self._G, self._W_tx, self._rhs = G, W_tx, None
+
+    @property
+    def G(self) -> np.ndarray:
+        """Joint-space geometric stiffness (m × m; zero without the second order)."""
+        return self._G if self._G is not None else np.zeros((self.m, self.m))
+
+    @property
+    def W_tx(self) -> np.ndarray:
+        """W_θx (m × 6; zero without the second order)."""
+        return self._W_tx if self._W_tx is not None else np.zeros((self.m, 6))
+
+    @property
+    def W_xx(self) -> np.ndarray:
+        """W_xx (6 × 6; zero without the second order)."""
+        return self.const.W_xx if self.second_order else np.zeros((6, 6))
 
     @property
     def N(self) -> np.ndarray:
@@ -185,44 +212,63 @@ class StiffnessTerms:
         a dense solve of 𝒦 decide (docs/exact-stiffness.md §6, §11).
         """
         geometric = geometric and self.second_order
-        Wtt = K_theta + self.G if geometric else K_theta
-        N1 = self.W_tx if geometric else None
-        L = _cholesky(Wtt, rtol=None) if geometric or C_theta is None else True
-        if L is not None:
-            if L is True:
-                Z = C_theta @ self.B.T
-            else:
-                Z = _cho_solve(L, np.hstack([self.B.T, N1]) if geometric else self.B.T)
-            WiBt = Z[:, :self.n]
-            S = self.C + self.B @ WiBt
-            Ls = _cholesky(S)
-            if Ls is None:
-                raise SingularConfigurationError(self.locking_message())
-            if geometric:
-                WiN1 = Z[:, self.n:]
-                y = _cho_solve(Ls, self.B @ WiN1 + self.D)        # N2 = −D
-                x = WiN1 - WiBt @ y
-                K = self.W_xx - N1.T @ x + self.D.T @ y
-                Kc = None
-            else:
-                Kc = _cho_solve(Ls, np.eye(self.n))
-                y = Kc @ self.D
-                x = -WiBt @ y
-                K = self.D.T @ y
-            well_posed = True
+        B, D, n = self.B, self.D, self.n
+        if geometric:
+            L = _cholesky(K_theta + self._G, rtol=None)
         else:
-            Kkt = _kkt(Wtt, self.B, -self.C)
-            N = np.vstack([N1 if geometric else np.zeros((self.m, 6)), -self.D])
-            ev = np.linalg.eigvalsh(Kkt)
-            if np.abs(ev).min() < 1e-11 * max(np.abs(ev).max(), 1e-300):
-                raise SingularConfigurationError(self.locking_message())
-            well_posed = bool((ev > 0).sum() == self.m and (ev < 0).sum() == self.n)
-            X = np.linalg.solve(Kkt, N)
-            K = (self.W_xx if geometric else 0.0) - N.T @ X
-            x = X[:self.m]
+            L = True if C_theta is not None else _cholesky(K_theta, rtol=None)
+        if L is None:
+            return self._solve_indefinite(K_theta, geometric)
+        if L is True:
+            Z = C_theta @ B.T
+        else:
+            Z = _cho_solve(L, self._stacked_rhs() if geometric else B.T)
+        WiBt = Z[:, :n]
+        S = B @ WiBt
+        S += self.C
+        Ls = _cholesky(S)
+        if Ls is None:
+            raise SingularConfigurationError(self.locking_message())
+        if geometric:
+            WiN1 = Z[:, n:]
+            y = _cho_solve(Ls, B @ WiN1 + D)        # N2 = −D
+            x = WiN1 - WiBt @ y
+            K = self.const.W_xx - self._W_tx.T @ x + D.T @ y
             Kc = None
+        else:
+            Kc = _cho_solve(Ls, _eye(n))
+            y = Kc @ D
+            x = WiBt @ y
+            x *= -1.0
+            K = D.T @ y
         # 𝒦 [θ'; λ'] = −N, so the joint motion is −x
-        return self.object_coordinates(0.5 * (K + K.T)), -x, Kc, well_posed
+        K += K.T
+        K *= 0.5
+        return self.object_coordinates(K), -x, Kc, True
+
+    def set_stacked_rhs(self, rhs: np.ndarray) -> None:
+        """Give [Bᵀ, W_θx] if already built (read-only; :func:`stiffness_terms` passes the grasp's)."""
+        self._rhs = rhs
+
+    def _stacked_rhs(self) -> np.ndarray:
+        """[Bᵀ, W_θx] (m × (n + 6)), the right-hand sides of the geometric solve (built once per terms)."""
+        if self._rhs is None:
+            self._rhs = np.hstack([self.B.T, self._W_tx])
+        return self._rhs
+
+    def _solve_indefinite(self, K_theta: np.ndarray, geometric: bool):
+        """:meth:`solve` when K_θ + G is not positive definite: the inertia of 𝒦 by an eigenvalue count (buckling:
+        not well posed), 𝒦⁻¹N by a dense solve (docs/exact-stiffness.md §11)."""
+        Wtt = K_theta + self._G if geometric else K_theta
+        Kkt = _kkt(Wtt, self.B, -self.C)
+        N = np.vstack([self._W_tx if geometric else np.zeros((self.m, 6)), -self.D])
+        ev = np.linalg.eigvalsh(Kkt)
+        if np.abs(ev).min() < 1e-11 * max(np.abs(ev).max(), 1e-300):
+            raise SingularConfigurationError(self.locking_message())
+        well_posed = bool((ev > 0).sum() == self.m and (ev < 0).sum() == self.n)
+        X = np.linalg.solve(Kkt, N)
+        K = (self.const.W_xx if geometric else 0.0) - N.T @ X
+        return self.object_coordinates(0.5 * (K + K.T)), -X[:self.m], None, well_posed
 
     def K_e(self, K_theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """(K_e, Y = [𝒦⁻¹N]_θ (m×6), well_posed). Y gives dK_e = Yᵀ ΔK_θ Y (docs/exact-stiffness.md eq. 6.1)."""
@@ -262,14 +308,20 @@ class StiffnessTerms:
 
     def K_p(self, Kc: np.ndarray) -> np.ndarray:
         """K_p = Hᵀ (H C_f Hᵀ)⁻¹ H (eq. 3.21), concatenated contact coordinates."""
-        return embed_contact_stiffness(Kc, self.const.H, self.const.P)
+        return self.const.embed(Kc)
 
 
 def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
-    """The K_θ-independent terms of a grasp's stiffness (from the grasp's kinematics, computed once)."""
+    """The K_θ-independent terms of a grasp's stiffness (from the grasp's kinematics; B, G and W_θx are computed
+    once per grasp and shared by its terms, read-only)."""
     check_grasp(grasp, "stiffness_terms")
-    dJ = grasp.contact_jacobian_derivatives if second_order else None
-    return StiffnessTerms(grasp, grasp.contact_matrices, grasp.contact_jacobians, dJ)
+    geometric = grasp.geometric_terms if second_order else None
+    if geometric is not None:
+        G, W_tx, rhs = geometric
+        terms = StiffnessTerms.from_arrays(grasp, grasp.contact_matrices, grasp.transmitted_jacobian, G, W_tx)
+        terms.set_stacked_rhs(rhs)
+        return terms
+    return StiffnessTerms.from_arrays(grasp, grasp.contact_matrices, grasp.transmitted_jacobian)
 
 
 def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> GraspStiffness:
@@ -312,8 +364,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
         K_theta = check_positive_definite(check_array(joint_stiffness, "joint_stiffness", (grasp.n_joints,) * 2),
                                           "joint_stiffness")
     terms = stiffness_terms(grasp, second_order=geometric)
-    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False,
-                                     C_theta=grasp.joint_compliance if joint_stiffness is None else None)
+    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False)
     if terms.second_order:
         K_e, motion, _, well_posed = terms.solve(K_theta, geometric=True)
         if not well_posed:

@@ -7,6 +7,7 @@ or raises naming the argument and what is wrong with it.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from .errors import InvalidGraspError
 
@@ -16,6 +17,7 @@ __all__ = [
     "check_symmetric",
     "check_positive_definite",
     "check_positive_semidefinite",
+    "symmetric_eigenvalues",
 ]
 
 
@@ -35,15 +37,18 @@ def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
     ...
     pingrasp.errors.InvalidGraspError: force must be real, got a complex array
     """
-    if value is None or isinstance(value, (str, bytes)):
-        raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80}")
-    if isinstance(value, np.ndarray) and value.dtype.kind not in "biuf":
-        kind = "complex" if value.dtype.kind == "c" else f"{value.dtype}"
-        raise InvalidGraspError(f"{name} must be real, got a {kind} array")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80} ({exc})") from None
+    if type(value) is np.ndarray and value.dtype == np.float64:   # the common case: one copy, one sum
+        arr = value.copy()
+    else:
+        if value is None or isinstance(value, (str, bytes)):
+            raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80}")
+        if isinstance(value, np.ndarray) and value.dtype.kind not in "biuf":
+            kind = "complex" if value.dtype.kind == "c" else f"{value.dtype}"
+            raise InvalidGraspError(f"{name} must be real, got a {kind} array")
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise InvalidGraspError(f"{name} must be numeric, got {value!r:.80} ({exc})") from None
     if shape is not None:
         if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
             want = "x".join("n" if s is None else str(s) for s in shape)
@@ -68,7 +73,7 @@ def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-
     arr = check_array(value, name, (size, size))
     if arr.shape[0] != arr.shape[1]:
         raise InvalidGraspError(f"{name} must be square, got shape {arr.shape}")
-    if np.array_equal(arr, arr.T):   # the usual case, in one numpy call (each costs microseconds here)
+    if (arr == arr.T).all():   # the usual case, in two numpy calls (each costs microseconds here)
         return arr
     asym = np.abs(arr - arr.T)
     if asym.max() > rtol * max(np.abs(arr).max(), 1e-300):
@@ -76,6 +81,24 @@ def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-
         raise InvalidGraspError(
             f"{name} must be symmetric: entry [{i}][{j}] = {arr[i, j]:.6g} but [{j}][{i}] = {arr[j, i]:.6g}")
     return 0.5 * (arr + arr.T)
+
+
+def symmetric_eigenvalues(a: np.ndarray) -> np.ndarray:
+    """Ascending eigenvalues of a symmetric float matrix from its lower triangle (``np.linalg.eigvalsh``, by
+    LAPACK's dsyevd directly: the numpy wrapper costs more than the decomposition of a small matrix).
+
+    Examples
+    --------
+    >>> symmetric_eigenvalues(np.diag([2.0, 1.0])).tolist()
+    [1.0, 2.0]
+    """
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
+        return np.linalg.eigvalsh(a)
+    w, _, info = _dsyevd(a, compute_v=0, lower=1)
+    return w if info == 0 else np.linalg.eigvalsh(a)
+
+
+_dsyevd = scipy.linalg.lapack.dsyevd
 
 
 def check_positive_definite(value, name: str, size: int | None = None) -> np.ndarray:
@@ -91,7 +114,7 @@ def check_positive_definite(value, name: str, size: int | None = None) -> np.nda
     pingrasp.errors.InvalidGraspError: K must be positive definite; its smallest eigenvalue is -2 (largest 1)
     """
     arr = check_symmetric(value, name, size)
-    ev = np.linalg.eigvalsh(arr)
+    ev = symmetric_eigenvalues(arr)
     if ev.size and ev[0] <= 1e-12 * max(abs(ev[-1]), 1e-300):
         raise InvalidGraspError(
             f"{name} must be positive definite; its smallest eigenvalue is {ev[0]:.6g} "
