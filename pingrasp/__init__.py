@@ -11,6 +11,8 @@ and ``compliance``, ``grasp`` (read-only grasps), ``stiffness`` (K_p, K_b, K_J, 
 """
 
 from .analysis import StiffnessAnalysis, analyze, center_of_compliance, scaled, unscaled
+from .batch import BatchStiffness, batch_stiffness
+from .batch_analysis import BatchAnalysis, batch_analyze
 from .compliance import StructuralCompliance, beam_compliance, transform_compliance
 from .contacts import CONTACT_KINDS, Contact, selection_matrix
 from .errors import (GraspFileError, GraspWarning, InfeasibleError, InvalidGraspError, PingraspError,
@@ -39,6 +41,7 @@ __all__ = [
     "synthesize", "SynthesisResult", "closed_form_synthesis", "ClosedFormResult", "controllable_dimension",
     "identify_joint_stiffness", "IdentificationResult",
     "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
+    "batch_stiffness", "BatchStiffness", "batch_analyze", "BatchAnalysis",
     "bundled_hands", "example_robot_data_hands", "Result",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",

@@ -24,7 +24,7 @@ import pinocchio as pin
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
-from .grasp_contacts import ContactSet, ContactState, resolve_contacts
+from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_contacts
 from .grasp_matrices import ContactMatrices, stacked_contact_matrices
 from .hand import Hand
 from .hand_tables import kinds_layout
@@ -130,7 +130,7 @@ class Grasp:
     def __init__(self, hand: Hand, q, object_pose, contacts: Sequence[Contact], joint_stiffness):
         if not isinstance(hand, Hand):
             raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
-        contacts = _contact_list(contacts)
+        contacts = contact_list(contacts)
         s = self.__dict__
         s["hand"], s["planar"] = hand, bool(hand.planar)
         s["q"] = _readonly(hand.configuration(q))   # a new array
@@ -315,18 +315,6 @@ class Grasp:
             ∂J_θ,i/∂θ in contact (LOCAL) axes. Without them K_J = 0 (K_e = K_b).
         """
         return MatrixGrasp(J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives)
-
-
-def _contact_list(contacts) -> list:
-    if contacts is None or isinstance(contacts, (str, Contact)) or not hasattr(contacts, "__iter__"):
-        raise InvalidGraspError(f"contacts must be a list of pingrasp.Contact objects, got {type(contacts).__name__}")
-    contacts = list(contacts)
-    if not contacts:
-        raise InvalidGraspError("a grasp needs at least one contact")
-    for c in contacts:
-        if not isinstance(c, Contact):
-            raise InvalidGraspError(f"contacts must be pingrasp.Contact objects, got {type(c).__name__}")
-    return contacts
 
 
 def _check_distinct(cs) -> None:

@@ -19,10 +19,11 @@ from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
 from .grasp_checks import FAR_CONTACT
+from .hand.chain_kinematics import skew_stack
 from .hand_tables import hand_tables
 from .validation import check_array, check_symmetric, check_vector
 
-__all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "adjoint", "skew_stack"]
+__all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "contact_list", "adjoint", "skew_stack"]
 
 
 @dataclass(frozen=True)
@@ -89,36 +90,42 @@ class ContactState:
         return self.contact.label
 
 
+def contact_list(contacts) -> list:
+    """The contacts as a list, checked: a non-empty sequence of :class:`~pingrasp.Contact` (else
+    :class:`~pingrasp.errors.InvalidGraspError`).
+
+    Examples
+    --------
+    >>> len(contact_list([Contact(finger="f1")]))
+    1
+    """
+    if contacts is None or isinstance(contacts, (str, Contact)) or not hasattr(contacts, "__iter__"):
+        raise InvalidGraspError(f"contacts must be a list of pingrasp.Contact objects, got {type(contacts).__name__}")
+    contacts = list(contacts)
+    if not contacts:
+        raise InvalidGraspError("a grasp needs at least one contact")
+    for c in contacts:
+        if not isinstance(c, Contact):
+            raise InvalidGraspError(f"contacts must be pingrasp.Contact objects, got {type(c).__name__}")
+    return contacts
+
+
 def _frozen(a) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.flags.writeable = False
     return a
 
 
-# skew(u) as a linear map of u: (u @ _SKEW).reshape(..., 3, 3) == skew(u), one matrix product for a whole stack
-# (np.cross and np.stack cost tens of µs of axis juggling at these sizes)
-_SKEW = np.zeros((3, 9))
-for _a, _b, _c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-    _SKEW[_c, 3 * _a + _b], _SKEW[_c, 3 * _b + _a] = -1.0, 1.0
-_SKEW.flags.writeable = False
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
 
 
-def skew_stack(u: np.ndarray) -> np.ndarray:
-    """Cross-product matrices (..., 3, 3) of a stack of 3-vectors (..., 3): ``skew_stack(u) @ v == u × v``.
-
-    Examples
-    --------
-    >>> (skew_stack(np.array([[1.0, 2.0, 3.0]])) @ np.array([0.0, 0.0, 1.0])).tolist()
-    [[2.0, -1.0, 0.0]]
-    """
-    return (u @ _SKEW).reshape(u.shape[:-1] + (3, 3))
-
-
-def contact_frames(normals: np.ndarray, tangents: list) -> np.ndarray:
+def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = None) -> np.ndarray:
     """Contact axes (n, 3, 3), columns (l, m, n): n = the normal, l = the tangent projected on the tangent plane
     (None: the world axis least aligned with n, projected, a deterministic completion), m = n × l.
+
+    ``tangents``: a list of n 3-vectors or None; or, with the boolean mask ``given`` (n,), an (n, 3) array whose
+    rows count where ``given`` is True (batches).
 
     Examples
     --------
@@ -133,14 +140,22 @@ def contact_frames(normals: np.ndarray, tangents: list) -> np.ndarray:
     n = out[:, :, 2]
     np.divide(normals, norm[:, None], out=n)
     t = _EYE3[np.abs(n).argmin(axis=1)]
-    given = [i for i, tan in enumerate(tangents) if tan is not None]
-    if given:
-        t[given] = [tangents[i] for i in given]
+    if given is None:
+        idx = [i for i, tan in enumerate(tangents) if tan is not None]
+        if idx:
+            t[idx] = [tangents[i] for i in idx]
+    else:
+        idx = np.flatnonzero(given)
+        t[idx] = tangents[idx]
     t -= np.einsum("ij,ij->i", t, n)[:, None] * n
     tn = np.sqrt(np.einsum("ij,ij->i", t, t))
-    for i in given:
-        if not tn[i] > 1e-9 * max(float(np.linalg.norm(tangents[i])), 1e-300):
-            raise InvalidGraspError(f"contact tangent {tangents[i].tolist()} is parallel to the normal "
+    if len(idx):
+        tan = np.array([tangents[i] for i in idx]) if given is None else tangents[idx]
+        ref = np.sqrt(np.einsum("ij,ij->i", tan, tan))
+        bad = np.flatnonzero(~(tn[idx] > 1e-9 * np.maximum(ref, 1e-300)))
+        if bad.size:
+            i = idx[bad[0]]
+            raise InvalidGraspError(f"contact tangent {np.asarray(tan[bad[0]]).tolist()} is parallel to the normal "
                                     f"{normals[i].tolist()}")
     np.divide(t, tn[:, None], out=out[:, :, 0])
     out[:, :, 1] = (skew_stack(n) @ out[:, :, 0, None])[:, :, 0]

@@ -22,7 +22,7 @@ from .contacts import PLANAR_CONTACT_ROWS
 from .spatial import skew
 
 __all__ = ["ContactMatrices", "contact_matrices", "stacked_contact_matrices", "geometric_wrench_matrix",
-           "block_diagonal"]
+           "gamma_matrices", "block_diagonal"]
 
 
 def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
@@ -71,6 +71,20 @@ for _a, _b, _c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):   # skew(f) in the (v, ω) 
     _GAMMA[3 + _c, 6 * (3 + _a) + 3 + _b], _GAMMA[3 + _c, 6 * (3 + _b) + 3 + _a] = -0.5, 0.5
 _SYM_GAMMA = 0.5 * (_GAMMA + _GAMMA.reshape(6, 6, 6).transpose(0, 2, 1).reshape(6, 36))
 _GAMMA.flags.writeable = _SYM_GAMMA.flags.writeable = False
+
+
+def gamma_matrices(wrenches: np.ndarray) -> tuple:
+    """Γ(w) and sym Γ(w) (..., 6, 6) of a stack of wrenches (..., 6) (:func:`geometric_wrench_matrix`), each in
+    one product.
+
+    Examples
+    --------
+    >>> G, S = gamma_matrices(np.array([0, 0, 1.0, 0, 0, 0]))
+    >>> bool(np.array_equal(G, geometric_wrench_matrix(np.array([0, 0, 1.0, 0, 0, 0])))), bool(np.allclose(S, S.T))
+    (True, True)
+    """
+    shape = wrenches.shape[:-1] + (6, 6)
+    return (wrenches @ _GAMMA).reshape(shape), (wrenches @ _SYM_GAMMA).reshape(shape)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

@@ -99,7 +99,19 @@ class HandTables:
         self._by_name: dict = {}
         self._joint_sets: dict = {}
         self._layouts: dict = {}
+        self._memo: dict = {}
         self._lock = threading.Lock()
+
+    def memo(self, key, factory):
+        """A value derived from this (immutable) hand, computed by ``factory()`` once per ``key`` and kept."""
+        out = self._memo.get(key)
+        if out is None:
+            out = factory()
+            with self._lock:
+                if len(self._memo) > 256:
+                    self._memo.clear()
+                self._memo[key] = out
+        return out
 
     @property
     def actuated_limits(self) -> tuple:
