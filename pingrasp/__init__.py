@@ -26,6 +26,7 @@ from .kinematics import Kinematics
 from .maps import StiffnessMap, stiffness_map, write_map
 from .results import Result
 from .stiffness import GraspStiffness, StiffnessTerms, batch_grasp_stiffness, grasp_stiffness, stiffness_terms
+from .threads import blas_threads, single_threaded_blas
 from .synthesis import (ClosedFormResult, SynthesisResult, closed_form_synthesis, controllable_dimension,
                         synthesize)
 from .variation import StiffnessVariation, stiffness_variation
@@ -41,7 +42,7 @@ __all__ = [
     "synthesize", "SynthesisResult", "closed_form_synthesis", "ClosedFormResult", "controllable_dimension",
     "identify_joint_stiffness", "IdentificationResult",
     "analyze", "StiffnessAnalysis", "center_of_compliance", "scaled", "unscaled",
-    "batch_stiffness", "BatchStiffness", "batch_analyze", "BatchAnalysis",
+    "batch_stiffness", "BatchStiffness", "batch_analyze", "BatchAnalysis", "blas_threads", "single_threaded_blas",
     "bundled_hands", "example_robot_data_hands", "Result",
     "PingraspError", "URDFError", "InvalidGraspError", "SingularConfigurationError", "InfeasibleError",
     "GraspFileError", "GraspWarning",

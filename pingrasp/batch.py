@@ -40,6 +40,7 @@ from .grasp_contacts import adjoint, contact_frames
 from .grasp_matrices import gamma_matrices
 from .hand_tables import hand_tables
 from .results import Result
+from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
 
 __all__ = ["BatchStiffness", "batch_stiffness"]
@@ -80,6 +81,7 @@ class BatchStiffness(Result):
     message: str
 
 
+@single_threaded_blas
 def batch_stiffness(hand, q, contacts, joint_stiffness, object_pose=None, *, points=None, normals=None,
                     tangents=None, forces=None, geometric: bool = True, analysis: bool = True) -> BatchStiffness:
     """K_b, K_J, K_e and the analysis of N grasps of one hand in one vectorised call (module docstring).
@@ -106,16 +108,19 @@ def batch_stiffness(hand, q, contacts, joint_stiffness, object_pose=None, *, poi
 
     Examples
     --------
-    Two configurations of the JPL hand pinching with f1 and the thumb, against the single-grasp path:
+    Two configurations of the JPL hand pinching with compliant fingertips f1 and thumb, against the single-grasp
+    path:
 
     >>> import pingrasp as pg
     >>> hand = pg.Hand.load("jpl")
-    >>> contacts = [pg.Contact(finger="f1", kind="point", normal=[0, 1, 0], force=[0, 0, 1.0]),
-    ...             pg.Contact(finger="thumb", kind="point", normal=[0, -1, 0], force=[0, 0, 1.0])]
-    >>> q = np.array([[0.1, 0.2, 0.3, 0.1, 0.2, 0.3], [0.0, 0.3, 0.2, 0.0, 0.3, 0.2]])
+    >>> contacts = [pg.Contact(finger=f, kind="point", normal=n, structural_compliance=1e-3 * np.eye(6))
+    ...             for f, n in (("f1", [0, 1, 0]), ("thumb", [0, -1, 0]))]
+    >>> q = np.array([[0.1, 0.2, 0.3, 0.0, 0.0, 0.0, 0.1, 0.2, 0.3], [0.0, 0.3, 0.2, 0.0, 0.0, 0.0, 0.0, 0.3, 0.2]])
     >>> r = pg.batch_stiffness(hand, q, contacts, np.eye(6))
-    >>> g = pg.Grasp(hand, q[1], None, contacts, np.eye(6))
-    >>> bool(np.allclose(r.K_e[1], pg.grasp_stiffness(g).K_e, rtol=1e-9, atol=1e-12))
+    >>> r.joint_names, r.K_e.shape
+    (('f1_j1', 'f1_j2', 'f1_j3', 'thumb_j1', 'thumb_j2', 'thumb_j3'), (2, 6, 6))
+    >>> K_e = pg.grasp_stiffness(pg.Grasp(hand, q[1], None, contacts, np.eye(6))).K_e
+    >>> bool(np.allclose(r.K_e[1], K_e, rtol=1e-10, atol=1e-12 * np.abs(K_e).max()))
     True
     """
     inp = read_inputs(hand, q, contacts, joint_stiffness, object_pose, points, normals, tangents, forces)
@@ -140,7 +145,7 @@ def batch_stiffness(hand, q, contacts, joint_stiffness, object_pose=None, *, poi
         K_b, K_e, motion = K_b[:, rows][:, :, rows], K_e[:, rows][:, :, rows], motion[:, :, rows]
     message = _message(flags, assembled, singular, well_posed)
     if message:
-        warnings.warn(f"batch_stiffness: {message}", GraspWarning, stacklevel=2)
+        warnings.warn(f"batch_stiffness: {message}", GraspWarning, stacklevel=3)   # the caller of the wrapper
     result_analysis = batch_analyze(K_e) if analysis else None
     return BatchStiffness(joint_names=lay.joint_names, K_b=K_b, K_J=K_e - K_b, K_e=K_e, joint_motion=motion,
                           well_posed=well_posed, singular=singular, analysis=result_analysis, message=message)

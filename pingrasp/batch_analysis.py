@@ -17,6 +17,7 @@ import numpy as np
 from .errors import InvalidGraspError
 from .hand.chain_kinematics import skew_stack
 from .results import Result
+from .threads import single_threaded_blas
 
 __all__ = ["BatchAnalysis", "batch_analyze"]
 
@@ -50,6 +51,7 @@ class BatchAnalysis(Result):
     coupling_residual: np.ndarray
 
 
+@single_threaded_blas
 def batch_analyze(K, rtol: float = 1e-9) -> BatchAnalysis:
     """:func:`pingrasp.analyze` of every matrix of a stack K (N, 6, 6) or (N, 3, 3), vectorised.
 

@@ -19,7 +19,15 @@ __all__ = ["batch_checks", "friction_flags", "balance_flags", "condition_numbers
 
 def friction_flags(contacts, W: np.ndarray) -> np.ndarray:
     """Per grasp (N,): a contact pulls (f_n < 0), leaves its friction cone (|f_t| > μ f_n) or exceeds its torsion
-    limit m_max (soft fingers), for wrenches W (N, n_c, 6)."""
+    limit m_max (soft fingers), for wrenches W (N, n_c, 6).
+
+    Examples
+    --------
+    >>> from pingrasp import Contact
+    >>> W = np.array([[[0.1, 0, 1.0, 0, 0, 0]], [[0.9, 0, 1.0, 0, 0, 0]], [[0, 0, -1.0, 0, 0, 0]]])
+    >>> friction_flags([Contact(finger="f1", mu=0.5)], W).tolist()
+    [False, True, True]
+    """
     fn, ft = W[..., 2], np.sqrt(W[..., 0] ** 2 + W[..., 1] ** 2)
     mu = np.array([np.inf if c.mu is None or c.kind == "complete" else c.mu for c in contacts])
     mmax = np.array([c.m_max if c.kind == "soft" and c.m_max is not None else np.inf for c in contacts])

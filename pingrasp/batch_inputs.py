@@ -178,7 +178,16 @@ def _joint_stiffness(K, m: int, names):
 
 
 def read_inputs(hand, q, contacts, joint_stiffness, object_pose, points, normals, tangents, forces) -> BatchInputs:
-    """Validate the arguments of :func:`pingrasp.batch_stiffness` (module docstring)."""
+    """Validate the arguments of :func:`pingrasp.batch_stiffness` (module docstring).
+
+    Examples
+    --------
+    >>> import pingrasp as pg
+    >>> inp = read_inputs(pg.Hand.load("jpl"), np.zeros((5, 9)), [pg.Contact(finger="f1", normal=[0, 1, 0])],
+    ...                   np.eye(3), None, None, None, None, None)
+    >>> inp.N, inp.q.shape, inp.normals.shape, inp.points is None
+    (5, (5, 9), (1, 1, 3), True)
+    """
     if not isinstance(hand, Hand):
         raise InvalidGraspError(f"hand must be a pingrasp.Hand, got {type(hand).__name__}")
     contacts = contact_list(contacts)

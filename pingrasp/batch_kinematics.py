@@ -48,7 +48,7 @@ class GraspBatchKinematics:
     >>> hand = pg.Hand.load("jpl")
     >>> lay = hand_tables(hand).contact_layout([pg.Contact(finger="f1"), pg.Contact(finger="thumb")], False)
     >>> bk = GraspBatchKinematics(hand, lay)
-    >>> values, ok = bk.values(np.zeros((2, 6)))
+    >>> values, ok = bk.values(np.zeros((2, 9)))
     >>> bk.chain_columns.tolist(), ok.tolist()
     ([[0, 1, 2], [3, 4, 5]], [True, True])
     """

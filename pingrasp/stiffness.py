@@ -30,6 +30,7 @@ from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from .grasp import check_grasp
 from .grasp_matrices import ContactMatrices
 from .results import Result
+from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite
 
@@ -378,6 +379,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
                           well_posed=well_posed)
 
 
+@single_threaded_blas
 def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> np.ndarray:
     """K_e for a stack of joint stiffnesses (N, m, m) -> (N, 6, 6) (planar: (N, 3, 3)), one batched solve.
 
