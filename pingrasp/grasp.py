@@ -20,6 +20,7 @@ from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
@@ -237,9 +238,9 @@ class Grasp:
         """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
         grows like 1/σ_min² and its domain of validity shrinks)."""
         cs = self._contact_set
-        groups = self._layout.condition_groups if self.hand is not None else None
+        gathers = self._layout.condition_gathers if self.hand is not None else None
         return dict(zip([c.label for c in cs.contacts],
-                        contact_conditions(self.contact_jacobians, cs, self.joint_names, groups).tolist()))
+                        contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers).tolist()))
 
     @property
     def n_joints(self) -> int:
@@ -327,28 +328,27 @@ def _check_distinct(cs) -> None:
         seen[key] = c.label
 
 
-def contact_conditions(J: np.ndarray, cs, joint_names, groups=None) -> np.ndarray:
+def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None) -> np.ndarray:
     """cond(B_i) of every contact (n_c,): B_i = H_i J_θ,i on the transmitted rows and the contact's own joints
-    (its chain), one batched singular-value call per shape of B_i (signs of rows do not change them). ``groups``:
-    the gather indices of :attr:`pingrasp.hand_tables.ContactLayout.condition_groups`, if known."""
-    if groups is None:
+    (its chain; row signs do not change it), from LAPACK's singular values (``inf`` for a rank-deficient B_i).
+    ``gathers``: the flat indices of :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known."""
+    if gathers is None:
         position = {n: k for k, n in enumerate(joint_names)}
-        b, local_rows, found = cs.layout.bounds_list, (cs.rows % 6).tolist(), {}
-        for i in range(len(cs)):
-            found.setdefault((b[i + 1] - b[i], len(cs.chains[i])), []).append(i)
-        groups = [(np.array(idx), np.array([local_rows[b[i]:b[i + 1]] for i in idx]),
-                   np.array([[position[n] for n in cs.chains[i]] for i in idx]).reshape(len(idx), -1))
-                  for idx in found.values()]
-    out = np.empty(len(cs))
-    for idx, r, k in groups:
-        if r.shape[1] == 0 or k.shape[1] == 0:
-            out[idx] = np.inf
+        b, local_rows, m = cs.layout.bounds_list, (cs.rows % 6).tolist(), J.shape[2]
+        gathers = [((np.array(local_rows[b[i]:b[i + 1]])[:, None] * m + [position[n] for n in cs.chains[i]]
+                     + i * 6 * m).ravel(), (b[i + 1] - b[i], len(cs.chains[i]))) for i in range(len(cs))]
+    Jf = J.ravel()
+    out = []
+    for idx, shape in gathers:
+        if 0 in shape:
+            out.append(np.inf)
             continue
-        sv = np.linalg.svd(J[idx[:, None, None], r[:, :, None], k[:, None, :]], compute_uv=False)
-        with np.errstate(all="ignore"):
-            cond = sv[:, 0] / sv[:, -1]
-        out[idx] = np.where(np.isnan(cond), np.inf, cond)
-    return out
+        sv = _gesdd(Jf.take(idx).reshape(shape), compute_uv=0)[1]
+        out.append(sv[0] / sv[-1] if sv[-1] > 0 else np.inf)
+    return np.array(out)
+
+
+_gesdd = scipy.linalg.lapack.dgesdd
 
 
 class MatrixGrasp(Grasp):
@@ -368,7 +368,10 @@ class MatrixGrasp(Grasp):
                 check_array(Ji, f"J_theta[{i}]", (d, None))
         J_B = _matrices(J_B, "J_B", (d, d))
         sizes = [Ji.shape[1] for Ji in J_theta]
-        m, offsets = sum(sizes), np.cumsum([0] + sizes).tolist()
+        offsets = [0]
+        for size in sizes:
+            offsets.append(offsets[-1] + size)
+        m = offsets[-1]
         nc = len(kinds)
         J = np.zeros((nc, 6, m))
         if planar:   # contact coordinates [l, n, ω] -> spatial P rows; object [x, y, θz] -> spatial B

@@ -56,13 +56,16 @@ def check_friction(contacts, wrenches=None) -> None:
             _warn(f"contact {c.label}: torsion {abs(w[5]):.4g} exceeds m_max = {c.m_max:.4g}")
 
 
-def check_balance(resultant, wrenches, lever: float) -> None:
+def check_balance(resultant, wrenches, lever: float, summed: bool = False) -> None:
     """The contact forces' resultant (6-vector, B axes) against their magnitudes (moments over ``lever``, m);
-    arrays or (nested) lists."""
+    arrays or (nested) lists. ``summed``: ``wrenches`` is already Σ_i |w_i| per component (6 numbers)."""
     lever = max(lever, 1e-9)
     if isinstance(wrenches, np.ndarray):
         wrenches = wrenches.tolist()
-    scale = sum(abs(x) for w in wrenches for x in w[:3]) + sum(abs(x) for w in wrenches for x in w[3:]) / lever
+    if summed:
+        scale = sum(wrenches[:3]) + sum(wrenches[3:]) / lever
+    else:
+        scale = sum(abs(x) for w in wrenches for x in w[:3]) + sum(abs(x) for w in wrenches for x in w[3:]) / lever
     if scale == 0.0:
         return
     r = resultant.tolist() if isinstance(resultant, np.ndarray) else list(resultant)
@@ -90,17 +93,23 @@ def check_conditioning(conditions: dict) -> None:
 
 
 def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
-    """Actuated joint values (tangent values, nv) outside the URDF position limits. ``bounds``: (lower, upper)
-    over the tangent coordinates with the tolerance applied and ±inf off the actuated joints
-    (:attr:`pingrasp.hand_tables.HandTables.actuated_limits`), to test all joints in one go."""
-    if bounds is not None and not ((values < bounds[0]) | (values > bounds[1])).any():
-        return
+    """Actuated joint values (tangent values, nv) outside the URDF position limits (the first five, in actuated-joint
+    order). ``bounds``: (lower, upper) over the tangent coordinates with the tolerance applied and ±inf off the
+    actuated joints (:attr:`pingrasp.hand_tables.HandTables.actuated_limits`), to test all joints in one go."""
     lo, hi = hand.joint_limits
-    a = hand.actuated_v
-    bad = np.flatnonzero((values[a] < lo[a] - 1e-9) | (values[a] > hi[a] + 1e-9))[:5].tolist()
-    v = a[bad].tolist()
-    for k, x, low, up in zip(bad, values[v].tolist(), lo[v].tolist(), hi[v].tolist()):
-        _warn(f"joint {hand.actuated_joint_names[k]!r} = {x:.4g} is outside its URDF limits [{low:.4g}, {up:.4g}]")
+    if bounds is None:
+        a = hand.actuated_v
+        low, up = np.full(lo.shape, -np.inf), np.full(hi.shape, np.inf)
+        low[a], up[a] = lo[a] - 1e-9, hi[a] + 1e-9
+        bounds = (low, up)
+    out = (values < bounds[0]) | (values > bounds[1])
+    if not out.any():
+        return
+    position = {v: k for k, v in enumerate(hand.actuated_v.tolist())}
+    bad = sorted((position[v], v) for v in np.flatnonzero(out).tolist())[:5]
+    for k, v in bad:
+        _warn(f"joint {hand.actuated_joint_names[k]!r} = {float(values[v]):.4g} is outside its URDF limits "
+              f"[{float(lo[v]):.4g}, {float(hi[v]):.4g}]")
 
 
 def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None) -> None:
@@ -126,7 +135,7 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
         p_B = grasp.object_pose.translation.tolist()
         lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
         resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
-        check_balance(resultant, wrenches, max(lever, 1e-3))
+        check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)
     if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
         check_far_contacts([c.label for c in contacts], offsets, reaches)
     check_conditioning(grasp.jacobian_condition)

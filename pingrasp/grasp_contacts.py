@@ -118,6 +118,13 @@ def _frozen(a) -> np.ndarray:
 
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
+_OFF_DIAGONAL = 1.0 - np.eye(6)
+_OFF_DIAGONAL.flags.writeable = False
+
+
+def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of (n, 3) arrays, one matrix product."""
+    return (a[:, None, :] @ b[:, :, None])[:, 0, 0]
 
 
 def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = None) -> np.ndarray:
@@ -132,7 +139,7 @@ def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = Non
     >>> contact_frames(np.array([[0.0, 0.0, 2.0]]), [None])[0].tolist()
     [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
-    norm = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    norm = np.sqrt(_rowdot(normals, normals))
     if not norm.min() > 1e-12:   # also NaN
         bad = int(np.flatnonzero(~(norm > 1e-12))[0])
         raise InvalidGraspError(f"contact normal must be a non-zero finite vector, got {normals[bad].tolist()}")
@@ -147,8 +154,8 @@ def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = Non
     else:
         idx = np.flatnonzero(given)
         t[idx] = tangents[idx]
-    t -= np.einsum("ij,ij->i", t, n)[:, None] * n
-    tn = np.sqrt(np.einsum("ij,ij->i", t, t))
+    t -= _rowdot(t, n)[:, None] * n
+    tn = np.sqrt(_rowdot(t, t))
     if len(idx):
         tan = np.array([tangents[i] for i in idx]) if given is None else tangents[idx]
         ref = np.sqrt(np.einsum("ij,ij->i", tan, tan))
@@ -293,7 +300,9 @@ def _bulk_compliances(contacts, planar: bool):
     if planar or not all(type(v) is np.ndarray and v.shape == (6, 6) and v.dtype == np.float64 for v in vals):
         return None
     Cs = np.array(vals)
-    if not np.isfinite(Cs).all() or not (Cs == Cs.transpose(0, 2, 1)).all():
+    if not np.isfinite(Cs).all():
+        return None
+    if (Cs * _OFF_DIAGONAL).any() and not (Cs == Cs.transpose(0, 2, 1)).all():   # diagonal ones are symmetric
         return None
     return Cs, idx
 
@@ -310,6 +319,21 @@ def _check_compliances_psd(contacts, Cs: np.ndarray, given) -> None:
         c = contacts[idx[bad[0]]]
         raise InvalidGraspError(f"structural_compliance of contact {c.label} must be positive semi-definite; its "
                                 f"smallest eigenvalue is {ev[bad[0], 0]:.6g}")
+
+
+_ZEROS: dict = {}
+
+
+def _zeros(shape: tuple) -> np.ndarray:
+    """A read-only array of zeros of this shape, shared (nothing can write into it)."""
+    z = _ZEROS.get(shape)
+    if z is None:
+        z = np.zeros(shape)
+        z.flags.writeable = False
+        if len(_ZEROS) > 256:
+            _ZEROS.clear()
+        _ZEROS[shape] = z
+    return z
 
 
 class ContactSet:
@@ -347,18 +371,18 @@ class ContactSet:
     def __init__(self, layout, joint_ids, J_B, joint_adjoints, forces, Cs, chains, contacts=None, frames=None,
                  frame_parts=None, points=None):
         n_c, n = len(layout.kinds), layout.n
-        wrenches = np.zeros((n_c, 6))
-        if forces is None:
-            forces = np.zeros(n)
+        if forces is None:   # shared read-only zeros
+            forces, wrenches = _zeros((n,)), _zeros((n_c, 6))
         else:
+            wrenches = np.zeros((n_c, 6))
             wrenches.put(layout.rows, forces if layout.positive else layout.signs * forces)
-        C = np.zeros((n, n))
         if Cs is not None:
+            C = np.zeros((n, n))
             C.put(layout.block_target, Cs.take(layout.block_source))
             if not layout.positive:
                 C *= layout.signs[:, None] * layout.signs
         else:
-            Cs = np.zeros((n_c, 6, 6))
+            Cs, C = _zeros((n_c, 6, 6)), _zeros((n, n))
         self.layout, self.given_contacts, self.joint_ids, self.chains = layout, contacts, tuple(joint_ids), chains
         self.given_frames, self.frame_parts, self.points = frames, frame_parts, points
         self.J_B, self.joint_adjoints, self.forces = J_B, joint_adjoints, forces
@@ -429,8 +453,7 @@ def _compliances(contacts, hand, kin, frame_parts, jids, chains, planar: bool) -
             return None
         Cs = np.zeros((n_c, 6, 6))
         Cs[idx] = vals
-        diagonal = vals.reshape(len(idx), 36)[:, ::7]
-        if (vals.reshape(len(idx), 36).sum(axis=1) == diagonal.sum(axis=1)).all() and (vals >= 0).all():
+        if vals.min() >= 0 and not (vals * _OFF_DIAGONAL).any():
             return Cs   # diagonal with non-negative entries (its eigenvalues): positive semi-definite
         _check_compliances_psd(contacts, Cs, [i in idx for i in range(n_c)])
         return Cs
@@ -444,9 +467,6 @@ def _compliances(contacts, hand, kin, frame_parts, jids, chains, planar: bool) -
     _check_compliances_psd(contacts, Cs, given)
     return Cs
 
-
-_OFF_DIAGONAL = 1.0 - np.eye(6)
-_OFF_DIAGONAL.flags.writeable = False
 
 
 def resolve_contacts(hand, kin, object_pose: pin.SE3, contacts, planar: bool):

@@ -276,9 +276,9 @@ class ContactLayout:
         Their positions in ``hand.actuated_joint_names``.
     root_origins : (n_c, 3) array or None
         Constant world origins of the chains' first joints (None if one of them moves).
-    condition_groups : tuple of (contacts, rows, columns) int arrays
-        Contacts whose B_i = H_i J_θ,i share a shape, with the transmitted rows (in their contact's 6 rows) and
-        the grasp columns of their chains: ``J[contacts[:, None, None], rows[:, :, None], columns[:, None, :]]``.
+    condition_gathers : tuple of (int array, shape)
+        Per contact, the flat indices into the stacked contact Jacobians (n_c, 6, m) of B_i = H_i J_θ,i on its
+        transmitted rows and its chain's columns, and B_i's shape.
     """
 
     def __init__(self, tables: HandTables, infos, kinds, planar: bool):
@@ -292,14 +292,11 @@ class ContactLayout:
         roots = [i.root_origin for i in infos]
         self.root_origins = None if any(r is None for r in roots) else _frozen(np.array(roots))
         position = {n: k for k, n in enumerate(self.joint_names)}
-        b, rows = self.kinds.bounds_list, (self.kinds.rows % 6).tolist()
-        groups: dict = {}
-        for i in range(len(infos)):
-            groups.setdefault((b[i + 1] - b[i], len(self.chains[i])), []).append(i)
-        self.condition_groups = tuple(
-            (_frozen(np.array(idx)), _frozen(np.array([rows[b[i]:b[i + 1]] for i in idx], dtype=int)),
-             _frozen(np.array([[position[n] for n in self.chains[i]] for i in idx], dtype=int).reshape(len(idx), -1)))
-            for idx in groups.values())
+        b, rows, m = self.kinds.bounds_list, (self.kinds.rows % 6).tolist(), len(self.joint_names)
+        self.condition_gathers = tuple(
+            (_frozen((np.array(rows[b[i]:b[i + 1]], dtype=int)[:, None] * m
+                      + np.array([position[n] for n in self.chains[i]], dtype=int) + i * 6 * m).ravel()),
+             (b[i + 1] - b[i], len(self.chains[i]))) for i in range(len(infos)))
 
 
 _TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

@@ -112,7 +112,7 @@ def _cholesky(M: np.ndarray, rtol: float | None = 1e-11):
     L, info = _potrf(M, lower=1, clean=1)
     if info != 0:
         return None
-    return L if rtol is None or L.diagonal().min() ** 2 > rtol * M.diagonal().max() else None
+    return L if rtol is None or min(L.diagonal().tolist()) ** 2 > rtol * max(M.diagonal().tolist()) else None
 
 
 def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
