@@ -234,10 +234,10 @@ def _solve(t: _Terms, C: np.ndarray, K: np.ndarray, geometric: bool, assembled: 
     S = t.B @ Z + C
     Ls, ok = cholesky(S, 1e-11)
     ok &= assembled
-    y = cho_solve(Ls, t.D)
-    K_b[ok] = (t.D.swapaxes(1, 2) @ y)[ok]
+    Y = solve_lower(Ls, t.D)                                               # K_b = Dᵀ S⁻¹ D = Yᵀ Y
+    K_b[ok] = (Y.swapaxes(1, 2) @ Y)[ok]
     if not geometric or t.G is None:
-        motion[ok] = (Z @ y)[ok]
+        motion[ok] = (Z @ solve_upper(Ls, Y))[ok]
         K_e = K_b
     else:
         K_e = np.full((N, 6, 6), np.nan)

@@ -230,22 +230,22 @@ class StiffnessTerms:
         Ls = _cholesky(S)
         if Ls is None:
             raise SingularConfigurationError(self.locking_message())
+        # 𝒦 [θ'; λ'] = −N with [x; y] = 𝒦⁻¹N: the joint motion is −x
         if geometric:
             WiN1 = Z[:, n:]
             y = _cho_solve(Ls, B @ WiN1 + D)        # N2 = −D
-            x = WiN1 - WiBt @ y
-            K = self.const.W_xx - self._W_tx.T @ x + D.T @ y
+            motion = WiBt @ y
+            motion -= WiN1                           # −x, x = W⁻¹N1 − W⁻¹Bᵀ y
+            K = self.const.W_xx + self._W_tx.T @ motion + D.T @ y
             Kc = None
         else:
             Kc = _cho_solve(Ls, _eye(n))
             y = Kc @ D
-            x = WiBt @ y
-            x *= -1.0
+            motion = WiBt @ y                        # −x, x = −W⁻¹Bᵀ y
             K = D.T @ y
-        # 𝒦 [θ'; λ'] = −N, so the joint motion is −x
         K += K.T
         K *= 0.5
-        return self.object_coordinates(K), -x, Kc, True
+        return self.object_coordinates(K), motion, Kc, True
 
     def set_stacked_rhs(self, rhs: np.ndarray) -> None:
         """Give [Bᵀ, W_θx] if already built (read-only; :func:`stiffness_terms` passes the grasp's)."""
