@@ -32,6 +32,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import importlib.util  # noqa: E402
 import json  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
@@ -161,8 +162,9 @@ def synthesis_row(quick: bool) -> dict:
            "objective": r.objective, "sdp_ms": None, "gap": None}
     try:
         import cvxpy as cp
-        import clarabel  # noqa: F401
     except ImportError:
+        return out
+    if importlib.util.find_spec("clarabel") is None:
         return out
     t = pg.stiffness_terms(g)                              # rigid, B square: K_e(K_θ) = A₀ + Mᵀ K_θ M (affine)
     M = np.linalg.solve(t.B, t.D)
