@@ -140,7 +140,7 @@ def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = Non
     [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
     norm = np.sqrt(_rowdot(normals, normals))
-    if not norm.min() > 1e-12:   # also NaN
+    if not all(x > 1e-12 for x in norm.tolist()):   # also NaN
         bad = int(np.flatnonzero(~(norm > 1e-12))[0])
         raise InvalidGraspError(f"contact normal must be a non-zero finite vector, got {normals[bad].tolist()}")
     out = np.empty((normals.shape[0], 3, 3))
