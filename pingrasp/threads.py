@@ -11,8 +11,9 @@ the same either way (docs/performance.md §4).
 So pingrasp limits the BLAS threads itself, around its expensive entry points only (:func:`single_threaded_blas`
 on :func:`pingrasp.batch_stiffness`, :func:`pingrasp.batch_analyze`, :func:`pingrasp.batch_grasp_stiffness`):
 the limit is set on entry and the previous thread counts are restored on exit, so the user's own numpy code keeps
-its threads, and entering costs a few µs (the thread pools are found once per process, then only
-``get/set_num_threads`` are called), which these millisecond calls do not notice. The hot single-grasp calls are not
+its threads, and entering and leaving cost ~10–40 µs (the thread pools are found once per process, then only
+``get/set_num_threads`` are called: one get and one set per library on entry, one set on exit), which these
+millisecond calls do not notice. The hot single-grasp calls are not
 wrapped: a limit there would cost more than it saves. Nested and concurrent calls are counted: the first entrant sets
 the limit, the last one out restores it.
 
@@ -101,10 +102,13 @@ def blas_threads(n: int | None = 1):
         return
     with _lock:
         if _state["depth"] == 0:
-            _state["saved"] = [lib.get_num_threads() for lib in libs]
-            for lib, count in zip(libs, _state["saved"]):
+            saved = []
+            for lib in libs:
+                count = lib.get_num_threads()
                 if count != n:
                     lib.set_num_threads(n)
+                    saved.append((lib, count))
+            _state["saved"] = saved            # only the libraries we changed are put back
         _state["depth"] += 1
     try:
         yield
@@ -112,9 +116,8 @@ def blas_threads(n: int | None = 1):
         with _lock:
             _state["depth"] -= 1
             if _state["depth"] == 0:
-                for lib, count in zip(libs, _state["saved"]):
-                    if lib.get_num_threads() != count:
-                        lib.set_num_threads(count)
+                for lib, count in _state["saved"]:
+                    lib.set_num_threads(count)
                 _state["saved"] = None
 
 
