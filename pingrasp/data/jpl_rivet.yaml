@@ -16,6 +16,7 @@ contacts:
     tangent: [0, 0, 1]
     force: [0, 0, 1.0, 0, 0, 0]          # (f_l, f_m, f_n, m_l, m_m, m_n): 1 N squeeze
     mu: 0.7
+    m_max: 0.005                         # torsion limit (N m): the slip measures use it
     structural_compliance:               # A.4.1's C_s1 in pingrasp contact axes (m/N, rad/(N m), ...)
       matrix:
         - [1.02e-4,  0.0,      0.14e-4,  0.0,      11.1e-4,  0.0     ]
@@ -31,6 +32,7 @@ contacts:
     tangent: [0, 0, 1]
     force: [0, 0, 1.0, 0, 0, 0]
     mu: 0.7
+    m_max: 0.005                         # torsion limit (N m): the slip measures use it
     structural_compliance:
       matrix:
         - [1.02e-4,  0.0,      0.14e-4,  0.0,      11.1e-4,  0.0     ]
