@@ -103,9 +103,11 @@ def test_missing_mu_names_the_contact(tmp_path, capsys):
     assert main(["slip", str(p), "--load", "0.1", "0.2", "0", "--mu", "0.5"]) == 0
 
 
-def test_soft_contact_without_m_max(capsys):
-    assert main(["slip", str(EXAMPLES / "jpl_rivet.yaml"), "--load", "0", "0.1", "0.2", "0", "0", "0"]) == 2
+def test_soft_contact_without_m_max(capsys, tmp_path):
+    text = (EXAMPLES / "jpl_rivet.yaml").read_text()
+    path = tmp_path / "rivet_without_m_max.yaml"
+    path.write_text("\n".join(ln for ln in text.splitlines() if "m_max:" not in ln))
+    assert main(["slip", str(path), "--load", "0", "0.1", "0.2", "0", "0", "0"]) == 2
     err = capsys.readouterr().err
     assert "m_max" in err and "finger 'f1'" in err
-    assert main(["slip", str(EXAMPLES / "jpl_rivet.yaml"), "--load", "0", "0.1", "0.2", "0", "0", "0",
-                 "--model", "cone"]) == 0
+    assert main(["slip", str(path), "--load", "0", "0.1", "0.2", "0", "0", "0", "--model", "cone"]) == 0
