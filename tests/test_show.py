@@ -80,7 +80,8 @@ def test_show_a_hand_with_and_without_meshes(capsys, tmp_path):
 def test_missing_meshes_fall_back_to_simple_shapes(tmp_path):
     from pingrasp.viz import hand_shapes
 
-    text = (Path(pg.__file__).parent.parent / "urdf" / "jpl.urdf").read_text()
+    from pingrasp.hand.registry import bundled_dir
+    text = (bundled_dir() / "jpl.urdf").read_text()   # the bundled URDFs, installed or in a checkout
     text = re.sub(r"<geometry>.*?</geometry>", '<geometry><mesh filename="package://nowhere/x.stl"/></geometry>',
                   text, count=1, flags=re.S)
     p = tmp_path / "jpl_missing.urdf"
