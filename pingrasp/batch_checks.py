@@ -3,7 +3,7 @@ over the grasps, and :func:`batch_checks` words one line per kind of doubt ("12 
 single :class:`~pingrasp.errors.GraspWarning` of :func:`pingrasp.batch_stiffness`. Same tests and thresholds
 as for one grasp: friction cone, pulling contacts and soft-finger torsion; unbalanced contact forces
 (:data:`~pingrasp.grasp_checks.BALANCE_RTOL`); contact points far from their frame
-(:data:`~pingrasp.grasp_checks.FAR_CONTACT`); near-singular fingers (cond(B_i) above
+(:data:`~pingrasp.grasp_checks.FAR_CONTACT`); near-singular fingers at rigid contacts (cond(B_i) above
 :data:`~pingrasp.grasp_checks.CONDITION_WARN`); joint values outside the URDF limits.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .grasp_checks import BALANCE_RTOL, CONDITION_WARN, FAR_CONTACT
-from .hand_tables import hand_tables
+from .hand_tables import hand_tables, kinds_layout
 
 __all__ = ["batch_checks", "friction_flags", "balance_flags", "condition_numbers"]
 
@@ -67,6 +67,11 @@ def condition_numbers(J: np.ndarray, kinds, chain_lengths) -> np.ndarray:
     return out
 
 
+def _rigid_kinds(kinds, rigid: np.ndarray):
+    """The layout of the rigid contacts only (as :func:`pingrasp.hand_tables.kinds_layout`)."""
+    return kinds_layout([k for k, r in zip(kinds.kinds, rigid) if r], kinds.planar)
+
+
 def _line(mask: np.ndarray, what: str) -> str | None:
     if not mask.any():
         return None
@@ -90,9 +95,13 @@ def batch_checks(inp, kin, values: np.ndarray, st, P: np.ndarray, T_f: np.ndarra
         reach = np.sqrt(((origin - st[1][:, kin.support[:, 0]]) ** 2).sum(axis=2))
         lines.append(_line((off > np.maximum(FAR_CONTACT[0], FAR_CONTACT[1] * reach)).any(axis=1),
                            "have a contact point far from its frame's origin (check the points and frames)"))
-    cond = condition_numbers(J, lay.kinds, [len(c) for c in lay.chains])
-    lines.append(_line((cond > CONDITION_WARN).any(axis=1), f"have a finger near a singular configuration "
-                                                            f"(cond(B) > {CONDITION_WARN:g})"))
+    b = lay.kinds.bounds_list
+    rigid = np.array([not inp.C[b[i]:b[i + 1], b[i]:b[i + 1]].any() for i in range(len(lay.chains))])
+    if rigid.any():   # with structural compliance the stiffness stays bounded: no warning (grasp_checks)
+        cond = condition_numbers(J[:, rigid], _rigid_kinds(lay.kinds, rigid), [len(c) for c, r in zip(lay.chains, rigid)
+                                                                             if r])
+        lines.append(_line((cond > CONDITION_WARN).any(axis=1), f"have a finger near a singular configuration at a "
+                                                                f"rigid contact (cond(B) > {CONDITION_WARN:g})"))
     lo, hi = hand_tables(inp.hand).actuated_limits
     lines.append(_line(((values < lo) | (values > hi)).any(axis=1), "have joint values outside the URDF limits"))
     return "; ".join(x for x in lines if x)

@@ -405,6 +405,14 @@ class ContactSet:
         return tuple(selection_matrix(k, self.layout.planar) for k in self.layout.kinds)
 
     @property
+    def rigid(self) -> tuple:
+        """Per contact: no structural compliance on its transmitted components (C̃_i = 0)."""
+        if self.C is _ZEROS.get(self.C.shape):
+            return (True,) * len(self.layout.kinds)
+        b = self.layout.bounds_list
+        return tuple(not self.C[b[i]:b[i + 1], b[i]:b[i + 1]].any() for i in range(len(self.layout.kinds)))
+
+    @property
     def contacts(self) -> tuple:
         if self.given_contacts is None:
             self.given_contacts = tuple(Contact(finger=f"finger{i + 1}", kind=k) for i, k in enumerate(self.kinds))

@@ -1,4 +1,4 @@
-"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map``.
+"""Command line: ``pingrasp demo | stiffness FILE | synthesize FILE | hands | map | slip FILE | slide FILE | show FILE``.
 
 Bad input exits with code 2 and one line on stderr (``pingrasp: error: <message>``); an unexpected failure
 exits with 1 and one line suggesting ``--debug`` (which shows the traceback); Ctrl-C exits with 130. Grasp
@@ -46,7 +46,7 @@ class UsageError(Exception):
 
 
 def _register_commands() -> None:
-    from . import commands, map as map_command
+    from . import commands, map as map_command, show
 
     add_command("demo", "run the bundled rivet grasp: stiffness, analysis and a synthesis", commands.setup_demo,
                 commands.run_demo)
@@ -56,6 +56,13 @@ def _register_commands() -> None:
                 commands.setup_synthesize, commands.run_synthesize)
     add_command("hands", "list the bundled and example-robot-data hands", commands.setup_hands, commands.run_hands)
     add_command("map", map_command.MAP_HELP, map_command.setup_map, map_command.run_map)
+    from ..friction import cli_slip
+    add_command("slip", "slip measures under a load: alpha, deltaV, first contact to slip (thesis ch. 4)",
+                cli_slip.setup, cli_slip.run)
+    from ..sliding import cli_slide
+    add_command("slide", "quasistatic sliding of one contact under a frame motion (thesis ch. 5)",
+                cli_slide.setup, cli_slide.run)
+    add_command("show", show.HELP, show.setup, show.run)
 
 
 class _Parser(argparse.ArgumentParser):
