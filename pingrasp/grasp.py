@@ -180,17 +180,26 @@ class Grasp:
         """The resolved contacts (:class:`ContactState`, read-only views of the grasp's stacked contact arrays)."""
         return self._contact_set.states()
 
+    @property
+    def stacked_contacts(self) -> ContactSet:
+        """The contacts as stacked read-only arrays (:class:`~pingrasp.grasp_contacts.ContactSet`); built from
+        ``contacts`` for subclasses that set only those."""
+        cs = self.__dict__.get("_contact_set")
+        if cs is None:
+            cs = self.__dict__["_contact_set"] = ContactSet.from_states(self.contacts, self.planar)
+        return cs
+
     @cached_property
     def contact_matrices(self) -> ContactMatrices:
         """H, D = H ^P_BJ, C̃, Γ(w_i), W_xx of the contacts (:mod:`pingrasp.grasp_matrices`)."""
-        cs = self._contact_set
+        cs = self.stacked_contacts
         return stacked_contact_matrices(cs.rows, cs.signs, cs.bounds, cs.wrenches, cs.C, cs.J_B, self.planar,
                                         cs.layout)
 
     @property
     def contact_transforms(self) -> np.ndarray:
         """^P_BJ_i of every contact, (n_c, 6, 6) (eq. 1.4), read-only."""
-        return self._contact_set.J_B
+        return self.stacked_contacts.J_B
 
     @cached_property
     def joint_compliance(self) -> np.ndarray:
@@ -237,8 +246,9 @@ class Grasp:
     def jacobian_condition(self) -> dict:
         """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
         grows like 1/σ_min² and its domain of validity shrinks)."""
-        cs = self._contact_set
-        gathers = self._layout.condition_gathers if self.hand is not None else None
+        cs = self.stacked_contacts
+        layout = self.__dict__.get("_layout")
+        gathers = layout.condition_gathers if layout is not None else None
         return dict(zip([c.label for c in cs.contacts],
                         contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers).tolist()))
 
@@ -257,7 +267,7 @@ class Grasp:
         """Net wrench of the contact forces on the object, in B coordinates (zero for internal preload).
 
         A wrench in P_i maps to B by the dual of the twist map ^P_BJ_i (eqs. 3.12–3.13)."""
-        cs = self._contact_set
+        cs = self.stacked_contacts
         total = np.einsum("iab,ia->b", cs.J_B, cs.wrenches)
         return total[PLANAR_TWIST_ROWS] if self.planar else total
 

@@ -20,7 +20,7 @@ from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_m
 from .errors import InvalidGraspError
 from .grasp_checks import FAR_CONTACT
 from .hand.chain_kinematics import skew_stack
-from .hand_tables import hand_tables
+from .hand_tables import hand_tables, kinds_layout
 from .validation import check_array, check_symmetric, check_vector
 
 __all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "contact_list", "adjoint", "skew_stack"]
@@ -390,6 +390,19 @@ class ContactSet:
         for a in (J_B, joint_adjoints, forces, wrenches, Cs, C, points):
             if a is not None and a.flags.writeable:
                 a.flags.writeable = False
+
+    @classmethod
+    def from_states(cls, states, planar: bool) -> "ContactSet":
+        """The stacked arrays of a sequence of :class:`ContactState` (the per-contact views, stacked back)."""
+        states = tuple(states)
+        kinds = [st.kind for st in states]
+        forces = np.concatenate([st.force for st in states]) if any(st.force.any() for st in states) else None
+        Cs = np.array([st.structural_compliance for st in states])
+        frames = np.array([st.frames for st in states])
+        frames.flags.writeable = False
+        return cls(kinds_layout(kinds, planar), [st.joint_id for st in states], np.array([st.J_B for st in states]),
+                   None, forces, Cs if Cs.any() else None, tuple(st.joint_names for st in states),
+                   contacts=tuple(st.contact for st in states), frames=frames, points=frames[:, 0, :3, 3].copy())
 
     def __len__(self) -> int:
         return len(self.layout.kinds)
