@@ -17,9 +17,9 @@ millisecond calls do not notice. The hot single-grasp calls are not
 wrapped: a limit there would cost more than it saves. Nested and concurrent calls are counted: the first entrant sets
 the limit, the last one out restores it.
 
-Configuration: the environment variable ``PINGRASP_BLAS_THREADS`` (read at import) sets the number of threads inside
-these calls (default 1); ``0`` or ``off`` leaves the BLAS alone. :func:`blas_threads` is the same limit as a
-context manager for the user's own code. Without the optional dependency ``threadpoolctl`` every function here is a
+Configuration: the environment variable ``PINGRASP_BLAS_THREADS`` (read once, when this module is first imported)
+sets the number of threads inside these calls (default 1); ``0`` or ``off`` leaves the BLAS alone.
+:func:`blas_threads` is the same limit as a context manager for the user's own code. Without the optional dependency ``threadpoolctl`` every function here is a
 no-op (``available()`` is False).
 """
 
