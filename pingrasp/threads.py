@@ -19,8 +19,8 @@ the limit, the last one out restores it.
 
 Configuration: the environment variable ``PINGRASP_BLAS_THREADS`` (read once, when this module is first imported)
 sets the number of threads inside these calls (default 1); ``0`` or ``off`` leaves the BLAS alone.
-:func:`blas_threads` is the same limit as a context manager for the user's own code. Without the optional dependency ``threadpoolctl`` every function here is a
-no-op (``available()`` is False).
+:func:`blas_threads` is the same limit as a context manager for the user's own code. Without the optional dependency
+``threadpoolctl`` every function here is a no-op (``available()`` is False).
 """
 
 from __future__ import annotations
