@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import importlib
 import os
 import threading
 
@@ -49,7 +50,9 @@ _state = {"controllers": None, "depth": 0, "saved": None}
 
 
 def _blas_controllers():
-    """The BLAS libraries loaded in this process (threadpoolctl's controllers), found once; () without it."""
+    """The BLAS libraries of numpy and scipy (threadpoolctl's controllers), found once; () without threadpoolctl.
+
+    Both are loaded first (pingrasp computes with both; scipy's is loaded lazily), so that the scan finds them."""
     libs = _state["controllers"]
     if libs is None:
         try:
@@ -57,6 +60,8 @@ def _blas_controllers():
         except ImportError:
             libs = ()
         else:
+            for module in ("numpy.linalg", "scipy.linalg"):   # load their BLAS libraries before the scan
+                importlib.import_module(module)
             libs = tuple(lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas")
         _state["controllers"] = libs
     return libs
