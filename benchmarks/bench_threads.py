@@ -26,6 +26,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg  # noqa: F401 - both BLAS libraries loaded with their default threads, before bench_speed pins them
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
