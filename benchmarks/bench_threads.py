@@ -26,7 +26,9 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg  # noqa: F401 - both BLAS libraries loaded with their default threads, before bench_speed pins them
+import scipy.linalg
+
+assert scipy.linalg   # both BLAS libraries loaded with their default threads, before bench_speed pins them
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
