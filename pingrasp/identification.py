@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .threads import single_threaded_blas
 from .errors import InfeasibleError, InvalidGraspError
 from .results import Result
 from .synthesis.arguments import check_count, check_number, check_real
@@ -138,6 +139,7 @@ def _pd_least_squares(Hn, gn, x, unvech, I, J, fro, eps, scale, max_cuts, tol):
     return x, cuts.shape[0], qp_iter
 
 
+@single_threaded_blas
 def identify_joint_stiffness(torques, deflections, pd_margin: float | None = None, reference=None,
                              max_cuts: int = 200) -> IdentificationResult:
     """Fit a symmetric positive definite K_θ with τ_i ≈ K_θ δθ_i (eq. 3.66, §3.8).

@@ -29,6 +29,7 @@ from ..hand import Hand
 from ..results import Result
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import contact_compliance, embed_contact_stiffness
+from ..threads import single_threaded_blas
 from ..validation import check_array, check_positive_definite, check_positive_semidefinite
 from .batch import FingerBatchKinematics, fingertip_jacobians_per_point
 
@@ -98,6 +99,7 @@ class StiffnessMap(Result):
         raise InvalidGraspError(f"measure must be one of {', '.join(MAP_MEASURES)}; got {name!r}")
 
 
+@single_threaded_blas
 def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = "point",
                   structural_compliance=None, *, backend: str = "auto") -> StiffnessMap:
     """K_p, its eigenvalues and condition number over an array of joint configurations.
