@@ -35,7 +35,8 @@ from .gauss_newton import TrustRegionFit
 from .least_effort import LeastEffort
 from .objective import Evaluation
 from .problem import SynthesisProblem, check_iteration_limits, check_synthesis_arguments, start_point
-from .result import SynthesisResult, build_synthesis_result
+from .result import SolveCounts, SynthesisResult, build_synthesis_result
+from .sdp import AffineSynthesis
 from .tolerances import TOLERANCES
 
 __all__ = ["SynthesisRun", "synthesize"]
@@ -304,12 +305,22 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         raise SingularConfigurationError(spec.objective.terms.locking_message())
     if K0 is None:
         K = np.diag(np.clip(np.diag(np.asarray(grasp.joint_stiffness, float)), np.maximum(spec.lo, spec.eps), spec.hi))
-        return build_synthesis_result(grasp, spec, K, None, "infeasible", 0, None, 0.0, t_start,
+        return build_synthesis_result(grasp, spec, K, None, "infeasible", 0, SolveCounts(), 0.0, t_start,
                                       "no admissible K_theta keeps this grasp stable (the hand buckles under the "
                                       "preload for every K_theta tried within the bounds): raise the upper bounds "
                                       "or reduce the contact forces")
     problem = SynthesisProblem.create(spec, ev0, float(regularization), t_start + float(time_limit))
-    run = SynthesisRun(problem, problem.entries.vech(K0), ev0, max_iter, effort_rounds)
+    x0 = problem.entries.vech(K0)
+    if problem.linear_map and problem.rho > 0 and effort_rounds > 0:
+        # K_e affine in K_θ: the problem is an SDP (closest) or, for a reachable target, a least-effort SDP over
+        # the exact fits; the interior-point method solves it (None: it failed, the iterative run follows)
+        out = AffineSynthesis(problem, x0, ev0).run()
+        if out is not None:
+            return build_synthesis_result(grasp, spec, problem.entries.unvech(out.x), out.ev, out.status,
+                                          out.iterations, SolveCounts(out.solves, 0, out.iterations), problem.rho,
+                                          t_start, None)
+    run = SynthesisRun(problem, x0, ev0, max_iter, effort_rounds)
     x, ev, status = run.run()
-    return build_synthesis_result(grasp, spec, problem.entries.unvech(x), ev, status, run.iterations, run.qp,
+    counts = SolveCounts(run.qp.qp_solves, run.qp.pool.n_added, run.qp.qp_iterations)
+    return build_synthesis_result(grasp, spec, problem.entries.unvech(x), ev, status, run.iterations, counts,
                                   problem.rho, t_start, None)

@@ -24,7 +24,7 @@ from ..spatial import PLANAR_TWIST_ROWS
 from .objective import Evaluation, Objective
 from .tolerances import ReportTolerances
 
-__all__ = ["SynthesisResult", "ClosedFormResult", "build_synthesis_result", "closest_message"]
+__all__ = ["SynthesisResult", "ClosedFormResult", "SolveCounts", "build_synthesis_result", "closest_message"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,6 +144,16 @@ class ClosedFormResult(Result):
     message: str
 
 
+@dataclass(frozen=True)
+class SolveCounts:
+    """The solver counters a :class:`SynthesisResult` reports: QPs (or interior-point solves) in all, PD cuts
+    added, and the solvers' iterations in all."""
+
+    qp_solves: int = 0
+    cuts: int = 0
+    qp_iterations: int = 0
+
+
 def _uncontrollable(ob: Objective, A: np.ndarray, K_e: np.ndarray, have_ev: bool, tol: ReportTolerances):
     """(directions, fraction): the left null space of the unweighted linearised map, and the target's share in it."""
     d = ob.d
@@ -173,10 +183,10 @@ def _fixed_motions(ob: Objective, tol: ReportTolerances) -> np.ndarray:
     return Vt[int(np.sum(s2 > tol2)):].T
 
 
-def build_synthesis_result(grasp, spec, K: np.ndarray, ev: Evaluation | None, status: str, iterations: int, qp,
-                           rho: float, t_start: float, message: str | None) -> SynthesisResult:
-    """Assemble the :class:`SynthesisResult` of K_θ = K (``spec``: the run's :class:`SynthesisSpec`; ``qp``: its
-    :class:`CutQP`, None if no QP ran; ``message`` None: written from the status and what is active)."""
+def build_synthesis_result(grasp, spec, K: np.ndarray, ev: Evaluation | None, status: str, iterations: int,
+                           counts: SolveCounts, rho: float, t_start: float, message: str | None) -> SynthesisResult:
+    """Assemble the :class:`SynthesisResult` of K_θ = K (``spec``: the run's :class:`SynthesisSpec`; ``counts``:
+    its solver counters; ``message`` None: written from the status and what is active)."""
     ob, p, lo, hi, eps, tol = spec.objective, spec.entries, spec.lo, spec.hi, spec.eps, spec.tol.report
     d = ob.d
     if ev is None:
@@ -199,8 +209,8 @@ def build_synthesis_result(grasp, spec, K: np.ndarray, ev: Evaluation | None, st
         message = closest_message(status, rel, frac, pd_active, bounds_active, spec.mask, ob, K_e, eps, tol)
     return SynthesisResult(
         K_theta=K, K_e=K_e, K_desired=ob.K_d.copy(), status=status, residual=K_e - ob.K_d, relative_residual=rel,
-        min_eigenvalue=lam, iterations=int(iterations), qp_solves=qp.qp_solves if qp else 0,
-        cuts=qp.pool.n_added if qp else 0, qp_iterations=qp.qp_iterations if qp else 0,
+        min_eigenvalue=lam, iterations=int(iterations), qp_solves=int(counts.qp_solves), cuts=int(counts.cuts),
+        qp_iterations=int(counts.qp_iterations),
         objective=fit + rho * float(np.sum(K * K)), fit=fit, rho=float(rho), uncontrollable_directions=dirs,
         uncontrollable_fraction=frac, fixed_motions=_fixed_motions(ob, tol), pd_active=pd_active,
         bounds_active=bounds_active, message=message, coupling_mask=spec.mask.copy(),

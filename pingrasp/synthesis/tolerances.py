@@ -24,7 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = ["EXACT_TOL", "CutQPTolerances", "TrustRegionTolerances", "LeastEffortTolerances",
-           "FaceRefinementTolerances", "ReportTolerances", "SynthesisTolerances", "TOLERANCES"]
+           "FaceRefinementTolerances", "InteriorPointTolerances", "ReportTolerances", "SynthesisTolerances",
+           "TOLERANCES"]
 
 #: SPEC §4: status ``"exact"`` means a relative residual ≤ 1e-6.
 EXACT_TOL = 1e-6
@@ -202,6 +203,34 @@ class FaceRefinementTolerances:
 
 
 @dataclass(frozen=True)
+class InteriorPointTolerances:
+    """The primal–dual interior-point method of the SDP case (``interior_point.py``, ``sdp.py``)."""
+
+    #: converged when ⟨S, Z⟩ + sᵀw ≤ 1e-10 max(1, |objective|) and the residuals are ≤ 1e-10 (relative to
+    #: 1 + max |g| and 1 + max |e|): the objective is then optimal to ~1e-10, far inside the 0.1 % the synthesis
+    #: is compared at, and the equalities of the least-effort problem hold to the 1e-7 fit it keeps
+    gap: float = 1e-10
+    dual: float = 1e-10
+    primal: float = 1e-10
+    #: when round-off stops the iteration (the Newton matrix singular to working precision as μ → 0 on a
+    #: degenerate face), the best iterate is accepted within 1000 times these tolerances (gap ~1e-7: still
+    #: 1e4 times inside the 0.1 % at which the synthesis is compared)
+    acceptable: float = 1e3
+    #: iterations: Mehrotra's method needs 6–25 here; the limit bounds stalled solves
+    max_iter: int = 80
+    #: fraction of the step to the boundary of the cone (the iterates stay strictly inside)
+    step_fraction: float = 0.98
+    #: a step below 1e-10 makes no progress: stalled (an empty feasible set of the equalities, or round-off)
+    min_step: float = 1e-10
+    #: smallest μ of the start (a start that is already stationary)
+    min_start_mu: float = 1e-8
+    #: the least-effort problem is tried after the closest one when the closest fit could be ρ's trade of an
+    #: exact fit within 50 ‖K_C‖_F of the closest K_C (fit ≤ 2ρ ‖K_C‖ · 50 ‖K_C‖, see ``sdp.py``): measured
+    #: fits are 1e-4 of that bound on reachable targets, 1e3 times above it on the unreachable ones here
+    effort_trade: float = 50.0
+
+
+@dataclass(frozen=True)
 class ReportTolerances:
     """What the result reports (``result.py``)."""
 
@@ -261,6 +290,7 @@ class SynthesisTolerances:
     trust_region: TrustRegionTolerances = field(default_factory=TrustRegionTolerances)
     least_effort: LeastEffortTolerances = field(default_factory=LeastEffortTolerances)
     face: FaceRefinementTolerances = field(default_factory=FaceRefinementTolerances)
+    sdp: InteriorPointTolerances = field(default_factory=InteriorPointTolerances)
     report: ReportTolerances = field(default_factory=ReportTolerances)
 
 

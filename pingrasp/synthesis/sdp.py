@@ -1,0 +1,228 @@
+"""The synthesis of a rigid square grasp as a semidefinite program, solved by the interior-point method.
+
+For rigid contacts and a square, non-singular B = H J_θ, Y = B⁻¹D does not depend on K_θ and the exact K_e is
+affine in K_θ (``docs/synthesis.md`` §2): the residual is r(z) = A z + b with a constant Jacobian A, and the two
+problems that :func:`pingrasp.synthesize` solves (SPEC §3, §4) are convex, over K_θ ⪰ ε I, the pattern and the
+bounds on diag K_θ:
+
+* **closest**: min ‖A z + b‖² + ρ ‖K_θ‖_F² (the weighted, scaled fit plus the regularisation);
+* **least effort** (the tie-break of a reachable target): min ‖K_θ‖_F² s.t. A z + b = 0 on the range of A
+  (orthonormal rows V_rᵀ z = −Σ_r⁻¹ U_rᵀ b), the exact fits.
+
+:class:`AffineSynthesis` solves them by :func:`~pingrasp.synthesis.interior_point.solve_lmi_qp` and decides
+the status as the iterative run does: a target is reached ("exact") when the least-effort problem is feasible
+(its fit ≤ ``effort_fit``, 1e-7). The minimum-norm exact fit is tried first (when it is admissible it is the
+least-effort one); then the least-effort problem when the target passes a necessary condition of
+reachability (:meth:`AffineSynthesis.may_be_reachable`: S (K_d − K_c) Sᵀ ⪰ ε YsᵀYs); otherwise, or if that
+problem has no solution, the closest problem, followed by the least-effort one (if not tried yet) when the
+closest fit is within ``handover`` (1e-4) or could be ρ's trade of an exact fit for effort
+(:meth:`AffineSynthesis.could_be_traded`). Otherwise the closest solution is returned. Both are strictly inside
+the PD cone, λ_min(K_θ) > ε.
+
+Examples
+--------
+>>> import pingrasp as pg
+>>> from pingrasp.synthesis import generic_grasp
+>>> from pingrasp.synthesis.problem import SynthesisProblem, check_synthesis_arguments, start_point
+>>> g = generic_grasp("point", 3)                              # 3 rigid point contacts, 9 joints: B square
+>>> K_d = pg.grasp_stiffness(g, joint_stiffness=2.0 * np.eye(9)).K_e.copy()
+>>> K_d[0, 0] = -K_d[0, 0]                                     # indefinite: out of reach
+>>> spec = check_synthesis_arguments(g, K_d, "full", None, None, 1e-6, None, None, 10.0)
+>>> K0, ev0 = start_point(g, spec)
+>>> pb = SynthesisProblem.create(spec, ev0, 1e-6, float("inf"))
+>>> out = AffineSynthesis(pb, pb.entries.vech(K0), ev0).run()
+>>> pb.linear_map, out.status, bool(np.linalg.eigvalsh(pb.entries.unvech(out.x))[0] > pb.eps)
+(True, 'closest', True)
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from .interior_point import LMIProblem, LMISolution, solve_lmi_qp
+from .objective import Evaluation
+from .problem import SynthesisProblem
+
+__all__ = ["AffineOutcome", "AffineSynthesis"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, eq=False)
+class AffineOutcome:
+    """What :meth:`AffineSynthesis.run` found: the free entries x of K_θ, their evaluation, the status, the
+    interior-point solves and iterations in all."""
+
+    x: np.ndarray
+    ev: Evaluation
+    status: str
+    solves: int
+    iterations: int
+
+
+class AffineSynthesis:
+    """The SDP case of the synthesis (see the module docstring).
+
+    Parameters
+    ----------
+    problem : SynthesisProblem
+        A problem with ``linear_map`` (K_e affine in K_θ).
+    x0 : ndarray
+        Free entries of the start K_θ; ``ev0`` its evaluation, where the (constant) Jacobian is taken. The
+        interior-point method itself starts from a central point of the cone and the box.
+    """
+
+    def __init__(self, problem: SynthesisProblem, x0: np.ndarray, ev0: Evaluation):
+        pb = self.pb = problem
+        p, kappa, ob = pb.entries, pb.kappa, pb.objective
+        self.tol = pb.tol
+        s = np.sqrt(pb.fit_scale)
+        self.A = ob.jacobian(ev0.joint_motion, p) * (kappa / s)      # ∂(r/√F_s)/∂z, z = x/κ
+        self.b = ev0.residual / s - self.A @ (x0 / kappa)            # r(z)/√F_s = A z + b
+        self.Ys, self.K0, self.K_e0 = ev0.joint_motion, p.unvech(x0), ev0.K_e
+        self.rho_z = pb.rho * kappa ** 2 / pb.fit_scale               # ρ in z units, objective / F_s
+        self.margin = pb.eps / kappa * (1.0 + self.tol.face.margin_lift)
+        self.box = p.dpos
+        self.solves = 0
+        self.iterations = 0
+
+    # ---------------------------------------------------------------------------------------------
+    def central_start(self) -> np.ndarray | None:
+        """A diagonal K_θ well inside the cone and the box (z units), or None if the box has no interior there."""
+        pb = self.pb
+        lo = np.maximum(pb.lb[pb.entries.dpos], self.margin)
+        hi = pb.ub[pb.entries.dpos]
+        if np.any(hi <= lo * (1.0 + 1e-6)):
+            return None
+        width = np.where(np.isfinite(hi), hi - lo, np.inf)
+        d = np.clip(1.0, lo + 0.1 * np.minimum(width, 1.0), np.where(np.isfinite(hi), lo + 0.9 * width, np.inf))
+        d = np.maximum(d, 2.0 * self.margin)
+        z = np.zeros(pb.entries.n)
+        z[pb.entries.dpos] = d
+        return z
+
+    def _solve(self, H, g, z0, E=None, e=None) -> LMISolution:
+        pb = self.pb
+        prob = LMIProblem(H=H, g=g, margin=self.margin, E=E, e=e, box=self.box, lb=pb.lb[pb.entries.dpos],
+                          ub=pb.ub[pb.entries.dpos])
+        sol = solve_lmi_qp(prob, pb.entries, z0, self.tol.sdp, pb.deadline)
+        self.solves += 1
+        self.iterations += sol.iterations
+        if logger.isEnabledFor(logging.DEBUG):
+            logger.debug("%s", sol.message)
+        return sol
+
+    def closest(self, z0: np.ndarray) -> LMISolution:
+        """min ‖A z + b‖² + ρ‖K_θ‖² / κ² (objective / F_s) over the cone and the box."""
+        A, fro = self.A, self.pb.entries.fro
+        H = 2.0 * (A.T @ A)
+        H[np.diag_indices_from(H)] += 2.0 * self.rho_z * fro
+        return self._solve(H, 2.0 * (A.T @ self.b), z0)
+
+    def exact_fits(self):
+        """(E, e, miss): the exact fits V_rᵀ z = e on the range of A and the relative residual that no K_θ can
+        remove (the target's share outside the range)."""
+        U, sv, Vt = np.linalg.svd(self.A, full_matrices=False)
+        rank = int(np.sum(sv > self.tol.least_effort.rank * sv[0])) if sv.size and sv[0] > 0 else 0
+        Ur = U[:, :rank]
+        c = Ur.T @ self.b
+        miss = float(np.linalg.norm(self.b - Ur @ c))
+        return Vt[:rank], -c / sv[:rank], miss
+
+    def minimum_norm_fit(self, E, e) -> np.ndarray:
+        """The least-effort exact fit without the cone and the box: min Σ fro z² s.t. E z = e."""
+        Fi = 1.0 / self.pb.entries.fro
+        EF = E * Fi
+        return Fi * (E.T @ np.linalg.solve(EF @ E.T, e))
+
+    def least_effort(self, z0, E, e) -> LMISolution:
+        """min Σ fro z² (= ‖K_θ‖_F² / κ²) s.t. E z = e over the cone and the box."""
+        fro = self.pb.entries.fro
+        return self._solve(np.diag(2.0 * fro), np.zeros(fro.size), z0, E, e)
+
+    def may_be_reachable(self) -> bool:
+        """A necessary condition for an exact fit, with all weights positive: S K_d Sᵀ − S K_c Sᵀ ⪰ ε Ysᵀ Ys, where
+        S K_e Sᵀ = S K_c Sᵀ + Ysᵀ K_θ Ys (Ys = Y Sᵀ constant) and K_θ ⪰ ε I. A negative eigenvalue −λ puts the target
+        at least λ (Frobenius) from every reachable K_e, a weighted relative residual of at least w_min λ / ‖W ⊙ S K_d
+        Sᵀ‖; the condition fails when that exceeds ``effort_fit``. (With full coupling and no bounds it is also
+        sufficient: K_θ = εI + Ys (YsᵀYs)⁻¹ (M − ε YsᵀYs)(YsᵀYs)⁻¹ Ysᵀ.)"""
+        ob = self.pb.objective
+        w_min = float(np.sqrt(ob.Wsq.min()))
+        if w_min <= 0 or ob.target_norm2 <= 0:
+            return True
+        Ys, K0 = self.Ys, self.K0
+        Tc = ob.S @ self.K_e0 @ ob.S.T - Ys.T @ K0 @ Ys
+        M = ob.S @ ob.K_d @ ob.S.T - Tc - self.pb.eps * (Ys.T @ Ys)
+        lam = float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
+        return w_min * max(-lam, 0.0) <= self.tol.effort_fit * np.sqrt(ob.target_norm2)
+
+    def could_be_traded(self, z_c: np.ndarray, fit: float) -> bool:
+        """Whether the closest fit could be ρ's trade of an exact fit for effort.
+
+        If an admissible exact fit z_E exists, the optimality of z_C for fit + ρ‖K‖² over the (convex) admissible
+        set and the convexity of the fit give fit(z_C) ≤ 2ρ ⟨z_C, z_E − z_C⟩_F ≤ 2ρ ‖z_C‖_F ‖z_E − z_C‖_F. So a fit
+        above 2ρ ‖z_C‖_F · R excludes exact fits within R of z_C; R = ``effort_trade`` ‖z_C‖_F (50)."""
+        norm = np.sqrt(self.pb.entries.effort(z_c))
+        return fit / self.pb.fit_scale <= 2.0 * self.rho_z * norm * self.tol.sdp.effort_trade * norm
+
+    # ---------------------------------------------------------------------------------------------
+    def admissible(self, z: np.ndarray) -> bool:
+        pb, p = self.pb, self.pb.entries
+        d = z[p.dpos]
+        return bool(np.all(d >= pb.lb[p.dpos]) and np.all(d <= pb.ub[p.dpos])
+                    and np.linalg.eigvalsh(p.unvech(z))[0] > self.margin)
+
+    def _outcome(self, z, status) -> AffineOutcome | None:
+        """The result at z, K_θ = κ unvech(z) (None if the forward problem is not well posed there)."""
+        x = z * self.pb.kappa
+        ev = self.pb.objective.evaluate(self.pb.entries.unvech(x))
+        if ev is None or not ev.well_posed:
+            return None
+        return AffineOutcome(x=x, ev=ev, status=status, solves=self.solves, iterations=self.iterations)
+
+    def _exact(self, z) -> AffineOutcome | None:
+        out = self._outcome(z, "exact")
+        if out is not None and self.pb.relative(out.ev) <= self.tol.effort_fit:
+            return out
+        return None
+
+    def run(self) -> AffineOutcome | None:
+        """The least-effort exact fit if the target is reachable, else the closest solution; None if the
+        interior-point method failed (the caller then runs the iterative synthesis)."""
+        z0 = self.central_start()
+        if z0 is None:
+            return None
+        E, e, miss = self.exact_fits()
+        candidate = miss <= self.tol.effort_fit and E.shape[0] > 0
+        if candidate:
+            z_mn = self.minimum_norm_fit(E, e)
+            if self.admissible(z_mn):
+                out = self._exact(z_mn)       # the cone and the box inactive: the least-effort exact fit itself
+                if out is not None:
+                    return out
+        tried = False
+        if candidate and self.may_be_reachable():
+            out, tried = self._least_effort_fit(z0, E, e), True
+            if out is not None:
+                return out
+        sol_c = self.closest(z0)
+        if sol_c.status == "stalled":
+            return None                       # (max_iter, time_limit: the iterate is admissible, the best so far)
+        closest = self._outcome(sol_c.z, "closest")
+        if closest is None:
+            return None
+        rel = self.pb.relative(closest.ev)
+        if (candidate and not tried
+                and (rel <= self.tol.handover or self.could_be_traded(sol_c.z, closest.ev.fit))):
+            out = self._least_effort_fit(z0, E, e)
+            if out is not None:
+                return out
+        return AffineOutcome(x=closest.x, ev=closest.ev, status="exact" if rel <= self.tol.exact else "closest",
+                             solves=self.solves, iterations=self.iterations)
+
+    def _least_effort_fit(self, z0, E, e) -> AffineOutcome | None:
+        sol = self.least_effort(z0, E, e)
+        return self._exact(sol.z) if sol.status == "solved" else None
