@@ -4,24 +4,28 @@ For rigid contacts and a square, non-singular B = H J_θ the exact grasp stiffne
 (``docs/synthesis.md`` §2), so the synthesis problem of SPEC §3 is a semidefinite program: a convex quadratic in
 the free entries z of K_θ over the cone K_θ ⪰ ε I. This module solves the problem class
 
-    min ½ zᵀHz + gᵀz   s.t.   E z = e,   S(z) = unvech(z) − ε I ⪰ 0,   lo ≤ z_k ≤ hi  (bounds on some entries)
+    min ½ zᵀHz + gᵀz + ‖R z + q‖²   s.t.   E z = e,   S(z) = unvech(z) − ε I ⪰ 0,   lo ≤ z_k ≤ hi  (some entries)
 
 by Mehrotra's predictor–corrector method with the HKM search direction (Helmberg–Rendl–Vanderbei–Wolkowicz,
 Kojima–Shindoh–Hara, Monteiro; the direction of SDPT3). With the dual matrix Z ⪰ 0 of the LMI and the duals w of
 the bounds, the KKT conditions are
 
-    H z + g − 𝒜*Z − w_lo + w_hi + Eᵀy = 0,   E z = e,   S Z = μ I,   s w = μ   (μ → 0),
+    ∇f(z) − 𝒜*Z − w_lo + w_hi + Eᵀy = 0,   E z = e,   S Z = μ I,   s w = μ   (μ → 0),
 
 with (𝒜*Z)_k = ⟨Z, E_k⟩ (E_k the basis matrix of entry k). The HKM linearisation of S Z = σμI eliminates
 ΔZ = σμ S⁻¹ − Z − sym(S⁻¹ ΔS Z) − sym(S⁻¹ ΔS_a ΔZ_a) (the last term is Mehrotra's corrector), so that each
 iteration solves one symmetric positive definite system in Δz,
 
-    (H + M + D) Δz + Eᵀ Δy = rhs,   E Δz = −(E z − e),   M_kl = tr(E_k S⁻¹ E_l Z),   D = w/s on the bounds,
+    (∇²f + M + D) Δz + Eᵀ Δy = rhs,   E Δz = −(E z − e),   M_kl = tr(E_k S⁻¹ E_l Z),   D = w/s on the bounds,
 
 by a Cholesky factorisation and a small Schur complement on the equalities: a structured factorisation over the
 n free entries (n = 136 for a 16-joint hand), no cone solver. A block-diagonal pattern splits the LMI into one
 per block (M is block-diagonal), and 1×1 blocks are plain bounds z_k ≥ ε. The iterates stay strictly inside
 the cone and the bounds (fraction-to-the-boundary steps), so every iterate is an admissible K_θ.
+
+The least-squares part ‖R z + q‖² is kept apart from H because the synthesis's fit can be a tiny fraction of
+‖q‖² (a target almost within reach): its gradient 2Rᵀ(Rz + q) is then accurate where H z + g, with H = 2RᵀR and
+g = 2Rᵀq, would cancel to round-off, and the stopping tests are relative to the objective f itself.
 
 Examples
 --------
@@ -56,11 +60,14 @@ _dpotrf, _dpotrs, _dtrtri, _dsyev = _lapack.dpotrf, _lapack.dpotrs, _lapack.dtrt
 
 @dataclass(frozen=True, eq=False)
 class LMIProblem:
-    """min ½ zᵀHz + gᵀz s.t. E z = e, unvech(z) ⪰ ``margin`` I, lb ≤ z[box] ≤ ub (infinite bounds dropped)."""
+    """min f(z) = ½ zᵀHz + gᵀz + ‖R z + q‖² s.t. E z = e, unvech(z) ⪰ ``margin`` I, lb ≤ z[box] ≤ ub
+    (R, q optional; infinite bounds are dropped)."""
 
     H: np.ndarray
     g: np.ndarray
     margin: float
+    R: np.ndarray | None = None
+    q: np.ndarray | None = None
     E: np.ndarray | None = None
     e: np.ndarray | None = None
     box: np.ndarray | None = None
@@ -68,7 +75,20 @@ class LMIProblem:
     ub: np.ndarray | None = None
 
     def objective(self, z: np.ndarray) -> float:
-        return float(0.5 * z @ self.H @ z + self.g @ z)
+        f = float(0.5 * z @ self.H @ z + self.g @ z)
+        if self.R is not None:
+            r = self.R @ z + self.q
+            f += float(r @ r)
+        return f
+
+    def gradient(self, z: np.ndarray) -> np.ndarray:
+        grad = self.H @ z + self.g
+        if self.R is not None:
+            grad += 2.0 * (self.R.T @ (self.R @ z + self.q))
+        return grad
+
+    def hessian(self) -> np.ndarray:
+        return self.H if self.R is None else self.H + 2.0 * (self.R.T @ self.R)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,9 +109,10 @@ class LMISolution(Result):
         tolerances).
     iterations : int
     gap : float
-        ⟨S, Z⟩ + sᵀw relative to max(1, |objective|).
+        ⟨S, Z⟩ + sᵀw relative to |f(z)| (at least ``gap_floor``).
     primal_residual, dual_residual : float
-        max |E z − e| and the largest KKT stationarity residual, relative to 1 + max |e| and 1 + max |g|.
+        max |E z − e| relative to 1 + max |e|; the largest KKT stationarity residual times 1 + max |z|
+        (its share in the objective error) relative to |f(z)|.
     message : str
     """
 
@@ -252,6 +273,7 @@ class _Solver:
     def __init__(self, prob: LMIProblem, p: FreeEntries, tol: InteriorPointTolerances):
         self.prob, self.p, self.tol = prob, p, tol
         self.cone = _Cone(prob, p)
+        self.hessian = prob.hessian()
         self.ne = 0 if prob.E is None else prob.E.shape[0]
 
     def start(self, z0: np.ndarray) -> _Iterate | None:
@@ -261,7 +283,7 @@ class _Solver:
                          np.zeros(self.ne))
         if not probe.inside or (probe.s <= 0).any():
             return None
-        grad = float(np.abs(prob.H @ z0 + prob.g).max())
+        grad = float(np.abs(prob.gradient(z0)).max())
         scale = max([float(np.abs(b.p.fro * G[b.p.I, b.p.J]).max()) for b, G in zip(cone.blocks, probe.Gs)]
                     + [float((1.0 / probe.s).max(initial=0.0))])
         mu0 = max(grad / max(scale, 1e-300), self.tol.min_start_mu)
@@ -270,7 +292,7 @@ class _Solver:
     def residuals(self, it: _Iterate):
         """(r_d, r_p): stationarity and the equality residual."""
         prob, cone = self.prob, self.cone
-        r = prob.H @ it.z + prob.g - cone.scatter(cone.sgn * it.w)
+        r = prob.gradient(it.z) - cone.scatter(cone.sgn * it.w)
         for b, Z in zip(cone.blocks, it.Zs):
             r[b.entries] -= b.p.fro * Z[b.p.I, b.p.J]
         if self.ne:
@@ -282,9 +304,9 @@ class _Solver:
         """Cholesky of H + M + D and of the Schur complement on E; None if either is not positive definite."""
         cone, prob = self.cone, self.prob
         if cone.single:
-            N = prob.H + cone.blocks[0].newton_matrix(it.Gs[0], it.Zs[0])
+            N = self.hessian + cone.blocks[0].newton_matrix(it.Gs[0], it.Zs[0])
         else:
-            N = prob.H.copy()
+            N = self.hessian.copy()
             for b, G, Z in zip(cone.blocks, it.Gs, it.Zs):
                 N.ravel()[b.flat] += b.newton_matrix(G, Z).ravel()
         N[np.diag_indices(cone.n)] += cone.scatter(it.w / it.s)
@@ -371,15 +393,15 @@ def solve_lmi_qp(prob: LMIProblem, p: FreeEntries, z0: np.ndarray, tol: Interior
         return LMISolution(z=z0.copy(), y=np.zeros(ne), status="stalled", iterations=0, gap=math.inf,
                            primal_residual=math.inf, dual_residual=math.inf,
                            message="interior point: the start is not strictly inside the cone and the bounds")
-    g_scale = 1.0 + float(np.abs(prob.g).max(initial=0.0))
     e_scale = 1.0 + (float(np.abs(prob.e).max(initial=0.0)) if ne else 0.0)
     status, k = "max_iter", 0
     best = None                   # (worst of the three measures, iterate, gap, primal, dual)
     for k in range(tol.max_iter + 1):
         r_d, r_p = solver.residuals(it)
         mu = it.complementarity() / solver.cone.nu
-        gap = mu * solver.cone.nu / max(1.0, abs(prob.objective(it.z)))
-        rd_n = float(np.abs(r_d).max()) / g_scale
+        f_scale = max(abs(prob.objective(it.z)), tol.gap_floor)
+        gap = mu * solver.cone.nu / f_scale
+        rd_n = float(np.abs(r_d).max()) * (1.0 + float(np.abs(it.z).max())) / f_scale
         rp_n = float(np.abs(r_p).max(initial=0.0)) / e_scale
         merit = max(gap / tol.gap, rd_n / tol.dual, rp_n / tol.primal)
         if best is None or merit < best[0]:

@@ -11,12 +11,11 @@ bounds on diag K_θ:
 
 :class:`AffineSynthesis` solves them by :func:`~pingrasp.synthesis.interior_point.solve_lmi_qp` and decides
 the status as the iterative run does: a target is reached ("exact") when the least-effort problem is feasible
-(its fit ≤ ``effort_fit``, 1e-7). The minimum-norm exact fit is tried first (when it is admissible it is the
-least-effort one); then the least-effort problem when the target passes a necessary condition of
-reachability (:meth:`AffineSynthesis.may_be_reachable`: S (K_d − K_c) Sᵀ ⪰ ε YsᵀYs); otherwise, or if that
-problem has no solution, the closest problem, followed by the least-effort one (if not tried yet) when the
-closest fit is within ``handover`` (1e-4) or could be ρ's trade of an exact fit for effort
-(:meth:`AffineSynthesis.could_be_traded`). Otherwise the closest solution is returned. Both are strictly inside
+(its fit ≤ ``effort_fit``, 1e-7). It is tried when the target lies in the range of A (to ``effort_fit``) and
+passes a necessary condition of reachability (:meth:`AffineSynthesis.may_be_reachable`:
+S (K_d − K_c) Sᵀ ⪰ ε YsᵀYs, which every K_θ ⪰ εI gives, and with full coupling and no bounds also sufficient):
+first the minimum-norm exact fit (when it is admissible it is the least-effort one), then the least-effort SDP.
+Otherwise, or if that SDP has no solution, the closest SDP gives the result. Both are strictly inside
 the PD cone, λ_min(K_θ) > ε.
 
 Examples
@@ -104,9 +103,9 @@ class AffineSynthesis:
         z[pb.entries.dpos] = d
         return z
 
-    def _solve(self, H, g, z0, E=None, e=None) -> LMISolution:
+    def _solve(self, H, g, z0, R=None, q=None, E=None, e=None) -> LMISolution:
         pb = self.pb
-        prob = LMIProblem(H=H, g=g, margin=self.margin, E=E, e=e, box=self.box, lb=pb.lb[pb.entries.dpos],
+        prob = LMIProblem(H=H, g=g, margin=self.margin, R=R, q=q, E=E, e=e, box=self.box, lb=pb.lb[pb.entries.dpos],
                           ub=pb.ub[pb.entries.dpos])
         sol = solve_lmi_qp(prob, pb.entries, z0, self.tol.sdp, pb.deadline)
         self.solves += 1
@@ -117,10 +116,8 @@ class AffineSynthesis:
 
     def closest(self, z0: np.ndarray) -> LMISolution:
         """min ‖A z + b‖² + ρ‖K_θ‖² / κ² (objective / F_s) over the cone and the box."""
-        A, fro = self.A, self.pb.entries.fro
-        H = 2.0 * (A.T @ A)
-        H[np.diag_indices_from(H)] += 2.0 * self.rho_z * fro
-        return self._solve(H, 2.0 * (A.T @ self.b), z0)
+        fro = self.pb.entries.fro
+        return self._solve(np.diag(2.0 * self.rho_z * fro), np.zeros(fro.size), z0, R=self.A, q=self.b)
 
     def exact_fits(self):
         """(E, e, miss): the exact fits V_rᵀ z = e on the range of A and the relative residual that no K_θ can
@@ -141,7 +138,7 @@ class AffineSynthesis:
     def least_effort(self, z0, E, e) -> LMISolution:
         """min Σ fro z² (= ‖K_θ‖_F² / κ²) s.t. E z = e over the cone and the box."""
         fro = self.pb.entries.fro
-        return self._solve(np.diag(2.0 * fro), np.zeros(fro.size), z0, E, e)
+        return self._solve(np.diag(2.0 * fro), np.zeros(fro.size), z0, E=E, e=e)
 
     def may_be_reachable(self) -> bool:
         """A necessary condition for an exact fit, with all weights positive: S K_d Sᵀ − S K_c Sᵀ ⪰ ε Ysᵀ Ys, where
@@ -158,15 +155,6 @@ class AffineSynthesis:
         M = ob.S @ ob.K_d @ ob.S.T - Tc - self.pb.eps * (Ys.T @ Ys)
         lam = float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
         return w_min * max(-lam, 0.0) <= self.tol.effort_fit * np.sqrt(ob.target_norm2)
-
-    def could_be_traded(self, z_c: np.ndarray, fit: float) -> bool:
-        """Whether the closest fit could be ρ's trade of an exact fit for effort.
-
-        If an admissible exact fit z_E exists, the optimality of z_C for fit + ρ‖K‖² over the (convex) admissible
-        set and the convexity of the fit give fit(z_C) ≤ 2ρ ⟨z_C, z_E − z_C⟩_F ≤ 2ρ ‖z_C‖_F ‖z_E − z_C‖_F. So a fit
-        above 2ρ ‖z_C‖_F · R excludes exact fits within R of z_C; R = ``effort_trade`` ‖z_C‖_F (50)."""
-        norm = np.sqrt(self.pb.entries.effort(z_c))
-        return fit / self.pb.fit_scale <= 2.0 * self.rho_z * norm * self.tol.sdp.effort_trade * norm
 
     # ---------------------------------------------------------------------------------------------
     def admissible(self, z: np.ndarray) -> bool:
@@ -196,31 +184,23 @@ class AffineSynthesis:
         if z0 is None:
             return None
         E, e, miss = self.exact_fits()
-        candidate = miss <= self.tol.effort_fit and E.shape[0] > 0
-        if candidate:
+        if miss <= self.tol.effort_fit and E.shape[0] and self.may_be_reachable():
             z_mn = self.minimum_norm_fit(E, e)
             if self.admissible(z_mn):
                 out = self._exact(z_mn)       # the cone and the box inactive: the least-effort exact fit itself
                 if out is not None:
                     return out
-        tried = False
-        if candidate and self.may_be_reachable():
-            out, tried = self._least_effort_fit(z0, E, e), True
-            if out is not None:
-                return out
-        sol_c = self.closest(z0)
-        if sol_c.status == "stalled":
-            return None                       # (max_iter, time_limit: the iterate is admissible, the best so far)
-        closest = self._outcome(sol_c.z, "closest")
-        if closest is None:
-            return None
-        rel = self.pb.relative(closest.ev)
-        if (candidate and not tried
-                and (rel <= self.tol.handover or self.could_be_traded(sol_c.z, closest.ev.fit))):
             out = self._least_effort_fit(z0, E, e)
             if out is not None:
                 return out
-        return AffineOutcome(x=closest.x, ev=closest.ev, status="exact" if rel <= self.tol.exact else "closest",
+        sol = self.closest(z0)
+        if sol.status == "stalled":
+            return None                       # (max_iter, time_limit: the iterate is admissible, the best so far)
+        out = self._outcome(sol.z, "closest")
+        if out is None:
+            return None
+        rel = self.pb.relative(out.ev)
+        return AffineOutcome(x=out.x, ev=out.ev, status="exact" if rel <= self.tol.exact else "closest",
                              solves=self.solves, iterations=self.iterations)
 
     def _least_effort_fit(self, z0, E, e) -> AffineOutcome | None:

@@ -206,12 +206,14 @@ class FaceRefinementTolerances:
 class InteriorPointTolerances:
     """The primal–dual interior-point method of the SDP case (``interior_point.py``, ``sdp.py``)."""
 
-    #: converged when ⟨S, Z⟩ + sᵀw ≤ 1e-10 max(1, |objective|) and the residuals are ≤ 1e-10 (relative to
-    #: 1 + max |g| and 1 + max |e|): the objective is then optimal to ~1e-10, far inside the 0.1 % the synthesis
-    #: is compared at, and the equalities of the least-effort problem hold to the 1e-7 fit it keeps
+    #: converged when ⟨S, Z⟩ + sᵀw and the stationarity residual (times 1 + max |z|: its share in the objective
+    #: error) are ≤ 1e-10 of the objective f, and the equalities hold to 1e-10 (relative to 1 + max |e|): f is
+    #: then optimal to ~1e-10 relative, far inside the 0.1 % the synthesis is compared at, and the equalities
+    #: of the least-effort problem hold to the 1e-7 fit it keeps. Objectives below 1e-12 count as 1e-12
     gap: float = 1e-10
     dual: float = 1e-10
     primal: float = 1e-10
+    gap_floor: float = 1e-12
     #: when round-off stops the iteration (the Newton matrix singular to working precision as μ → 0 on a
     #: degenerate face), the best iterate is accepted within 1000 times these tolerances (gap ~1e-7: still
     #: 1e4 times inside the 0.1 % at which the synthesis is compared)
@@ -224,10 +226,6 @@ class InteriorPointTolerances:
     min_step: float = 1e-10
     #: smallest μ of the start (a start that is already stationary)
     min_start_mu: float = 1e-8
-    #: the least-effort problem is tried after the closest one when the closest fit could be ρ's trade of an
-    #: exact fit within 50 ‖K_C‖_F of the closest K_C (fit ≤ 2ρ ‖K_C‖ · 50 ‖K_C‖, see ``sdp.py``): measured
-    #: fits are 1e-4 of that bound on reachable targets, 1e3 times above it on the unreachable ones here
-    effort_trade: float = 50.0
 
 
 @dataclass(frozen=True)
