@@ -8,6 +8,9 @@ method, against independent references:
 * scipy L-BFGS-B on K_θ = L Lᵀ + ε I (``reference_synthesis`` of tests/test_synthesis.py) for closest results;
 * scipy SLSQP least effort (``least_effort_reference`` of tests/test_synthesis_effort.py) for exact results;
 * brute-force traces for the Newton matrix of the interior-point method.
+
+(The interior-point module is imported inside the tests that use it, so that the benchmark can import
+:func:`sdp_reference` when it measures an older pingrasp.)
 """
 
 from __future__ import annotations
@@ -22,7 +25,6 @@ import pingrasp as pg
 from grasps import allegro_grasp, five_bar_grasp, jpl_rivet_grasp
 from pingrasp.analysis import scaling_matrix
 from pingrasp.synthesis import coupling_mask, synthesize
-from pingrasp.synthesis.interior_point import LMIProblem, lmi_newton_matrix, solve_lmi_qp
 from pingrasp.synthesis.pattern import FreeEntries
 from test_synthesis import reference_synthesis
 from test_synthesis_edge import check_invariants
@@ -234,6 +236,7 @@ def _masks(m):
 @pytest.mark.parametrize("pattern", ["full", "blocks", "tridiagonal", "diagonal"])
 def test_newton_matrix_is_the_trace_form(pattern):
     """M_kl = tr(E_k G E_l Z), the HKM Newton term, against a loop over the basis matrices."""
+    from pingrasp.synthesis.interior_point import lmi_newton_matrix
     p = FreeEntries(_masks(5)[pattern])
     rng = np.random.default_rng(1)
     G, Z = (_random_pd(rng, 5, 1.0) for _ in range(2))
@@ -267,6 +270,7 @@ def test_interior_point_matches_cvxpy(pattern, equalities):
     """Random convex QPs over the PD cone of a pattern, with bounds on the diagonal (one lower bound above the
     margin, one below it, upper bounds) and optionally 3 equalities: the same optimum as Clarabel to 1e-8, and
     every iterate strictly inside the cone."""
+    from pingrasp.synthesis.interior_point import LMIProblem, solve_lmi_qp
     m = 6
     mask = _masks(m)[pattern]
     p = FreeEntries(mask)
@@ -291,10 +295,18 @@ def test_interior_point_matches_cvxpy(pattern, equalities):
     assert np.all(K.diagonal()[2:] > 0.5) and np.all(K.diagonal() < 3.0)
     if equalities:
         assert np.abs(E @ sol.z - e).max() <= 1e-9
+    # the face point (purification; not for the tridiagonal pattern, where it would leave the pattern): no worse,
+    # and on the margin where the cone is active
+    lam = np.linalg.eigvalsh(K)[0]
+    if sol.z_face is not None and not equalities:
+        assert prob.objective(sol.z_face) <= f + 1e-9 * abs(f)
+        if lam - 0.1 < 1e-4 and pattern != "tridiagonal":
+            assert abs(np.linalg.eigvalsh(p.unvech(sol.z_face))[0] - 0.1) <= 1e-12
 
 
 def test_interior_point_reports_infeasible_equalities():
     """E z = e with no PD solution (the trace fixed below m·margin): no 'solved', the iterate stays in the cone."""
+    from pingrasp.synthesis.interior_point import LMIProblem, solve_lmi_qp
     p = FreeEntries(np.ones((3, 3), bool))
     E = np.zeros((1, p.n))
     E[0, p.dpos] = 1.0 / np.sqrt(3.0)                       # trace / √3
@@ -305,6 +317,7 @@ def test_interior_point_reports_infeasible_equalities():
 
 
 def test_interior_point_refuses_a_start_outside_the_cone():
+    from pingrasp.synthesis.interior_point import LMIProblem, solve_lmi_qp
     p = FreeEntries(np.ones((2, 2), bool))
     sol = solve_lmi_qp(LMIProblem(H=np.eye(3), g=np.zeros(3), margin=1.0), p, np.array([0.5, 0.0, 2.0]))
     assert sol.status == "stalled" and "start" in sol.message

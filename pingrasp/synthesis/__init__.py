@@ -16,6 +16,8 @@ Modules, along the phases of a run:
 * :mod:`~pingrasp.synthesis.gauss_newton`: the trust-region (Gauss–)Newton fit;
 * :mod:`~pingrasp.synthesis.least_effort`: the least-effort tie-break among exact fits;
 * :mod:`~pingrasp.synthesis.face_refinement`: Newton in K_θ = L Lᵀ + ε′I on a curved PD face;
+* :mod:`~pingrasp.synthesis.sdp`, :mod:`~pingrasp.synthesis.interior_point`: rigid square grasps (K_e affine in
+  K_θ) as an SDP, solved by a primal–dual interior-point method;
 * :mod:`~pingrasp.synthesis.problem`, :mod:`~pingrasp.synthesis.arguments`: checked arguments, start point, scales;
 * :mod:`~pingrasp.synthesis.driver`: :func:`synthesize` and the run object;
 * :mod:`~pingrasp.synthesis.result`: :class:`SynthesisResult`, :class:`ClosedFormResult`;

@@ -11,6 +11,9 @@ A run has these phases (``docs/synthesis.md``):
 3. the best exact point seen is kept if the closest phase did not end exact, and a closest result whose fit phase
    came within 1e-4 of the target gets the fit once more from the start with Newton's model (**rescue**).
 
+For rigid square grasps (K_e affine in K_θ) with a tie-break, :func:`synthesize` solves the problem as an SDP
+instead (:class:`~pingrasp.synthesis.sdp.AffineSynthesis`), and runs the phases above only if that fails.
+
 Examples
 --------
 >>> import pingrasp as pg
@@ -283,7 +286,11 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     Hessian). An exact fit is followed by the tie-break: least ‖K_θ‖_F² on the exact-fit manifold, a
     sequential QP whose equality constraints are the linearised fit. For block patterns (``"intra"``,
     ``"full"``) an unreachable target is refined by Newton's method in the parametrisation K_θ = L Lᵀ + ε′ I
-    (ε′ ≳ ε, L block-lower-triangular, PD by construction); the better admissible point is kept.
+    (ε′ ≳ ε, L block-lower-triangular, PD by construction); the better admissible point is kept. For rigid
+    square grasps (K_e affine in K_θ) with ρ > 0 and ``effort_rounds`` > 0 the problem is an SDP: the least-effort
+    SDP over the exact fits (reachable targets) or the closest SDP, each solved by a primal–dual interior-point
+    method (HKM direction, Mehrotra; Newton systems by Cholesky), whose iterates stay strictly inside the PD cone;
+    ``iterations`` then counts its iterations and ``cuts`` is 0.
 
     Examples
     --------

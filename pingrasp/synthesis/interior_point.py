@@ -52,7 +52,7 @@ from ..results import Result
 from .pattern import FreeEntries, mask_blocks
 from .tolerances import TOLERANCES, InteriorPointTolerances
 
-__all__ = ["LMIProblem", "LMISolution", "ConeBlock", "lmi_newton_matrix", "solve_lmi_qp"]
+__all__ = ["LMIProblem", "LMISolution", "ConeBlock", "cone_blocks", "face_point", "lmi_newton_matrix", "solve_lmi_qp"]
 
 _lapack = scipy.linalg.lapack
 _dpotrf, _dpotrs, _dtrtri, _dsyev = _lapack.dpotrf, _lapack.dpotrs, _lapack.dtrtri, _lapack.dsyev
@@ -101,6 +101,10 @@ class LMISolution(Result):
         The last iterate (strictly inside the cone and the bounds).
     y : ndarray
         Multipliers of E z = e.
+    z_face : ndarray or None
+        z moved onto the face that the iterate identifies as active (:func:`face_point`; None if none is): the
+        interior-point iterate stops at a distance ~μ / Z from the face; the caller may take this point when its
+        objective is not worse and it is admissible.
     status : str
         ``"solved"`` (gap and residuals within tolerance, or within ``acceptable`` times them when round-off
         stops the iteration), ``"max_iter"``, ``"time_limit"`` or ``"stalled"`` (the steps collapsed or the
@@ -118,6 +122,7 @@ class LMISolution(Result):
 
     z: np.ndarray
     y: np.ndarray
+    z_face: np.ndarray | None
     status: str
     iterations: int
     gap: float
@@ -156,6 +161,7 @@ class ConeBlock:
         h = np.where(p.diag, 0.5, 1.0)
         self.hh = np.outer(h, h)
         self.flat = None              # positions of the block in the n × n Newton matrix (set by _Cone)
+        self.full = p.n == p.m * (p.m + 1) // 2     # every entry free (a block of a block-diagonal pattern)
         self.diag = np.arange(p.m) * (p.m + 1)
 
     def newton_matrix(self, G: np.ndarray, Z: np.ndarray) -> np.ndarray:
@@ -378,6 +384,38 @@ class _Solver:
         return new if new.inside else None
 
 
+def face_point(cone: _Cone, it: _Iterate) -> np.ndarray | None:
+    """The iterate moved onto its active face (a purification step), None if nothing is active.
+
+    Near the solution S Z ≈ μ I: the eigenvalues s_j of S_b (eigenvectors v_j) that go to 0 keep a positive dual
+    v_jᵀ Z_b v_j, the others have a dual going to 0. An eigenvalue is taken as active when s_j / ‖S‖ < v_jᵀ Z v_j /
+    ‖Z‖ (scale free: S is in the units of z, Z in those of the objective), ‖·‖ the largest eigenvalue or slack
+    (dual) over the blocks and the bounds. The active eigenvalues are set to a few ulps of ‖S_b‖ (S_b + Σ (t − s_j)
+    v_j v_jᵀ, within the block, so in the pattern; not for a pattern that is not block-diagonal, where the
+    change would leave it), then the bounds active by the same test are met exactly. The objective changes by
+    ≈ −Σ s_j v_jᵀZv_j ≤ 0 to first order."""
+    eig = [np.linalg.eigh(S) for S in it.Ss]
+    duals = [np.einsum("ij,ik,kj->j", V, Z, V) for (_, V), Z in zip(eig, it.Zs)]
+    s_scale = max([float(lam[-1]) for lam, _ in eig] + [float(it.s.max(initial=0.0))])
+    z_scale = max([float(d.max()) for d in duals] + [float(it.w.max(initial=0.0))])
+    if not (s_scale > 0 and z_scale > 0):
+        return None
+    z = it.z.copy()
+    changed = False
+    for b, (lam, V), dual in zip(cone.blocks, eig, duals):
+        act = lam / s_scale < dual / z_scale
+        if act.any() and b.full:
+            t = 8.0 * np.finfo(float).eps * max(float(np.abs(lam).max()), 1.0)
+            D = (V[:, act] * (t - lam[act])) @ V[:, act].T
+            z[b.entries] += D[b.p.I, b.p.J]
+            changed = True
+    act = it.s / s_scale < it.w / z_scale
+    if act.any():
+        z[cone.iv[act]] = cone.sgn[act] * cone.c[act]
+        changed = True
+    return z if changed else None
+
+
 def solve_lmi_qp(prob: LMIProblem, p: FreeEntries, z0: np.ndarray, tol: InteriorPointTolerances = TOLERANCES.sdp,
                  deadline: float = math.inf) -> LMISolution:
     """Solve ``prob`` (see :class:`LMIProblem`; the cone is that of the pattern of ``p``) from a strictly feasible
@@ -390,7 +428,7 @@ def solve_lmi_qp(prob: LMIProblem, p: FreeEntries, z0: np.ndarray, tol: Interior
     it = solver.start(z0)
     ne = solver.ne
     if it is None:
-        return LMISolution(z=z0.copy(), y=np.zeros(ne), status="stalled", iterations=0, gap=math.inf,
+        return LMISolution(z=z0.copy(), y=np.zeros(ne), z_face=None, status="stalled", iterations=0, gap=math.inf,
                            primal_residual=math.inf, dual_residual=math.inf,
                            message="interior point: the start is not strictly inside the cone and the bounds")
     e_scale = 1.0 + (float(np.abs(prob.e).max(initial=0.0)) if ne else 0.0)
@@ -422,6 +460,6 @@ def solve_lmi_qp(prob: LMIProblem, p: FreeEntries, z0: np.ndarray, tol: Interior
             break
         it = new
     merit, it, gap, rp_n, rd_n = best
-    return LMISolution(z=it.z, y=it.y, status=status, iterations=k, gap=gap, primal_residual=rp_n,
+    return LMISolution(z=it.z, y=it.y, z_face=face_point(solver.cone, it), status=status, iterations=k, gap=gap, primal_residual=rp_n,
                        dual_residual=rd_n, message=f"interior point: {status} after {k} iterations (gap {gap:.2g}, "
                                                    f"primal {rp_n:.2g}, dual {rd_n:.2g})")

@@ -90,17 +90,18 @@ class AffineSynthesis:
 
     # ---------------------------------------------------------------------------------------------
     def central_start(self) -> np.ndarray | None:
-        """A diagonal K_θ well inside the cone and the box (z units), or None if the box has no interior there."""
-        pb = self.pb
-        lo = np.maximum(pb.lb[pb.entries.dpos], self.margin)
-        hi = pb.ub[pb.entries.dpos]
+        """A diagonal K_θ well inside the cone and the box (z units: the mean servo stiffness, 1, pulled into
+        [lo + 0.1 min(width, 1), lo + 0.9 width] per joint, lo = max(lower bound, margin)), or None if the box
+        has no interior above the margin (a servo fixed by its bounds)."""
+        pb, dpos = self.pb, self.pb.entries.dpos
+        lo = np.maximum(pb.lb[dpos], self.margin)
+        hi = pb.ub[dpos]
         if np.any(hi <= lo * (1.0 + 1e-6)):
             return None
-        width = np.where(np.isfinite(hi), hi - lo, np.inf)
-        d = np.clip(1.0, lo + 0.1 * np.minimum(width, 1.0), np.where(np.isfinite(hi), lo + 0.9 * width, np.inf))
-        d = np.maximum(d, 2.0 * self.margin)
+        width = hi - lo                                   # inf without an upper bound
+        d = np.clip(max(1.0, 2.0 * self.margin), lo + 0.1 * np.minimum(width, 1.0), lo + 0.9 * width)
         z = np.zeros(pb.entries.n)
-        z[pb.entries.dpos] = d
+        z[dpos] = d
         return z
 
     def _solve(self, H, g, z0, R=None, q=None, E=None, e=None) -> LMISolution:
@@ -171,6 +172,25 @@ class AffineSynthesis:
             return None
         return AffineOutcome(x=x, ev=ev, status=status, solves=self.solves, iterations=self.iterations)
 
+    def _on_face(self, sol: LMISolution, value) -> np.ndarray:
+        """The solution's face point (:attr:`LMISolution.z_face`) when it is admissible and ``value`` (of z) is not
+        worse there (1e-10 relative), else z: the interior-point iterate stops at ~μ/Z from the face, so that the PD
+        margin of a solution on the face would not be reported active."""
+        z_f = sol.z_face
+        if z_f is None or not self.admissible(z_f):
+            return sol.z
+        v = value(sol.z)
+        return z_f if value(z_f) <= v + 1e-10 * abs(v) else sol.z
+
+    def model_objective(self, z: np.ndarray) -> float:
+        """(fit + ρ‖K_θ‖²) / F_s at z from the affine model (exact here)."""
+        r = self.A @ z + self.b
+        return float(r @ r) + self.rho_z * self.pb.entries.effort(z)
+
+    def model_miss(self, z: np.ndarray, E: np.ndarray, e: np.ndarray) -> float:
+        """max |E z − e|: how far z is from the exact fits."""
+        return float(np.abs(E @ z - e).max())
+
     def _exact(self, z) -> AffineOutcome | None:
         out = self._outcome(z, "exact")
         if out is not None and self.pb.relative(out.ev) <= self.tol.effort_fit:
@@ -196,7 +216,7 @@ class AffineSynthesis:
         sol = self.closest(z0)
         if sol.status == "stalled":
             return None                       # (max_iter, time_limit: the iterate is admissible, the best so far)
-        out = self._outcome(sol.z, "closest")
+        out = self._outcome(self._on_face(sol, self.model_objective), "closest")
         if out is None:
             return None
         rel = self.pb.relative(out.ev)
@@ -205,4 +225,10 @@ class AffineSynthesis:
 
     def _least_effort_fit(self, z0, E, e) -> AffineOutcome | None:
         sol = self.least_effort(z0, E, e)
-        return self._exact(sol.z) if sol.status == "solved" else None
+        if sol.status != "solved":
+            return None
+        miss = self.model_miss(sol.z, E, e)
+
+        def effort(z):          # the face point must stay on the exact fits as well as the iterate
+            return self.pb.entries.effort(z) if self.model_miss(z, E, e) <= 2.0 * miss + 1e-12 else np.inf
+        return self._exact(self._on_face(sol, effort))

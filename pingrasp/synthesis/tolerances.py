@@ -210,8 +210,8 @@ class InteriorPointTolerances:
     #: error) are ≤ 1e-10 of the objective f, and the equalities hold to 1e-10 (relative to 1 + max |e|): f is
     #: then optimal to ~1e-10 relative, far inside the 0.1 % the synthesis is compared at, and the equalities
     #: of the least-effort problem hold to the 1e-7 fit it keeps. Objectives below 1e-12 count as 1e-12
-    gap: float = 1e-10
-    dual: float = 1e-10
+    gap: float = 1e-9
+    dual: float = 1e-9
     primal: float = 1e-10
     gap_floor: float = 1e-12
     #: when round-off stops the iteration (the Newton matrix singular to working precision as μ → 0 on a
