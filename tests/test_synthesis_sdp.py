@@ -204,6 +204,19 @@ def _jpl_point_rigid():
     return jpl_rivet_grasp("point", compliance=False)
 
 
+@pytest.fixture(params=["cuts", "interior_point"])
+def least_effort_path(request, monkeypatch):
+    """Reachable targets: the least-effort SDP by PD cuts (the first try), or by the interior-point method (the
+    cuts switched off, as when they do not end inside the cone)."""
+    if request.param == "interior_point":
+        import dataclasses
+
+        from pingrasp.synthesis import driver
+        tol = driver.TOLERANCES
+        monkeypatch.setattr(driver, "TOLERANCES", dataclasses.replace(tol, sdp=dataclasses.replace(tol.sdp, cut_rounds=0)))
+    return request.param
+
+
 @pytest.fixture
 def sdp_calls(monkeypatch):
     """Counts the runs of the SDP path (so that a test knows which path produced its result)."""
@@ -409,7 +422,7 @@ EXACT = [
 
 
 @pytest.mark.parametrize("name,build,coupling,r_c,seed", EXACT, ids=[c[0] for c in EXACT])
-def test_sdp_exact_target_gives_the_least_effort_fit(name, build, coupling, r_c, seed, sdp_calls):
+def test_sdp_exact_target_gives_the_least_effort_fit(name, build, coupling, r_c, seed, sdp_calls, least_effort_path):
     """Reachable targets: exact, and the effort ‖K_θ‖_F² within 1e-5 of the SLSQP least-effort reference of
     tests/test_synthesis_effort.py (which only sees the public forward model). SLSQP stops at its iteration limit
     on some of these (its step test, not its value: the efforts agree to 1e-10), so the reference is checked to be
@@ -423,6 +436,8 @@ def test_sdp_exact_target_gives_the_least_effort_fit(name, build, coupling, r_c,
     assert sdp_calls and sdp_calls[-1] is not None
     check_invariants(g, r, r_c=r_c)
     assert r.status == "exact" and r.relative_residual <= 1e-7
+    if least_effort_path == "interior_point":
+        assert r.cuts == 0 and r.qp_iterations > 2 * r.qp_solves          # no QP: interior-point iterations
     K_ref, _, _ = least_effort_reference(g, K_d, mask, _eps(g), r_c, K_gen, K_gen)
     fit_ref, well_posed = _rel_fit(g, K_ref, K_d, r_c)
     assert fit_ref <= 1e-7 and well_posed and np.linalg.eigvalsh(K_ref)[0] >= _eps(g) * (1 - 1e-7)
@@ -430,7 +445,7 @@ def test_sdp_exact_target_gives_the_least_effort_fit(name, build, coupling, r_c,
     assert np.sum(r.K_theta ** 2) <= np.sum(K_ref ** 2) * (1 + 1e-5)
 
 
-def test_sdp_allegro_reachable_target_is_the_least_effort_fit(sdp_calls):
+def test_sdp_allegro_reachable_target_is_the_least_effort_fit(sdp_calls, least_effort_path):
     """Allegro (136 free entries) round trip: exact, and the effort of cvxpy's least-effort exact fit (to 1e-6);
     the PD margin is active at the least-effort fit here."""
     pytest.importorskip("cvxpy")

@@ -288,9 +288,10 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     ``"full"``) an unreachable target is refined by Newton's method in the parametrisation K_θ = L Lᵀ + ε′ I
     (ε′ ≳ ε, L block-lower-triangular, PD by construction); the better admissible point is kept. For rigid
     square grasps (K_e affine in K_θ) with ρ > 0 and ``effort_rounds`` > 0 the problem is an SDP: the least-effort
-    SDP over the exact fits (reachable targets) or the closest SDP, each solved by a primal–dual interior-point
-    method (HKM direction, Mehrotra; Newton systems by Cholesky), whose iterates stay strictly inside the PD cone;
-    ``iterations`` then counts its iterations and ``cuts`` is 0.
+    SDP over the exact fits (reachable targets; first by a few rounds of PD cuts, exact when they end inside the
+    cone) or the closest SDP, solved by a primal–dual interior-point method (HKM direction, Mehrotra; Newton
+    systems by Cholesky) whose iterates stay strictly inside the PD cone; ``iterations`` then counts its
+    iterations and the cut QPs.
 
     Examples
     --------
@@ -324,8 +325,7 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         out = AffineSynthesis(problem, x0, ev0).run()
         if out is not None:
             return build_synthesis_result(grasp, spec, problem.entries.unvech(out.x), out.ev, out.status,
-                                          out.iterations, SolveCounts(out.solves, 0, out.iterations), problem.rho,
-                                          t_start, None)
+                                          out.iterations, out.counts, problem.rho, t_start, None)
     run = SynthesisRun(problem, x0, ev0, max_iter, effort_rounds)
     x, ev, status = run.run()
     counts = SolveCounts(run.qp.qp_solves, run.qp.pool.n_added, run.qp.qp_iterations)

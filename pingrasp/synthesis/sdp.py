@@ -14,9 +14,11 @@ the status as the iterative run does: a target is reached ("exact") when the lea
 (its fit ≤ ``effort_fit``, 1e-7). It is tried when the target lies in the range of A (to ``effort_fit``) and
 passes a necessary condition of reachability (:meth:`AffineSynthesis.may_be_reachable`:
 S (K_d − K_c) Sᵀ ⪰ ε YsᵀYs, which every K_θ ⪰ εI gives, and with full coupling and no bounds also sufficient):
-first the minimum-norm exact fit (when it is admissible it is the least-effort one), then the least-effort SDP.
+first by PD cutting planes (:meth:`AffineSynthesis.cut_least_effort`: exact for the SDP when it ends inside the
+cone, which a few QPs do when one or two eigenvalues are on the face), else by the interior-point method.
 Otherwise, or if that SDP has no solution, the closest SDP gives the result. Both are strictly inside
-the PD cone, λ_min(K_θ) > ε.
+the PD cone, λ_min(K_θ) > ε; where the margin is active the solution is moved onto it (the interior-point
+method's face point, kept when it is admissible and no worse), so that ``pd_active`` reports it.
 
 Examples
 --------
@@ -44,6 +46,8 @@ import numpy as np
 from .interior_point import LMIProblem, LMISolution, solve_lmi_qp
 from .objective import Evaluation
 from .problem import SynthesisProblem
+from .result import SolveCounts
+from .subproblem import CutQP
 
 __all__ = ["AffineOutcome", "AffineSynthesis"]
 
@@ -53,13 +57,13 @@ logger = logging.getLogger(__name__)
 @dataclass(frozen=True, eq=False)
 class AffineOutcome:
     """What :meth:`AffineSynthesis.run` found: the free entries x of K_θ, their evaluation, the status, the
-    interior-point solves and iterations in all."""
+    iterations (interior point and cut QPs) and the solver counters."""
 
     x: np.ndarray
     ev: Evaluation
     status: str
-    solves: int
     iterations: int
+    counts: SolveCounts
 
 
 class AffineSynthesis:
@@ -84,9 +88,11 @@ class AffineSynthesis:
         self.Ys, self.K0, self.K_e0 = ev0.joint_motion, p.unvech(x0), ev0.K_e
         self.rho_z = pb.rho * kappa ** 2 / pb.fit_scale               # ρ in z units, objective / F_s
         self.margin = pb.eps / kappa * (1.0 + self.tol.face.margin_lift)
+        self.x0 = x0
         self.box = p.dpos
         self.solves = 0
         self.iterations = 0
+        self.qp = CutQP(p, kappa, pb.eps, pb.deadline, self.tol.qp)
 
     # ---------------------------------------------------------------------------------------------
     def central_start(self) -> np.ndarray | None:
@@ -130,11 +136,20 @@ class AffineSynthesis:
         miss = float(np.linalg.norm(self.b - Ur @ c))
         return Vt[:rank], -c / sv[:rank], miss
 
-    def minimum_norm_fit(self, E, e) -> np.ndarray:
-        """The least-effort exact fit without the cone and the box: min Σ fro z² s.t. E z = e."""
-        Fi = 1.0 / self.pb.entries.fro
-        EF = E * Fi
-        return Fi * (E.T @ np.linalg.solve(EF @ E.T, e))
+    def cut_least_effort(self, E, e) -> AffineOutcome | None:
+        """The least-effort SDP by PD cutting planes (:class:`~pingrasp.synthesis.subproblem.CutQP`, at most
+        ``sdp.cut_rounds`` rounds from the start K_θ), when that ends inside the cone: the cuts are an outer
+        approximation of it, so a minimiser over them that lies in the cone minimises over the cone too. The first
+        round has no cuts (the minimum-norm exact fit); with one or two eigenvalues on the face the pair cuts make
+        the approximation exact there in a round or two, far cheaper than the interior-point solve. None if it does
+        not end inside the cone (several eigenvalues on a curved face: the cuts crawl), or does not fit."""
+        pb = self.pb
+        fro = pb.entries.fro
+        z, feasible = self.qp.solve(np.diag(2.0 * fro), np.zeros(fro.size), pb.lb, pb.ub, self.x0 / pb.kappa, E, e,
+                                    max_rounds=self.tol.sdp.cut_rounds)
+        if z is None or not feasible:
+            return None
+        return self._exact(z)
 
     def least_effort(self, z0, E, e) -> LMISolution:
         """min Σ fro z² (= ‖K_θ‖_F² / κ²) s.t. E z = e over the cone and the box."""
@@ -164,13 +179,19 @@ class AffineSynthesis:
         return bool(np.all(d >= pb.lb[p.dpos]) and np.all(d <= pb.ub[p.dpos])
                     and np.linalg.eigvalsh(p.unvech(z))[0] > self.margin)
 
+    def counts(self) -> SolveCounts:
+        """QPs and interior-point solves, cuts, and their iterations so far."""
+        qp = self.qp
+        return SolveCounts(qp.qp_solves + self.solves, qp.pool.n_added, qp.qp_iterations + self.iterations)
+
     def _outcome(self, z, status) -> AffineOutcome | None:
         """The result at z, K_θ = κ unvech(z) (None if the forward problem is not well posed there)."""
         x = z * self.pb.kappa
         ev = self.pb.objective.evaluate(self.pb.entries.unvech(x))
         if ev is None or not ev.well_posed:
             return None
-        return AffineOutcome(x=x, ev=ev, status=status, solves=self.solves, iterations=self.iterations)
+        return AffineOutcome(x=x, ev=ev, status=status, iterations=self.iterations + self.qp.qp_solves,
+                             counts=self.counts())
 
     def _on_face(self, sol: LMISolution, value) -> np.ndarray:
         """The solution's face point (:attr:`LMISolution.z_face`) when it is admissible and ``value`` (of z) is not
@@ -203,14 +224,11 @@ class AffineSynthesis:
         z0 = self.central_start()
         if z0 is None:
             return None
-        E, e, miss = self.exact_fits()
-        if miss <= self.tol.effort_fit and E.shape[0] and self.may_be_reachable():
-            z_mn = self.minimum_norm_fit(E, e)
-            if self.admissible(z_mn):
-                out = self._exact(z_mn)       # the cone and the box inactive: the least-effort exact fit itself
-                if out is not None:
-                    return out
-            out = self._least_effort_fit(z0, E, e)
+        E, e, miss = self.exact_fits() if self.may_be_reachable() else (None, None, np.inf)
+        if miss <= self.tol.effort_fit and E.shape[0]:
+            out = self.cut_least_effort(E, e)
+            if out is None:
+                out = self._least_effort_fit(z0, E, e)
             if out is not None:
                 return out
         sol = self.closest(z0)
@@ -221,7 +239,7 @@ class AffineSynthesis:
             return None
         rel = self.pb.relative(out.ev)
         return AffineOutcome(x=out.x, ev=out.ev, status="exact" if rel <= self.tol.exact else "closest",
-                             solves=self.solves, iterations=self.iterations)
+                             iterations=out.iterations, counts=out.counts)
 
     def _least_effort_fit(self, z0, E, e) -> AffineOutcome | None:
         sol = self.least_effort(z0, E, e)

@@ -218,6 +218,10 @@ class InteriorPointTolerances:
     #: degenerate face), the best iterate is accepted within 1000 times these tolerances (gap ~1e-7: still
     #: 1e4 times inside the 0.1 % at which the synthesis is compared)
     acceptable: float = 1e3
+    #: the least-effort SDP is first tried by PD cutting planes, at most 3 rounds (solve, add cuts): with one or
+    #: two eigenvalues on the face the pair cuts make the outer approximation exact there in one or two rounds;
+    #: more would crawl on a curved face, where the interior-point method is cheaper
+    cut_rounds: int = 3
     #: iterations: Mehrotra's method needs 6–25 here; the limit bounds stalled solves
     max_iter: int = 80
     #: fraction of the step to the boundary of the cone (the iterates stay strictly inside)
