@@ -174,10 +174,11 @@ class AffineSynthesis:
 
     # ---------------------------------------------------------------------------------------------
     def admissible(self, z: np.ndarray) -> bool:
+        """Within the bounds and λ_min ≥ the margin (ε lifted by 1e-9 relative, in z units)."""
         pb, p = self.pb, self.pb.entries
         d = z[p.dpos]
         return bool(np.all(d >= pb.lb[p.dpos]) and np.all(d <= pb.ub[p.dpos])
-                    and np.linalg.eigvalsh(p.unvech(z))[0] > self.margin)
+                    and np.linalg.eigvalsh(p.unvech(z))[0] >= self.margin)
 
     def counts(self) -> SolveCounts:
         """QPs and interior-point solves, cuts, and their iterations so far."""

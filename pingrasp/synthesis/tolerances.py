@@ -207,11 +207,13 @@ class InteriorPointTolerances:
     """The primal–dual interior-point method of the SDP case (``interior_point.py``, ``sdp.py``)."""
 
     #: converged when ⟨S, Z⟩ + sᵀw and the stationarity residual (times 1 + max |z|: its share in the objective
-    #: error) are ≤ 1e-10 of the objective f, and the equalities hold to 1e-10 (relative to 1 + max |e|): f is
-    #: then optimal to ~1e-10 relative, far inside the 0.1 % the synthesis is compared at, and the equalities
-    #: of the least-effort problem hold to the 1e-7 fit it keeps. Objectives below 1e-12 count as 1e-12
-    gap: float = 1e-9
-    dual: float = 1e-9
+    #: error) are ≤ 1e-8 of the objective f, and the equalities hold to 1e-10 (relative to 1 + max |e|): f is
+    #: then optimal to ~1e-8 relative, far inside the 0.1 % the synthesis is compared at (the face point, see
+    #: ``interior_point.face_point``, then puts an active margin exactly on ε), and the equalities of the
+    #: least-effort problem hold to the 1e-7 fit it keeps. Objectives below 1e-12 count as 1e-12. (On a degenerate
+    #: face the tail converges linearly, μ ÷ 7 per iteration: 1e-9 costs one or two more iterations.)
+    gap: float = 1e-8
+    dual: float = 1e-8
     primal: float = 1e-10
     gap_floor: float = 1e-12
     #: when round-off stops the iteration (the Newton matrix singular to working precision as μ → 0 on a
