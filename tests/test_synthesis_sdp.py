@@ -479,3 +479,43 @@ def test_without_tie_break_the_iterative_run_is_used(sdp_calls):
         r = synthesize(g, K_d, coupling="full", r_c=0.03, **kw)
         assert r.status == "exact"
     assert not sdp_calls
+
+
+EDGE = [
+    # id, target, kwargs: the invariants of every synthesis result hold on the SDP path too
+    ("zero-target", "zero", {}),
+    ("weights-row-zero", "indef", dict(weights="row0")),
+    ("r_c-none", "indef", dict(r_c=None)),
+    ("large-margin", "indef", dict(pd_margin="2diag")),
+    ("upper-bound-just-above-margin", "indef", dict(bounds="tight")),
+    ("lower-bounds-active", "reach", dict(bounds="lower")),
+    ("stiff-target", "stiff", {}),
+]
+
+
+@pytest.mark.parametrize("name,kind,kw", EDGE, ids=[c[0] for c in EDGE])
+def test_sdp_edge_cases_keep_the_invariants(name, kind, kw, sdp_calls):
+    """Hostile or degenerate input on an affine grasp: the invariants hold; a servo whose bounds leave no interior
+    above the margin (upper bound within 1e-6 of it) has no interior-point start, and the iterative run answers."""
+    g = _five_rigid()
+    K_gen = _random_pd(np.random.default_rng(2), 4, float(np.mean(np.diag(g.joint_stiffness))))
+    K_d = {"zero": np.zeros((3, 3)), "indef": _indefinite(_forward(g, K_gen)), "reach": _forward(g, K_gen),
+           "stiff": 1e3 * _forward(g, K_gen)}[kind]
+    kw = dict(kw)
+    r_c = kw.pop("r_c", 0.03)
+    eps = None
+    if kw.get("pd_margin") == "2diag":
+        eps = kw["pd_margin"] = 2.0 * float(np.min(np.diag(g.joint_stiffness)))
+    weights = None
+    if kw.pop("weights", None) == "row0":
+        weights = np.ones((3, 3))
+        weights[0, :] = weights[:, 0] = 0.0
+    bounds = {"tight": (None, [1.0, 1.0, 1.0, 1.0000001 * _eps(g)]),
+              "lower": (np.diag(K_gen) * [1.2, 0.0, 1.2, 0.0], None)}.get(kw.pop("bounds", None))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        r = synthesize(g, K_d, coupling="full", r_c=r_c, weights=weights, bounds=bounds, **kw)
+    check_invariants(g, r, eps=eps, bounds=bounds, r_c=r_c, weights=weights)
+    assert len(sdp_calls) == 1 and (sdp_calls[0] is None) == (name == "upper-bound-just-above-margin")
+    if kind == "reach":
+        assert r.status == "exact" and r.bounds_active

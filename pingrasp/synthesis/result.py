@@ -49,9 +49,11 @@ class SynthesisResult(Result):
     min_eigenvalue : float
         λ_min(K_θ).
     iterations : int
-        Gauss–Newton (outer) iterations, polish and tie-break included.
+        Gauss–Newton (outer) iterations, polish and tie-break included (rigid square grasps, solved as an SDP:
+        interior-point iterations plus cut QPs).
     qp_solves, cuts, qp_iterations : int
-        QPs solved, PD cutting planes added, proxsuite iterations in total.
+        QPs solved, PD cutting planes added, proxsuite iterations in total (SDP case: interior-point solves and
+        iterations included).
     objective : float
         F(K_θ) = fit + rho ‖K_θ‖_F² at the returned K_θ (scaled and weighted).
     fit : float
