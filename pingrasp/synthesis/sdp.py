@@ -16,9 +16,10 @@ passes a necessary condition of reachability (:meth:`AffineSynthesis.may_be_reac
 S (K_d − K_c) Sᵀ ⪰ ε YsᵀYs, which every K_θ ⪰ εI gives, and with full coupling and no bounds also sufficient):
 first by PD cutting planes (:meth:`AffineSynthesis.cut_least_effort`: exact for the SDP when it ends inside the
 cone, which a few QPs do when one or two eigenvalues are on the face), else by the interior-point method.
-Otherwise, or if that SDP has no solution, the closest SDP gives the result. Both are strictly inside
-the PD cone, λ_min(K_θ) > ε; where the margin is active the solution is moved onto it (the interior-point
-method's face point, kept when it is admissible and no worse), so that ``pd_active`` reports it.
+Otherwise, or if that SDP has no solution, the closest SDP gives the result. The interior-point iterates are
+strictly inside the PD cone; where the margin is active the solution is moved onto it, λ_min(K_θ) = ε(1 + 1e-9)
+(the interior-point method's face point, kept when it is admissible and no worse), so that ``pd_active`` reports
+it.
 
 Examples
 --------
