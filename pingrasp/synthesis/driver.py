@@ -41,6 +41,7 @@ from .problem import SynthesisProblem, check_iteration_limits, check_synthesis_a
 from .result import SolveCounts, SynthesisResult, build_synthesis_result
 from .sdp import AffineSynthesis
 from .tolerances import TOLERANCES
+from ..threads import single_threaded_blas
 
 __all__ = ["SynthesisRun", "synthesize"]
 
@@ -213,6 +214,7 @@ class SynthesisRun:
         return x, ev, ("exact" if self.rel(ev) <= tol.exact else "closest")
 
 
+@single_threaded_blas
 def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regularization: float = 1e-6,
                pd_margin: float | None = None, bounds=None, max_iter: int = 50, effort_rounds: int = 20,
                time_limit: float = 10.0) -> SynthesisResult:
