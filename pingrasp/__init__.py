@@ -23,6 +23,8 @@ __version__ = "0.2.0.dev0"
 _EXPORTS = {
     ".actuation": ("Actuation", "ActuatedGrasp", "synthesize_actuators"),
     ".analysis": ("StiffnessAnalysis", "analyze", "center_of_compliance", "scaled", "unscaled"),
+    ".batch": ("BatchStiffness", "batch_stiffness"),
+    ".batch_analysis": ("BatchAnalysis", "batch_analyze"),
     ".compliance": ("StructuralCompliance", "beam_compliance", "transform_compliance"),
     ".contacts": ("CONTACT_KINDS", "Contact", "selection_matrix"),
     ".errors": ("GraspFileError", "GraspWarning", "InfeasibleError", "InvalidGraspError", "PingraspError",
@@ -48,6 +50,7 @@ _EXPORTS = {
     ".stiffness": ("GraspStiffness", "StiffnessTerms", "batch_grasp_stiffness", "grasp_stiffness", "stiffness_terms"),
     ".synthesis": ("ClosedFormResult", "SynthesisResult", "closed_form_synthesis", "controllable_dimension",
                    "synthesize"),
+    ".threads": ("blas_threads", "single_threaded_blas"),
     ".variation": ("StiffnessVariation", "stiffness_variation"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
