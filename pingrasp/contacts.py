@@ -58,6 +58,8 @@ def selection_matrix(kind: str, planar: bool = False) -> np.ndarray:
     [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 0, 1]]
     """
     _check_kind(kind)
+    if not isinstance(planar, (bool, np.bool_)):     # bool("no") is True: a string would pick the planar rows
+        raise InvalidGraspError(f"planar must be True or False, got {planar!r:.80}")
     return _SELECTIONS[(kind, bool(planar))]
 
 
@@ -148,15 +150,15 @@ class Contact:
         _check_kind(self.kind)
         if (self.finger is None) == (self.frame is None):
             raise InvalidGraspError("a Contact needs exactly one of finger=... or frame=...")
-        for attr in ("finger", "frame"):
+        for attr in ("finger", "frame", "name"):
             val = getattr(self, attr)
             if val is not None and not isinstance(val, str):
-                raise InvalidGraspError(f"contact {attr} must be a name (str), got {val!r}")
+                raise InvalidGraspError(f"contact {attr} must be a name (str), got {val!r:.80}")
         for attr in ("mu", "m_max"):
             val = getattr(self, attr)
             try:
-                ok = val is None or (np.isfinite(float(val)) and float(val) >= 0)
-            except (TypeError, ValueError):
+                ok = val is None or (np.isfinite(float(val)) and 0 <= float(val) <= 1e100)
+            except (TypeError, ValueError, OverflowError):   # OverflowError: an int too large for a float
                 ok = False
             if not ok:
                 raise InvalidGraspError(f"contact {attr} must be a non-negative number, got {val!r}")

@@ -29,6 +29,7 @@ from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_cont
 from .grasp_matrices import ContactMatrices, stacked_contact_matrices
 from .hand import Hand
 from .hand_tables import kinds_layout
+from .io.arguments import MAX_MAGNITUDE
 from .kinematics import Kinematics
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
@@ -68,6 +69,10 @@ def as_se3(pose, name: str = "object_pose") -> pin.SE3:
     bottom = M[3].tolist()
     if err > 1e-6 or det < 0 or max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > 1e-9:
         raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
+    t = M[:3, 3].tolist()
+    if max(abs(t[0]), abs(t[1]), abs(t[2])) > MAX_MAGNITUDE:   # lengths² in K_J would overflow to inf, then NaN
+        raise InvalidGraspError(f"{name}'s translation {t} is too large: numbers are limited to ±{MAX_MAGNITUDE:g} "
+                                "(SI units)")
     if err > 4e-16:   # re-orthonormalise printed rotations
         U, _, Vt = np.linalg.svd(R)
         R = U @ Vt
@@ -412,6 +417,7 @@ class MatrixGrasp(Grasp):
         cs = ContactSet(kinds_layout(kinds, planar), (-1,) * nc, A, None, _matrix_forces(forces, kinds, planar), Cs,
                         tuple(names[offsets[i]:offsets[i + 1]] for i in range(nc)), frames=frames,
                         points=np.zeros((nc, 3)))
+        _check_magnitudes(J, A, cs.forces, Cs, dJ)
         s = self.__dict__
         s.update(hand=None, planar=planar, q=None, joint_names=names, _contact_set=cs)
         J.flags.writeable = False
@@ -432,6 +438,15 @@ class MatrixGrasp(Grasp):
     @property
     def joint_values(self) -> dict:
         raise InvalidGraspError("a grasp built from matrices has no joint values")
+
+
+def _check_magnitudes(*arrays) -> None:
+    """Matrix-grasp inputs within ±MAX_MAGNITUDE: entries of 1e300 are finite but their products in K_b overflow
+    and came back as a NaN K_e."""
+    for a in arrays:
+        if a is not None and a.size and max(a.max(), -a.min()) > MAX_MAGNITUDE:
+            raise InvalidGraspError(f"a matrix-grasp input has entries up to {np.abs(a).max():.3g}; numbers are "
+                                    f"limited to ±{MAX_MAGNITUDE:g} (SI units)")
 
 
 _IDENTITY_FRAMES = np.broadcast_to(np.eye(4), (8, 3, 4, 4))

@@ -29,6 +29,7 @@ from .contacts import component_names
 from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from .grasp import check_grasp
 from .grasp_matrices import ContactMatrices
+from .io.arguments import check_flag
 from .results import Result
 from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
@@ -316,7 +317,7 @@ def stiffness_terms(grasp, second_order: bool = True) -> StiffnessTerms:
     """The K_θ-independent terms of a grasp's stiffness (from the grasp's kinematics; B, G and W_θx are computed
     once per grasp and shared by its terms, read-only)."""
     check_grasp(grasp, "stiffness_terms")
-    geometric = grasp.geometric_terms if second_order else None
+    geometric = grasp.geometric_terms if check_flag(second_order, "second_order") else None
     if geometric is not None:
         G, W_tx, rhs = geometric
         terms = StiffnessTerms.from_arrays(grasp, grasp.contact_matrices, grasp.transmitted_jacobian, G, W_tx)
@@ -359,6 +360,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
     """
     check_grasp(grasp, "grasp_stiffness")
+    check_flag(geometric, "geometric")
     if joint_stiffness is None:
         K_theta = grasp.joint_stiffness
     else:
@@ -385,7 +387,11 @@ def batch_grasp_stiffness(grasp, joint_stiffnesses, geometric: bool = True) -> n
 
     The kinematics are computed once; use it to sample or scan joint stiffnesses."""
     check_grasp(grasp, "batch_grasp_stiffness")
+    check_flag(geometric, "geometric")
     Ks = check_array(joint_stiffnesses, "joint_stiffnesses", (None, grasp.n_joints, grasp.n_joints))
+    if Ks.shape[0] == 0:                    # an empty batch: an empty stack of K_e, not np.max of nothing
+        d = 3 if grasp.planar else 6
+        return np.zeros((0, d, d))
     if np.abs(Ks - Ks.transpose(0, 2, 1)).max() > 1e-8 * max(np.abs(Ks).max(), 1e-300):
         raise InvalidGraspError("joint_stiffnesses must be symmetric matrices")
     lam = np.linalg.eigvalsh(Ks)

@@ -171,32 +171,26 @@ def test_api_misuse_is_a_pingrasp_error(name):
 
 
 # --------------------------------------------------------------------------------------------
-# defects in files outside this package's hostile-input owner (issue 13): the failing tests
+# the core objects (contacts, kinematics, grasps, synthesis, stiffness) under the same misuse
 # --------------------------------------------------------------------------------------------
 
-_NOT_MINE = "grasp.py / contacts.py / kinematics.py / synthesis are owned by other engineers (see the report)"
 
-
-@pytest.mark.xfail(strict=True, reason=f"Contact converts mu/m_max with float(): OverflowError; {_NOT_MINE}")
 def test_contact_mu_too_large_for_a_float():
     with pytest.raises(pg.InvalidGraspError):
         pg.Contact(finger="f1", mu=BIG)
 
 
-@pytest.mark.xfail(strict=True, reason=f"Contact(name=[..]) is hashed later: TypeError unhashable; {_NOT_MINE}")
 def test_contact_name_must_be_a_string():
     with pytest.raises(pg.InvalidGraspError):
         pg.Grasp(hand("jpl"), None, None, [pg.Contact(finger="f1", name=["a"], normal=[0, 1, 0])], np.eye(3))
 
 
-@pytest.mark.xfail(strict=True, reason=f"Kinematics(hand, q) passes q to Pinocchio unchecked; {_NOT_MINE}")
 @pytest.mark.parametrize("q", [None, "abc", np.zeros(3), np.full(9, np.nan)])
 def test_kinematics_checks_its_configuration(q):
     with pytest.raises(pg.InvalidGraspError):
         pg.Kinematics(hand("jpl"), q).frame_jacobian(3, pin.SE3.Identity(), pin.LOCAL)
 
 
-@pytest.mark.xfail(strict=True, reason=f"Grasp accepts an object 1e308 m away and K_e is NaN; {_NOT_MINE}")
 def test_grasp_with_an_object_pose_that_overflows():
     X = np.eye(4)
     X[0, 3] = 1e308
@@ -206,14 +200,12 @@ def test_grasp_with_an_object_pose_that_overflows():
     assert kind == "error"
 
 
-@pytest.mark.xfail(strict=True, reason=f"Grasp.from_matrices accepts J_B entries of 1e300: K_e is NaN; {_NOT_MINE}")
 def test_matrix_grasp_with_overflowing_entries():
     kind, _ = outcome(lambda: pg.grasp_stiffness(pg.Grasp.from_matrices(
         [np.eye(3)], [np.full((3, 3), 1e300)], ["point"], np.eye(3), forces=[[0, 1.0]])).K_e)
     assert kind == "error"
 
 
-@pytest.mark.xfail(strict=True, reason=f"synthesis.arguments.check_number: float(10**400) OverflowError; {_NOT_MINE}")
 @pytest.mark.parametrize("kw", [dict(time_limit=BIG), dict(regularization=BIG), dict(pd_margin=BIG),
                                 dict(pd_margin=1e300)])
 def test_synthesize_scalar_arguments(kw):
@@ -221,19 +213,16 @@ def test_synthesize_scalar_arguments(kw):
         pg.synthesize(five_bar_grasp(), np.diag([400.0, 200.0, 0.05]), **kw)
 
 
-@pytest.mark.xfail(strict=True, reason=f"controllable_dimension multiplies rtol unchecked: TypeError; {_NOT_MINE}")
 def test_controllable_dimension_rtol():
     with pytest.raises(pg.InvalidGraspError):
         pg.controllable_dimension(five_bar_grasp(), rtol="abc")
 
 
-@pytest.mark.xfail(strict=True, reason=f"an empty batch reaches np.max of nothing: ValueError; {_NOT_MINE}")
 def test_an_empty_batch_of_joint_stiffnesses():
     kind, result = outcome(lambda: pg.batch_grasp_stiffness(jpl_rivet_grasp(), np.zeros((0, 6, 6))))
     assert kind == "error" or np.shape(result)[0] == 0
 
 
-@pytest.mark.xfail(strict=True, reason=f"flags are read by truth value: geometric='no' is True; {_NOT_MINE}")
 @pytest.mark.parametrize("call", [lambda: pg.grasp_stiffness(jpl_rivet_grasp(), geometric="no"),
                                   lambda: pg.grasp_stiffness(jpl_rivet_grasp(), geometric=None),
                                   lambda: pg.stiffness_terms(jpl_rivet_grasp(), second_order="no"),

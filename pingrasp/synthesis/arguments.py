@@ -23,6 +23,7 @@ import numbers
 import numpy as np
 
 from ..errors import InfeasibleError, InvalidGraspError
+from ..io.arguments import check_number as _check_number
 
 __all__ = ["check_real", "check_number", "check_count", "check_bounds"]
 
@@ -50,6 +51,9 @@ def check_number(value, name: str, positive: bool = False, non_negative: bool = 
                  allow_inf: bool = False) -> float:
     """A real number (not a string, bool, None or complex), optionally > 0 or ≥ 0; NaN always refused.
 
+    The checks are :func:`pingrasp.io.arguments.check_number`'s (one home for the rules, including the magnitude
+    bound ±1e100 and integers too large for a float); this keeps synthesis's keyword spelling.
+
     Examples
     --------
     >>> check_number(None, "time_limit")
@@ -59,21 +63,13 @@ def check_number(value, name: str, positive: bool = False, non_negative: bool = 
     >>> check_number(-1, "regularization", non_negative=True)
     Traceback (most recent call last):
     ...
-    pingrasp.errors.InvalidGraspError: regularization must be non-negative, got -1
+    pingrasp.errors.InvalidGraspError: regularization must be a non-negative number, got -1
+    >>> check_number(10 ** 400, "regularization")
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: regularization must be a finite number, got an integer of 401 digits
     """
-    ok = isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
-    if not ok and isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
-        ok = True
-    if not ok:
-        raise InvalidGraspError(f"{name} must be a real number, got {value!r:.80}")
-    v = float(value)
-    if np.isnan(v) or (np.isinf(v) and not allow_inf):
-        raise InvalidGraspError(f"{name} must be a finite number, got {value!r}")
-    if positive and not v > 0:
-        raise InvalidGraspError(f"{name} must be positive, got {value!r}")
-    if non_negative and not v >= 0:
-        raise InvalidGraspError(f"{name} must be non-negative, got {value!r}")
-    return v
+    return _check_number(value, name, positive=positive, nonnegative=non_negative, allow_inf=allow_inf)
 
 
 def check_count(value, name: str) -> int:

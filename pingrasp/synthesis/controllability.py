@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..grasp import Grasp, MatrixGrasp
+from ..io.arguments import check_number
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import stiffness_terms
 from .pattern import FreeEntries, coupling_mask
@@ -57,6 +58,7 @@ def controllable_dimension(grasp, coupling="full", rtol: float = 1e-9) -> int:
     >>> [controllable_dimension(generic_grasp("soft", 2), c) for c in ("none", "intra", "full")]
     [8, 17, 21]
     """
+    rtol = check_number(rtol, "rtol", nonnegative=True, maximum=1.0)
     terms = stiffness_terms(grasp, second_order=False)
     K = np.asarray(grasp.joint_stiffness, float)
     _, motion, _, _ = terms.solve(K, geometric=False)

@@ -87,15 +87,7 @@ def check_synthesis_arguments(grasp, K_desired, coupling, r_c, weights, regulari
     if pd_margin is None:
         eps = tol.default_margin * kappa
     else:
-        if isinstance(pd_margin, (str, bytes)) or np.iscomplexobj(pd_margin):
-            raise InvalidGraspError(f"pd_margin must be a positive number (joint-stiffness units), got {pd_margin!r}")
-        try:
-            eps = float(pd_margin)
-        except (TypeError, ValueError):
-            raise InvalidGraspError(f"pd_margin must be a positive number (joint-stiffness units), "
-                                    f"got {pd_margin!r:.80}") from None
-        if not np.isfinite(eps) or eps <= 0:
-            raise InvalidGraspError(f"pd_margin must be a positive number (joint-stiffness units), got {pd_margin!r}")
+        eps = check_number(pd_margin, "pd_margin (joint-stiffness units)", positive=True)
         if eps < tol.min_margin * kappa:
             raise InvalidGraspError(f"pd_margin {eps:.3g} is below 1e-9 of the grasp's mean joint stiffness "
                                     f"{kappa:.3g}: a K_theta with that margin is numerically singular (the forward "
