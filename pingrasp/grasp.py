@@ -29,7 +29,7 @@ from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_cont
 from .grasp_matrices import ContactMatrices, stacked_contact_matrices
 from .hand import Hand
 from .hand_tables import kinds_layout
-from .io.arguments import MAX_MAGNITUDE
+from .io.arguments import MAX_MAGNITUDE, check_bounded_array
 from .kinematics import Kinematics
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
@@ -417,7 +417,7 @@ class MatrixGrasp(Grasp):
         cs = ContactSet(kinds_layout(kinds, planar), (-1,) * nc, A, None, _matrix_forces(forces, kinds, planar), Cs,
                         tuple(names[offsets[i]:offsets[i + 1]] for i in range(nc)), frames=frames,
                         points=np.zeros((nc, 3)))
-        _check_magnitudes(J, A, cs.forces, Cs, dJ)
+        _check_magnitudes(cs.forces, Cs, dJ)   # J_theta and J_B were bounded by _matrices
         s = self.__dict__
         s.update(hand=None, planar=planar, q=None, joint_names=names, _contact_set=cs)
         J.flags.writeable = False
@@ -453,16 +453,18 @@ _IDENTITY_FRAMES = np.broadcast_to(np.eye(4), (8, 3, 4, 4))
 
 
 def _matrices(items, name: str, shape) -> list | np.ndarray:
-    """Validated float matrices: one stacked conversion and one finiteness test when all are real arrays of one
-    shape (a stack (n, ...)); otherwise each by :func:`check_array`, with its message (a list)."""
+    """Validated float matrices within ±MAX_MAGNITUDE: one stacked conversion and one bound test (it fails on NaN
+    and inf too) when all are real arrays of one shape (a stack (n, ...)); otherwise each by
+    :func:`check_bounded_array`, with its message (a list)."""
     if all(isinstance(x, np.ndarray) and x.dtype.kind in "fiu" for x in items):
         try:
             out = np.array(items, dtype=float)
         except ValueError:   # several shapes
             out = None
-        if out is not None and out.ndim == 3 and (shape is None or out.shape[1:] == shape) and np.isfinite(out).all():
+        if out is not None and out.ndim == 3 and (shape is None or out.shape[1:] == shape) \
+                and (np.abs(out) <= MAX_MAGNITUDE).all():
             return out
-    return [check_array(x, f"{name}[{i}]", shape) for i, x in enumerate(items)]
+    return [check_bounded_array(x, f"{name}[{i}]", shape) for i, x in enumerate(items)]
 
 
 def _matrix_forces(forces, kinds, planar: bool) -> np.ndarray | None:
