@@ -132,13 +132,13 @@ class LimitSurface(Result):
 
     def with_normal_force(self, f_n: float) -> "LimitSurface":
         """The same surface at normal force ``f_n`` with μ and λ fixed (SPEC §6: ``m_max′ = λ μ f_n′``)."""
-        f_n = _positive(f_n, "f_n")
+        f_n = check_number(f_n, "f_n", positive=True)
         return dataclasses.replace(self, f_n=f_n, m_max=self.lam * self.mu * f_n)
 
     def with_mu(self, mu: float) -> "LimitSurface":
         """The same surface with Coulomb coefficient ``mu`` (e.g. kinetic μ_k) at the same λ (SPEC §7:
         ``m_max′ = λ μ′ f_n``, as ``m_max = μ∫p ρ dA`` scales with μ)."""
-        mu = _positive(mu, "mu")
+        mu = check_number(mu, "mu", positive=True)
         return dataclasses.replace(self, mu=mu, m_max=self.lam * mu * self.f_n)
 
     # ------------------------------------------------------------------ coordinates
@@ -296,9 +296,6 @@ def _fields_equal(a, b) -> bool:
     return a == b
 
 
-def _positive(value, name: str) -> float:
-    return check_number(value, name, positive=True)
-
 
 def _vectors(value, name: str) -> np.ndarray:
     arr = check_bounded_array(value, name)
@@ -344,8 +341,8 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
         forces ≥ 0. Any pressure is normalised to carry ``f_n``.
     """
     model = _check_model(model)
-    mu = _positive(mu, "mu")
-    f_n = _positive(f_n, "f_n")
+    mu = check_number(mu, "mu", positive=True)
+    f_n = check_number(f_n, "f_n", positive=True)
     if model == "cone":
         for name, val in (("m_max", m_max), ("radius", radius), ("pressure", pressure)):
             if val is not None:
@@ -360,7 +357,7 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
     if m_max is not None:
         if radius is not None or pressure is not None:
             raise InvalidGraspError("give either m_max or radius (with pressure), not both")
-        m_max = _positive(m_max, "m_max")
+        m_max = check_number(m_max, "m_max", positive=True)
         return LimitSurface(model, mu, f_n, m_max, m_max / (mu * f_n), _shape=_ANALYTIC[model]())
     if radius is None and pressure is None:
         raise InvalidGraspError(f"model {model!r} (a soft contact) needs m_max > 0, or radius and pressure "
@@ -380,7 +377,7 @@ def _patch(radius, pressure):
         if radius is not None:
             raise InvalidGraspError("radius is not used with sampled pressures (points, forces)")
         return sampled_patch(pressure)
-    return axisymmetric_patch(_positive(radius, "radius") if radius is not None else _missing_radius(),
+    return axisymmetric_patch(check_number(radius, "radius", positive=True) if radius is not None else _missing_radius(),
                               "uniform" if pressure is None else pressure)
 
 

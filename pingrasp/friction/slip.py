@@ -232,9 +232,6 @@ def _per_contact(value, n_c: int, name: str, labels) -> list:
     return vals
 
 
-def _positive(value, what: str) -> float:
-    return check_number(value, what, positive=True)
-
 
 def friction_parameters(grasp, setup: _Setup, model: str, mu=None, m_max=None) -> Friction:
     """Check the model and each contact's μ (and m_max where the model uses torsion) and build :class:`Friction`.
@@ -256,14 +253,14 @@ def friction_parameters(grasp, setup: _Setup, model: str, mu=None, m_max=None) -
         if m is None:
             raise InvalidGraspError(f"contact {label} ({kind}) has no friction coefficient: set Contact(mu=...) "
                                     "(mu: in the grasp file) or pass mu=")
-        mu_a[i] = mu_v[i] = _positive(m, f"mu of contact {label}")
+        mu_a[i] = mu_v[i] = check_number(m, f"mu of contact {label}", positive=True)
         if setup.planar or kind == "point" or model == "cone":
             continue        # planar contacts have no torsion about their normal
         mm = mms[i] if mms[i] is not None else c.contact.m_max
         if mm is None:
             raise InvalidGraspError(f"contact {label} ({kind}) has no torsion limit m_max, which the {model!r} model "
                                     "needs: set Contact(m_max=...) or pass m_max= (or use model='cone')")
-        mm = _positive(mm, f"m_max of contact {label}")
+        mm = check_number(mm, f"m_max of contact {label}", positive=True)
         f_n = setup.f0[i, setup.idx[2]]
         if f_n <= 0:
             raise InvalidGraspError(f"contact {label} has nominal normal force f_n = {f_n:.4g} <= 0, so lambda = "
