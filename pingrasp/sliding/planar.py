@@ -274,17 +274,8 @@ def planar_sliding(points, finger_twists, limit_surfaces) -> PlanarSlidingResult
     until the upper finger's slip is along the line of the contacts (its load then has no moment about the
     pivot):
 
-    >>> import numpy as np
-    >>> class Disk:                                 # stand-in for pg.limit_surface("cone", mu, f_n)
-    ...     m_max = 0.0
-    ...     def __init__(self, radius):
-    ...         self.r = radius
-    ...     def load(self, xi):
-    ...         v = np.asarray(xi)[..., :2]
-    ...         f = self.r * v / np.linalg.norm(v, axis=-1, keepdims=True)
-    ...         return np.concatenate([f, np.zeros(f.shape[:-1] + (1,))], axis=-1)
-    ...     def gauge(self, load):
-    ...         return np.linalg.norm(np.asarray(load)[..., :2], axis=-1) / self.r
+    >>> import numpy as np, pingrasp as pg
+    >>> Disk = lambda radius: pg.limit_surface("cone", 1.0, radius)   # Coulomb disk |f| ≤ μ f_n, μ = 1
     >>> s = np.sqrt(0.5)
     >>> w = planar_sliding([[0, 1], [0, -1]], [[s, s, 0], [0, 0, 0]], [Disk(1.0), Disk(2.0)])
     >>> w.sliding.tolist(), np.round(w.twist, 6).tolist(), np.round(w.loads[:, :2], 6).tolist(), w.status
@@ -336,17 +327,8 @@ def planar_applied_load(points, limit_surfaces, wrench) -> PlanarLoadResult:
     A force along −x at the second of two point fingers (its moment about (0, 0) is (0, 1) × (−1, 0) = 1)
     slides that finger's contact and pivots the object about the first (Ex. 6.2 at β = 0):
 
-    >>> import numpy as np
-    >>> class Disk:                                 # stand-in for pg.limit_surface("cone", mu, f_n)
-    ...     m_max = 0.0
-    ...     def __init__(self, radius):
-    ...         self.r = radius
-    ...     def load(self, xi):
-    ...         v = np.asarray(xi)[..., :2]
-    ...         f = self.r * v / np.linalg.norm(v, axis=-1, keepdims=True)
-    ...         return np.concatenate([f, np.zeros(f.shape[:-1] + (1,))], axis=-1)
-    ...     def gauge(self, load):
-    ...         return np.linalg.norm(np.asarray(load)[..., :2], axis=-1) / self.r
+    >>> import numpy as np, pingrasp as pg
+    >>> Disk = lambda radius: pg.limit_surface("cone", 1.0, radius)   # Coulomb disk |f| ≤ μ f_n, μ = 1
     >>> r = planar_applied_load([[0, 0], [0, 1]], [Disk(1.0), Disk(1.0)], [-1, 0, 1])
     >>> round(r.scale, 9), r.sliding.tolist()                                      # pivots about (0, 0)
     (1.0, [False, True])
