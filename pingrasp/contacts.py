@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidGraspError
+from .io.arguments import check_number
 
 __all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "component_names",
            "PLANAR_CONTACT_ROWS", "contact_axes"]
@@ -154,14 +155,10 @@ class Contact:
             val = getattr(self, attr)
             if val is not None and not isinstance(val, str):
                 raise InvalidGraspError(f"contact {attr} must be a name (str), got {val!r:.80}")
-        for attr in ("mu", "m_max"):
+        for attr in ("mu", "m_max"):   # a real number: "0.7" and True were accepted and failed later
             val = getattr(self, attr)
-            try:
-                ok = val is None or (np.isfinite(float(val)) and 0 <= float(val) <= 1e100)
-            except (TypeError, ValueError, OverflowError):   # OverflowError: an int too large for a float
-                ok = False
-            if not ok:
-                raise InvalidGraspError(f"contact {attr} must be a non-negative number, got {val!r}")
+            if val is not None:
+                object.__setattr__(self, attr, check_number(val, f"contact {attr}", nonnegative=True))
 
     @property
     def label(self) -> str:

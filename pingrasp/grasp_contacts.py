@@ -21,7 +21,8 @@ from .errors import InvalidGraspError
 from .grasp_checks import FAR_CONTACT
 from .hand.chain_kinematics import skew_stack
 from .hand_tables import hand_tables, kinds_layout
-from .validation import check_array, check_symmetric, check_vector
+from .io.arguments import MAX_MAGNITUDE, check_bounded_array
+from .validation import check_symmetric, check_vector
 
 __all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "contact_list", "adjoint", "skew_stack"]
 
@@ -101,7 +102,7 @@ def contact_list(contacts) -> list:
     """
     if contacts is None or isinstance(contacts, (str, Contact)) or not hasattr(contacts, "__iter__"):
         raise InvalidGraspError(f"contacts must be a list of pingrasp.Contact objects, got {type(contacts).__name__}")
-    contacts = list(contacts)
+    contacts = [c.contact if isinstance(c, ContactState) else c for c in contacts]   # grasp.contacts reused
     if not contacts:
         raise InvalidGraspError("a grasp needs at least one contact")
     for c in contacts:
@@ -195,20 +196,20 @@ def _rows(contacts, attr: str, defaults: np.ndarray, sizes, what: str) -> np.nda
     if len(given) == len(contacts) and 3 in sizes:   # all given: no defaults to keep
         try:
             vals = np.array([v for _, v in given], dtype=float)
-            if vals.shape == (len(contacts), 3) and np.isfinite(vals).all():
+            if vals.shape == (len(contacts), 3) and (np.abs(vals) <= MAX_MAGNITUDE).all():
                 return vals
         except (TypeError, ValueError, OverflowError):
             pass
     out = defaults.copy()
     try:
         vals = np.array([v for _, v in given], dtype=float)
-        ok = vals.ndim == 2 and vals.shape[1] in sizes and np.isfinite(vals).all()
+        ok = vals.ndim == 2 and vals.shape[1] in sizes and (np.abs(vals) <= MAX_MAGNITUDE).all()
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:  # mixed sizes, or a bad value: one by one, with the validator's message
         for i, v in given:
             x = check_vector(v, f"{what} of contact {contacts[i].label}", sizes)
-            out[i, :x.size] = x
+            out[i, :x.size] = check_bounded_array(x, f"{what} of contact {contacts[i].label}")
         return out
     out[[i for i, _ in given], :vals.shape[1]] = vals
     return out
@@ -219,8 +220,9 @@ def _points_and_normals(contacts, R_f, p_f, planar: bool):
     points = _rows(contacts, "point", p_f, sizes, "point")
     if not planar:
         normals = _rows(contacts, "normal", R_f[:, :, 2], sizes, "normal")
-        tangents = [None if c.tangent is None else check_vector(c.tangent, f"tangent of contact {c.label}", 3)
-                    for c in contacts]
+        tangents = [None if c.tangent is None else
+                    check_bounded_array(check_vector(c.tangent, f"tangent of contact {c.label}", 3),
+                                        f"tangent of contact {c.label}") for c in contacts]
         return points, normals, tangents
     for c in contacts:
         if c.normal is None:
@@ -255,14 +257,14 @@ def _forces(contacts, layout, planar: bool) -> np.ndarray | None:
                 else:
                     flat.extend(f)
             out = np.array(flat, dtype=float)
-        if out.shape == (sum(sizes),) and np.isfinite(out).all():
+        if out.shape == (sum(sizes),) and (np.abs(out) <= MAX_MAGNITUDE).all():
             return out
     except (TypeError, ValueError, OverflowError):
         pass
     for c, n_i in zip(contacts, sizes):  # find the culprit
         if c.force is None:
             continue
-        f = check_array(c.force, f"force of contact {c.label}")
+        f = check_bounded_array(c.force, f"force of contact {c.label}")
         if f.shape != (n_i,):
             raise InvalidGraspError(
                 f"force of contact {c.label} ({c.kind}{', planar' if planar else ''}) must have the {n_i} components "
@@ -279,7 +281,7 @@ def _structural_compliance(c, hand, kin, X_OP, placement, joint_id, joint_names,
         cols = [hand.actuated_joint_names.index(n) for n in joint_names]
         J = kin.frame_jacobian(joint_id, placement, pin.LOCAL)[:, cols]
         return C.matrix(hand, kin, X_OP, J, joint_names)
-    arr = check_array(C, f"structural_compliance of contact {c.label}")
+    arr = check_bounded_array(C, f"structural_compliance of contact {c.label}")
     if arr.ndim == 1:
         arr = np.diag(arr)
     if planar and arr.shape == (3, 3):
@@ -300,7 +302,7 @@ def _bulk_compliances(contacts, planar: bool):
     if planar or not all(type(v) is np.ndarray and v.shape == (6, 6) and v.dtype == np.float64 for v in vals):
         return None
     Cs = np.array(vals)
-    if not np.isfinite(Cs).all():
+    if not (np.abs(Cs) <= MAX_MAGNITUDE).all():     # NaN, inf or too large: worded one by one
         return None
     if (Cs * _OFF_DIAGONAL).any() and not (Cs == Cs.transpose(0, 2, 1)).all():   # diagonal ones are symmetric
         return None

@@ -297,11 +297,19 @@ def _fields_equal(a, b) -> bool:
 
 
 
+#: Most loads or twists one call evaluates: the exact surfaces take about 45 µs each (1e6: some 45 s), the
+#: closed-form models far less; split larger sets into batches.
+MAX_VECTORS = 1_000_000
+
+
 def _vectors(value, name: str) -> np.ndarray:
     arr = check_bounded_array(value, name)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise InvalidGraspError(f"{name} must have shape (..., 3) (components l, m, n-moment/rotation), "
                                 f"got shape {arr.shape}")
+    if arr.size > 3 * MAX_VECTORS:
+        raise InvalidGraspError(f"{name} holds {arr.size // 3} vectors; one call evaluates at most {MAX_VECTORS:,} "
+                                "(bounded time): split them into batches")
     return arr
 
 

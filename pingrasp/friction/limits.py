@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 
-from ..io.arguments import check_count, check_number
+from ..io.arguments import MIN_POSITIVE, check_count, check_number
 from ..errors import InvalidGraspError
 from ..results import Result
 from ..validation import check_array
@@ -48,9 +48,12 @@ def contact_limits(grasp, directions, model: str = "linearized", *, mu=None, m_m
 def limits_along(setup, fr, D):
     """Per-contact ray limits (t, separation), (N, n_c), for a grasp setup, friction data and (N, d) directions."""
     n_c = len(setup.kinds)
-    d4 = (D @ setup.T4.T).reshape(D.shape[0], 4, n_c)          # f_l, f_m, m_n, f_n per unit load
+    scale = np.abs(D).max(axis=1, keepdims=True)               # rows of order 1: tiny rows lost digits (1e-200)
+    scale[scale == 0] = 1.0
+    d4 = ((D / scale) @ setup.T4.T).reshape(D.shape[0], 4, n_c)   # f_l, f_m, m_n, f_n per unit load
     load1 = np.stack([d4[:, 0], d4[:, 1], d4[:, 2]], -1)
-    return ray_limit(fr.model, setup.f4[:3].T, load1, setup.f4[3], d4[:, 3], fr.mu, fr.a)
+    t, sep = ray_limit(fr.model, setup.f4[:3].T, load1, setup.f4[3], d4[:, 3], fr.mu, fr.a)
+    return t / scale, sep
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -166,6 +169,11 @@ def check_nonzero(D, name):
     if zero.size:
         where = name if D.shape[0] == 1 else f"{name}[{int(zero[0])}]"
         raise InvalidGraspError(f"{where} is the zero wrench; a load direction must be non-zero")
+    tiny = np.nonzero(np.abs(D).max(axis=1) < MIN_POSITIVE)[0]
+    if tiny.size:   # the limit t along it would be above 1e100 (t is in the direction's units)
+        where = name if D.shape[0] == 1 else f"{name}[{int(tiny[0])}]"
+        raise InvalidGraspError(f"{where} has no entry above {MIN_POSITIVE:g} in magnitude; give a direction of a "
+                                "sensible scale (it is not normalised: the limit t is in its units)")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -35,6 +35,7 @@ import pinocchio as pin
 from lxml import etree
 
 from ..errors import URDFError, URDFWarning
+from ..io.arguments import MAX_MAGNITUDE
 from .transmissions import read_transmissions
 from .xacro_input import expand_xacro, is_xacro
 
@@ -170,6 +171,26 @@ def _check_axes(root, path: Path) -> None:
                                 f"normalise (norm above {MAX_AXIS_NORM:g}); write it as a unit vector")
 
 
+def _check_origins(root, path: Path) -> None:
+    """Joint origins: three finite numbers each, lengths within ±MAX_MAGNITUDE (an origin 1e300 m away gave an
+    infinite stiffness: the lengths enter K_b squared)."""
+    for j in root.findall("joint"):
+        o = j.find("origin")
+        if o is None:
+            continue
+        for attr in ("xyz", "rpy"):
+            text = o.get(attr)
+            if text is None:
+                continue
+            vals = [_number(v, f"origin {attr} of joint {j.get('name')!r}", path) for v in text.split()]
+            if len(vals) != 3:
+                raise URDFError(f"{path.name}: joint {j.get('name')!r} has origin {attr}={text!r}; it must be "
+                                "three numbers")
+            if max(map(abs, vals)) > MAX_MAGNITUDE:
+                raise URDFError(f"{path.name}: joint {j.get('name')!r} has origin {attr}={text!r}; numbers are "
+                                f"limited to ±{MAX_MAGNITUDE:g} (SI units: metres, radians)")
+
+
 def _check_limits(root, path: Path) -> None:
     """A ``<limit>`` whose lower bound exceeds its upper bound is ignored (pingrasp then knows no limits for
     the joint): say so."""
@@ -253,6 +274,7 @@ def read_urdf(path) -> UrdfDescription:
                         "MAX_MOVABLE_JOINTS: a Pinocchio model's data grows with the cube of the number of joints)")
     _check_tree(root, path)
     _check_axes(root, path)
+    _check_origins(root, path)
     _check_limits(root, path)
     fingers, loops, defaults = _extensions(root, path)
     return UrdfDescription(path=path, robot_name=root.get("name") or path.stem,

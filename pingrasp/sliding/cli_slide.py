@@ -51,7 +51,8 @@ _KEYS = {"stiffness", "reference", "samples_per_segment", "f_n", "mu", "mu_k", "
 
 
 def setup(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", help="YAML slide file (see 'pingrasp slide --help' or docs/sliding.md)")
+    parser.add_argument("file", help="YAML slide file: stiffness, reference (the frame's path), f_n, mu [, mu_k, m_max, "
+                        "model, start, samples_per_segment]; examples/slides/ex5_3.yaml in the repository, docs/sliding.md")
     parser.add_argument("--png", metavar="OUT", help="write a plot of the paths, force and events")
     parser.add_argument("--csv", metavar="OUT", help="write one row per sample")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")

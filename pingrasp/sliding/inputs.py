@@ -65,6 +65,7 @@ def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
     if muk > mus * (1 + 1e-12):
         raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
     muk = min(muk, mus)
+    _check_resolution(K, ref, muk * float(fn.min()))
     r0 = ref[0].copy() if start is None else check_vector(start, "start", k)
     check_model(model)
     if k == 2:
@@ -83,6 +84,20 @@ def check_slide_inputs(stiffness, reference, f_n, mu, mu_k, m_max, model, start)
                                 "limit lambda = m_max/(mu f_n) of the limit surface")
     lam = positive(m_max, "m_max") / (mus * fn[0])
     return K, ref, fn, mus, muk, lam, soft_surface(model, lam, mus, fn[0]), r0
+
+
+def _check_resolution(K: np.ndarray, ref: np.ndarray, kinetic_load: float) -> None:
+    """The spring's deflection at the kinetic limit, μ_k f_n / λ_max(K), must be resolvable against the size of
+    the path: the contact's position is r = r_e − K⁻¹ l (eq. 5.21), and a deflection below about 1e-10 of |r_e|
+    is lost to rounding (K = 1e18 N/m on a 40 mm path gave l = 0 and then 0/0 = NaN)."""
+    size = float(np.abs(ref[:, :2]).max())
+    deflection = kinetic_load / float(np.linalg.eigvalsh(K)[-1])
+    if size > 0 and deflection < 1e-10 * size:
+        raise InvalidGraspError(
+            f"stiffness too high for this path: the spring deflects only {deflection:.3g} m at the kinetic friction "
+            f"limit, below 1e-10 of the path's size ({size:.3g} m), so the contact force cannot be resolved from "
+            f"r_e - r; the finger is rigid here (the contact follows r_e): use a stiffness below "
+            f"{kinetic_load / (1e-10 * size):.3g}")
 
 
 _MODELS = ("ellipse", "linearized", "exact")

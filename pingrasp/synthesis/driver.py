@@ -327,9 +327,10 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         out = AffineSynthesis(problem, x0, ev0).run()
         if out is not None:
             return build_synthesis_result(grasp, spec, problem.entries.unvech(out.x), out.ev, out.status,
-                                          out.iterations, out.counts, problem.rho, t_start, None)
+                                          out.iterations, out.counts, problem.rho, t_start, None,
+                                          problem.deadline)
     run = SynthesisRun(problem, x0, ev0, max_iter, effort_rounds)
     x, ev, status = run.run()
     counts = SolveCounts(run.qp.qp_solves, run.qp.pool.n_added, run.qp.qp_iterations)
     return build_synthesis_result(grasp, spec, problem.entries.unvech(x), ev, status, run.iterations, counts,
-                                  problem.rho, t_start, None)
+                                  problem.rho, t_start, None, problem.deadline)

@@ -99,6 +99,9 @@ class Objective:
             W = check_array(check_real(weights, "weights"), "weights", (d, d))
             if np.any(W < 0):
                 raise InvalidGraspError("weights must be non-negative")
+            if not np.any(W > 0):   # nothing to fit: every K_theta would be an "exact" fit
+                raise InvalidGraspError("weights are all zero: give a positive weight to at least one entry of "
+                                        "K_desired (None weighs all entries equally)")
             Wsq = 0.5 * (W ** 2 + W.T ** 2)
         self.Wsq = Wsq
         self.pa, self.pb = np.triu_indices(d)

@@ -186,9 +186,11 @@ def _fixed_motions(ob: Objective, tol: ReportTolerances) -> np.ndarray:
 
 
 def build_synthesis_result(grasp, spec, K: np.ndarray, ev: Evaluation | None, status: str, iterations: int,
-                           counts: SolveCounts, rho: float, t_start: float, message: str | None) -> SynthesisResult:
+                           counts: SolveCounts, rho: float, t_start: float, message: str | None,
+                           deadline: float | None = None) -> SynthesisResult:
     """Assemble the :class:`SynthesisResult` of K_θ = K (``spec``: the run's :class:`SynthesisSpec`; ``counts``:
-    its solver counters; ``message`` None: written from the status and what is active)."""
+    its solver counters; ``message`` None: written from the status and what is active; ``deadline``: the
+    run's end by ``time_limit`` (perf_counter), to say when a result that is not exact was cut short)."""
     ob, p, lo, hi, eps, tol = spec.objective, spec.entries, spec.lo, spec.hi, spec.eps, spec.tol.report
     d = ob.d
     if ev is None:
@@ -209,6 +211,9 @@ def build_synthesis_result(grasp, spec, K: np.ndarray, ev: Evaluation | None, st
     rel = float(np.sqrt(fit / ob.target_norm2)) if ob.target_norm2 > 0 else float(np.sqrt(fit))
     if message is None:
         message = closest_message(status, rel, frac, pd_active, bounds_active, spec.mask, ob, K_e, eps, tol)
+        if status != "exact" and deadline is not None and time.perf_counter() >= deadline:
+            message = (f"stopped by time_limit after {int(iterations)} iterations: the best K_theta found so far, "
+                       f"not necessarily the closest ({message})")
     return SynthesisResult(
         K_theta=K, K_e=K_e, K_desired=ob.K_d.copy(), status=status, residual=K_e - ob.K_d, relative_residual=rel,
         min_eigenvalue=lam, iterations=int(iterations), qp_solves=int(counts.qp_solves), cuts=int(counts.cuts),
