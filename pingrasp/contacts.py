@@ -133,6 +133,18 @@ class Contact:
     structural_compliance : array_like or StructuralCompliance, optional
         C_s,i, 6×6 symmetric PSD in fingertip (= contact) coordinates (planar: 3×3 on [l, n, ω]),
         or a component model (:class:`pingrasp.compliance.StructuralCompliance`). None: rigid.
+
+    Examples
+    --------
+    A soft finger on the fingertip of finger f1, pressing with 1 N along its normal (world +y):
+
+    >>> c = Contact(finger="f1", kind="soft", normal=[0, 1, 0], force=[0, 0, 1.0, 0], mu=0.7, m_max=0.005)
+    >>> c.label, c.mu
+    ("finger 'f1'", 0.7)
+    >>> Contact(finger="f1", mu="0.7")
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: contact mu must be a real number, got '0.7'
     """
 
     finger: str | None = None

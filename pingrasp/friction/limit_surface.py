@@ -347,6 +347,19 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
         accuracy of the ρ quadrature, an edge at ρ = a does not) on the disk of ``radius``; or samples
         ``(points, forces)``: (N, 2) points in the (l, m) plane about the contact point and (N,) normal
         forces ≥ 0. Any pressure is normalised to carry ``f_n``.
+
+    Examples
+    --------
+    The ellipse (eq. 4.3) with μ f_n = 1 N and m_max = 0.01 N·m: a load (f_l, f_m, m_n) = (0.5, 0, 0.005) has
+    |f′|² + m′² = 0.25 + 0.25, so its gauge is √0.5; a pure sliding twist gets the load μ f_n along it
+    (maximum dissipation); the exact uniform disk of radius a has m_max = (2/3) μ f_n a:
+
+    >>> import pingrasp as pg
+    >>> ls = pg.limit_surface("ellipse", 0.5, 2.0, m_max=0.01)
+    >>> ls.gauge([[0.5, 0, 0.005], [1.0, 0, 0]]).round(6).tolist(), ls.load([1.0, 0, 0]).round(6).tolist()
+    ([0.707107, 1.0], [1.0, 0.0, 0.0])
+    >>> round(float(pg.limit_surface("exact", 0.5, 2.0, radius=0.01).m_max), 8)     # (2/3)(0.5)(2)(0.01)
+    0.00666667
     """
     model = _check_model(model)
     mu = check_number(mu, "mu", positive=True)

@@ -68,6 +68,15 @@ class Hand:
         The composed mimic relations (:mod:`pingrasp.hand.mimic`); false when there are none.
     actuation_matrix : (nv, n_a) array
         ∂q/∂θ without the loops: 1 at each actuated joint's row, the multiplier at each follower's row.
+
+    Examples
+    --------
+    >>> import pingrasp as pg
+    >>> hand = pg.Hand.load("jpl")                          # bundled; pingrasp hands lists the others
+    >>> sorted(hand.fingers), hand.actuated_joint_names[:3], hand.planar
+    (['f1', 'f2', 'thumb'], ('f1_j1', 'f1_j2', 'f1_j3'), False)
+    >>> hand.fingertip_jacobian(None, "f1").shape                # 6 x the finger's 3 joints
+    (6, 3)
     """
 
     def __init__(self, model: pin.Model, name: str, fingers: Mapping[str, str], *,

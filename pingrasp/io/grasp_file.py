@@ -145,11 +145,12 @@ class _Parser(FieldReader):
         self.mapping(value, path, _HAND_KEYS, required=("urdf",))
         urdf = self._resolve(self.string(value["urdf"], path + ("urdf",)), path + ("urdf",))
         try:
-            found = urdf.is_file()
+            found, exists = urdf.is_file(), urdf.exists()
         except OSError:   # a name too long for the file system, a symlink loop
-            found = False
+            found = exists = False
         if not found:
-            raise self.error(path + ("urdf",), f"URDF file not found: {str(urdf)[:300]}")
+            what = "is not a regular file (a directory, FIFO or device)" if exists else "not found"
+            raise self.error(path + ("urdf",), f"URDF file {what}: {str(urdf)[:300]}")
         tips = value.get("fingertips")
         if tips is not None:
             if not isinstance(tips, Mapping):
