@@ -99,3 +99,10 @@ def test_clear_errors(capsys, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "trimesh", None)              # as if it were not installed
     code, _, err = _run(capsys, "show", DEMO, "--html", str(tmp_path / "x.html"))
     assert code == 2 and 'pip install "pingrasp[view]"' in err and len(err.strip().splitlines()) == 1
+
+
+def test_show_refuses_an_html_page_named_like_a_png(capsys, tmp_path):
+    """--html x.png wrote HTML into a file named .png (--png x.html was already refused)."""
+    code, out, err = _run(capsys, "show", DEMO, "--html", str(tmp_path / "x.png"))
+    assert code == 2 and "--html must name a .html file" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()

@@ -60,6 +60,8 @@ def run(args) -> int:
             check_output_path(out, option)      # before the work, not after it
     if args.png and Path(args.png).suffix.lower() != ".png":
         raise PingraspError(f"--png must name a .png file, got {args.png!r}")
+    if args.html and Path(args.html).suffix.lower() not in (".html", ".htm"):
+        raise PingraspError(f"--html must name a .html file, got {args.html!r}")
     if _is_hand(args.file):
         from ..hand import Hand
         from ..placement import mid_configuration
