@@ -2,7 +2,9 @@
 
 One contact (ch. 5): ``slide`` (prediction: the contact's motion under a frame motion), ``plan_slide``
 (planning: the frame motion for a desired contact path), ``slide_under_force`` (applied force),
-``plan_sphere_slide`` (a soft finger on a sphere, Ex. 5.5), and the thesis figures in ``plots``.
+``plan_sphere_slide`` (a soft finger on a sphere, Ex. 5.5), ``slide_on_surface`` (prediction on a sphere or a
+plane with a 3-D stiffness, point or soft finger), ``slide_finger`` (a URDF finger under joint-space or Cartesian
+stiffness control, App. C.2), and the thesis figures in ``plots``.
 
 Several contacts on one planar object (ch. 6): ``planar_sliding`` (the object's twist from least dissipation),
 ``planar_applied_load`` (the onset under an external load), the RB/NRB decomposition (``rbnrb_decomposition``,
@@ -16,9 +18,13 @@ from .problems import (ForceSlide, SlidePlan, SpherePlan, plan_slide, plan_spher
 from .rbnrb import (GMinimization, RBNRBDecomposition, contact_jacobian, minimize_g, rbnrb_decomposition,
                     weighted_pseudo_inverse, weighting_matrix)
 from .single import SlideEvent, SlideResult, slide
+from .finger import FingerSlide, slide_finger
+from .sphere import SurfaceSlide, slide_on_surface
+from .surface_flow import Plane
 
 __all__ = ["slide", "SlideResult", "SlideEvent", "plan_slide", "SlidePlan", "slide_under_force", "ForceSlide",
            "plan_sphere_slide", "SpherePlan", "rotate_about_normal",
            "planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
            "weighting_matrix", "contact_jacobian", "weighted_pseudo_inverse", "rbnrb_decomposition",
-           "RBNRBDecomposition", "minimize_g", "GMinimization"]
+           "RBNRBDecomposition", "minimize_g", "GMinimization",
+           "slide_finger", "FingerSlide", "slide_on_surface", "SurfaceSlide", "Plane"]
