@@ -127,3 +127,77 @@ class OracleFinger:
                     t = i + 1
             out.append(th.copy())
         return np.array(out), events
+
+
+class OracleRedundant(OracleFinger):
+    """Joint-space control with any number of joints on a plane, written in the contact point p instead of θ:
+    the finger's configuration for (p, τ) is the equilibrium K_θ(θ_r − θ) = Jᵀ f, x(θ) = p, solved from scratch
+    by ``scipy.optimize.root`` (from the last solution); sticking holds p, sliding moves p along ê with the rate
+    from the finite-difference consistency condition on Φ(p, τ)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.guess = None
+
+    def equilibrium(self, p, tau):
+        from scipy.optimize import root
+        i = min(int(tau), len(self.refs) - 2)
+        ref = self.refs[i] + (tau - i) * (self.refs[i + 1] - self.refs[i])
+        m = len(ref)
+
+        def F(z):
+            th, f = z[:m], z[m:]
+            return np.concatenate([self.K_theta @ (ref - th) - self.jac(th).T @ f, 1e3 * (self.fk(th) - p)])
+
+        sol = root(F, self.guess, method="hybr", options={"xtol": 1e-14})
+        self.guess = sol.x
+        return sol.x[:m], sol.x[m:]
+
+    def phi_p(self, p, tau, mu):
+        th, f = self.equilibrium(p, tau)
+        n = np.asarray(self.surface[2], float)
+        fn = f @ n
+        return np.linalg.norm(f - fn * n) - mu * fn, f, n, fn, th
+
+    def rhs_p(self, tau, p, mu, h=1e-7):
+        _, f, n, fn, _ = self.phi_p(p, tau, mu)
+        e = (f - fn * n) / np.linalg.norm(f - fn * n)
+        dt = (self.phi_p(p, tau + h, mu)[0] - self.phi_p(p, tau - h, mu)[0]) / (2 * h)
+        dp = (self.phi_p(p + h * e, tau, mu)[0] - self.phi_p(p - h * e, tau, mu)[0]) / (2 * h)
+        return max(-dt / dp, 0.0) * e, dt
+
+    def run_p(self, th0, f0):
+        """θ at every sample and the events, for μ_k = μ_s (no drop)."""
+        self.guess = np.concatenate([th0, f0])
+        p, mu = self.fk(th0), self.mus
+        out, events, sliding = [np.array(th0, float)], [], False
+        for i in range(len(self.refs) - 1):
+            t = float(i)
+            while t < i + 1:
+                if not sliding:
+                    grid = np.linspace(t, i + 1, 33)
+                    vals = [self.phi_p(p, g, mu)[0] for g in grid]
+                    hit = next((k for k in range(1, len(grid)) if vals[k] > 0), None)
+                    if hit is None:
+                        break
+                    t = brentq(lambda g: self.phi_p(p, g, mu)[0], grid[hit - 1], grid[hit], xtol=1e-13)
+                    events.append((t, "slip"))
+                    sliding = True
+                    continue
+                if self.rhs_p(min(t + 1e-7, i + 1 - 1e-9), p, mu)[1] <= 0:
+                    events.append((t, "stick"))
+                    sliding = False
+                    continue
+
+                def ev(tau, y):
+                    return self.rhs_p(tau, y, mu)[1]
+                ev.terminal, ev.direction = True, -1
+                sol = solve_ivp(lambda tau, y: self.rhs_p(tau, y, mu)[0], (t, i + 1), p, method="DOP853",
+                                rtol=1e-9, atol=1e-12, events=ev)
+                p = sol.y[:, -1]
+                t = float(sol.t_events[0][0]) if sol.t_events[0].size else i + 1
+                if sol.t_events[0].size:
+                    events.append((t, "stick"))
+                    sliding = False
+            out.append(self.phi_p(p, i + 1.0, mu)[4])
+        return np.array(out), events

@@ -192,6 +192,18 @@ class _FingerLaw:
         return th
 
 
+    def hold(self, theta, x_target):
+        """Back onto the held contact point (integration drift while sticking with self-motion)."""
+        th = np.array(theta, dtype=float)
+        for _ in range(3):
+            x, J, _ = self.kin(th)
+            r = x_target - x
+            if np.abs(r).max() <= 1e-16:
+                break
+            th = th + np.linalg.lstsq(J, r, rcond=None)[0]
+        return th
+
+
 class JointLaw(_FingerLaw):
     """Joint-space stiffness control: J(θ)ᵀ f = K_θ (θ_r − θ) (module docstring)."""
 

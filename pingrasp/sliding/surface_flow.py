@@ -129,7 +129,8 @@ class FlowRun:
     """The state machine over the reference samples for one law (one instance per call).
 
     ``law`` provides ``at(y, seg, u, rates)`` -> (x, w, dw_e, K_x, dy_e, Y_x) (rates None when not asked),
-    ``project(y)`` (onto the surface), ``fixed_when_stuck`` (y does not move while sticking) and
+    ``project(y)`` (onto the surface), ``fixed_when_stuck`` (y does not move while sticking; otherwise also
+    ``hold(y, x)``, back onto the held contact point x after a sticking integration), ``state_scale`` and
     ``affine`` (w affine in u at fixed y). ``surf`` is a unit surface (k = 2: circle; 3: soft finger)."""
 
     def __init__(self, law, geometry: Geometry, surf, mus: float, muk: float, n_samples: int, tol: float = 1e-9):
@@ -230,9 +231,13 @@ class FlowRun:
 
         lo = u0
         if H(u0) > -1e-12:              # on the static surface: leaving it now, or dipping in and out later
-            m = minimize_scalar(H, bounds=(u0, 1.0), method="bounded", options={"xatol": 1e-13})
-            if m.fun >= -1e-12:
+            num, push_scale = (lambda t: (t[0], t[-1]))(self.slip_terms(y, seg, u0, self.mus))
+            if num > _PUSH_TOL * push_scale:
                 return u0, "slip", y
+            m = minimize_scalar(H, bounds=(u0, 1.0), method="bounded", options={"xatol": 1e-13})
+            if m.fun >= -1e-12:         # no dip: it leaves only if the frame pushes it out to second order
+                grid = np.linspace(u0, 1.0, 17)[1:]
+                return (u0, "slip", y) if max(H(t) for t in grid) > 1e-12 else (None, None, y)
             lo = float(m.x)
         # Φ_s is convex along the segment when the load is affine in u: its end brackets the first root
         grid = np.array([lo, 1.0]) if self.law.affine else np.linspace(lo, 1.0, 17)
@@ -271,10 +276,11 @@ class FlowRun:
         if sol.status < 0:
             self.fail("failed", f"at tau = {seg + u0:.6g}: the sticking integration failed ({sol.message})")
             return u0, "failed", y
+        x_held = self.law.at(y, seg, u0, False)[0]
         for kind, te, ye in (("slip", sol.t_events[0], sol.y_events[0]), ("separate", sol.t_events[1], sol.y_events[1])):
             if te.size:
-                return float(te[0]), kind, self.law.project(ye[0])
-        return None, None, self.law.project(sol.y[:, -1])
+                return float(te[0]), kind, self.law.hold(ye[0], x_held)
+        return None, None, self.law.hold(sol.y[:, -1], x_held)
 
     # ---- sliding -------------------------------------------------------------------------------
     def rhs_slide(self, seg, mu_of, moving):
