@@ -45,7 +45,7 @@ _EXPORTS = {
     ".sliding": ("slide", "SlideResult", "SlideEvent", "plan_slide", "SlidePlan", "slide_under_force", "ForceSlide",
                  "plan_sphere_slide", "SpherePlan", "planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
                  "rbnrb_decomposition", "RBNRBDecomposition", "minimize_g", "GMinimization",
-                 "slide_finger", "FingerSlide", "slide_on_surface", "SurfaceSlide"),
+                 "slide_finger", "FingerSlide", "slide_on_surface", "SurfaceSlide", "grasp_sliding", "GraspSliding"),
     ".stiffness": ("GraspStiffness", "StiffnessTerms", "batch_grasp_stiffness", "grasp_stiffness", "stiffness_terms"),
     ".synthesis": ("ClosedFormResult", "SynthesisResult", "closed_form_synthesis", "controllable_dimension",
                    "synthesize"),

@@ -10,6 +10,9 @@ Several contacts on one planar object (ch. 6): ``planar_sliding`` (the object's 
 ``planar_applied_load`` (the onset under an external load), the RB/NRB decomposition (``rbnrb_decomposition``,
 ``weighting_matrix``, ``weighted_pseudo_inverse``, ``contact_jacobian``, D.1–D.2) and the minimisation of g
 (``minimize_g``, eq. 6.24); Fig. 6.7 in ``multi_plot``.
+
+A grasp on a URDF hand (ch. 4 onset + ch. 6 motion): ``grasp_sliding`` (which contacts slide and how the object
+moves under a load path, a prescribed or supported object motion, or moving finger references; exact stiffness).
 """
 
 from .planar import PlanarLoadResult, PlanarSlidingResult, planar_applied_load, planar_sliding
@@ -21,10 +24,12 @@ from .single import SlideEvent, SlideResult, slide
 from .finger import FingerSlide, slide_finger
 from .sphere import SurfaceSlide, slide_on_surface
 from .surface_flow import Plane
+from .grasp_sliding import GraspSlideEvent, GraspSliding, grasp_sliding
 
 __all__ = ["slide", "SlideResult", "SlideEvent", "plan_slide", "SlidePlan", "slide_under_force", "ForceSlide",
            "plan_sphere_slide", "SpherePlan", "rotate_about_normal",
            "planar_sliding", "PlanarSlidingResult", "planar_applied_load", "PlanarLoadResult",
            "weighting_matrix", "contact_jacobian", "weighted_pseudo_inverse", "rbnrb_decomposition",
            "RBNRBDecomposition", "minimize_g", "GMinimization",
-           "slide_finger", "FingerSlide", "slide_on_surface", "SurfaceSlide", "Plane"]
+           "slide_finger", "FingerSlide", "slide_on_surface", "SurfaceSlide", "Plane",
+           "grasp_sliding", "GraspSliding", "GraspSlideEvent"]

@@ -100,27 +100,30 @@ class SpringLaw:
     """w = K(τ)(r_e(τ) − y): the state y is the contact point (and φ); K linear between samples."""
 
     def __init__(self, geometry: Geometry, K: np.ndarray, ref: np.ndarray):
-        self.geo, self.K, self.ref = geometry, K, ref
+        self.geo, self.ref = geometry, ref
+        N, k = ref.shape
         self.per_sample = K.ndim == 3
-        self.dref = np.diff(ref, axis=0)
-        self.dK = np.diff(K, axis=0) if self.per_sample else None
+        Ks = K if self.per_sample else np.broadcast_to(K, (N, k, k))
+        # per segment (a single sample is one degenerate segment): start values and slopes
+        self.K0 = np.array(Ks[:-1] if N > 1 else Ks)
+        self.dK = np.diff(Ks, axis=0) if N > 1 else np.zeros((1, k, k))
+        self.r0 = ref[:-1] if N > 1 else ref
+        self.dref = np.diff(ref, axis=0) if N > 1 else np.zeros((1, k))
+        self.K = K
         self.fixed_when_stuck, self.affine = True, not self.per_sample
-        k = ref.shape[1]
         L = max(float(np.ptp(ref[:, :3], axis=0).max()), float(np.abs(ref[:, :3]).max()), 1e-3)
         self.state_scale = np.array([L] * 3 + [1.0] * (k - 3))
-        self.Y = np.eye(k)
+        self.Y, self.zero = np.eye(k), np.zeros(k)
 
     def at(self, y, seg, u, rates):
-        seg = min(seg, len(self.dref) - 1) if len(self.dref) else 0
-        d = self.dref[seg] if len(self.dref) else np.zeros(self.ref.shape[1])
-        K = self.K[seg] + u * self.dK[seg] if self.per_sample and len(self.dref) else (
-            self.K[0] if self.per_sample else self.K)
-        delta = self.ref[seg] + u * d - y
+        d = self.dref[seg]
+        K = self.K0[seg] + u * self.dK[seg] if self.per_sample else self.K0[seg]
+        delta = self.r0[seg] + u * d - y
         w = K @ delta
         if not rates:
             return y[:3], w, None, None, None, None
-        dw = K @ d + (self.dK[seg] @ delta if self.per_sample and len(self.dref) else 0.0)
-        return y[:3], w, dw, K, np.zeros_like(y), self.Y
+        dw = K @ d + self.dK[seg] @ delta if self.per_sample else K @ d
+        return y[:3], w, dw, K, self.zero, self.Y
 
     def project(self, y):
         out = np.array(y, dtype=float)
@@ -235,8 +238,8 @@ def _result(run: FlowRun, law: SpringLaw, geo: Geometry, ref, K, surf, mus, muk,
         ft = float(np.linalg.norm(f_t))
         fl[i] = [ft, 0.0, w[3]] if k == 4 else [ft, 0.0]
         alpha[i] = float(surf.gauge(fl[i])) / (mus * fn[i])
-    ev = [SlideEvent(e.index, e.kind, freeze(e.y.copy()), freeze(law.ref[e.index] + e.u * (
-        law.dref[e.index] if len(law.dref) else 0.0))) for e in run.events]
+    ev = [SlideEvent(e.index, e.kind, freeze(e.y.copy()), freeze(law.r0[e.index] + e.u * law.dref[e.index]))
+          for e in run.events]
     n_slip = sum(e.kind == "slip" for e in run.events)
     msg = (f"{N} samples on a {geo.kind}, {len(run.events)} events ({n_slip} slip); {run.n_integrated} stretches "
            f"integrated (largest error estimate {run.max_error:.3g} m)")

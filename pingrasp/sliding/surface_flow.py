@@ -181,18 +181,18 @@ class FlowRun:
         key = (np.asarray(y, dtype=float).tobytes(), seg, float(u), mu, moving, id(self.law))
         hit = self.memo.get(key)
         if hit is None:
-            hit = self.memo[key] = self.compute_slip_terms(y, seg, u, mu, moving)
             if len(self.memo) > 16:
-                self.memo.pop(next(iter(self.memo)))
+                self.memo.clear()
+            hit = self.memo[key] = self.compute_slip_terms(y, seg, u, mu, moving)
         return hit
 
     def compute_slip_terms(self, y, seg, u, mu, moving):
         x, w, dw_e, K_x, dy_e, Y_x = self.law.at(y, seg, u, True)
         phi, f_n, n, c, nubar, f_t = self.friction(x, w, mu)
         num = float(c @ dw_e) if moving else 0.0
-        nu_x = nubar[:3]
         den = float(c @ (K_x @ nubar))
         if self.geo.kappa:
+            nu_x = nubar[:3]
             den -= self.geo.kappa * (f_n * float(nu_x @ nu_x) + mu * float(f_t @ nu_x))
         scale = math.sqrt(float(c @ c) * float(dw_e @ dw_e)) if moving else 0.0
         return num, den, nubar, x, w, f_n, Y_x, (dy_e if moving else 0.0 * dy_e), scale
