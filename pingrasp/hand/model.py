@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import difflib
-import math
 import queue
 import warnings
 from pathlib import Path
@@ -24,11 +23,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidGraspError, SingularConfigurationError, URDFError, URDFWarning
+from ..io.arguments import check_bounded_array, check_count, check_flag, check_number
 from ..pinocchio_compat import frame_jacobian, joint_jacobian
 from ..spatial import PLANAR_TWIST_ROWS
 from .loops import LoopClosure, LoopSolver, singular_value_ratio
 from .mimic import MimicCoupling, compose_mimic
 from .detect import detect_fingers
+from .inputs import check_movable, finite_vector, from_urdf_arguments
+from .reduction import lock_above
 from .registry import bundled_hands, ERD_HANDS, locate_hand
 from .transmissions import unused_transmissions
 from .urdf import build_model, read_urdf
@@ -73,6 +75,11 @@ class Hand:
                  defaults: Mapping[str, float] | None = None, urdf_path: Path | None = None,
                  package_dirs: Sequence[str] | None = None, mimic: Mapping | None = None, planar: bool = False):
         s = self.__dict__  # attributes are written once, here; __setattr__ refuses afterwards
+        if not isinstance(name, str) or not name:
+            raise URDFError(f"a hand's name must be a non-empty string, got {name!r:.80}")
+        if not isinstance(model, pin.Model):
+            raise URDFError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        check_movable(model, name)
         s["name"], s["model"], s["urdf_path"] = name, model, urdf_path
         s["package_dirs"] = tuple(package_dirs or ())
         names = list(model.names)[1:]
@@ -91,7 +98,10 @@ class Hand:
         s["_q_is_values"] = model.nq == model.nv
         for j, val in (defaults or {}).items():
             if j not in names:
-                raise URDFError(f"{name}: default value given for unknown joint {j!r}")
+                fixed = any(f.name == j and f.type == pin.FrameType.FIXED_JOINT for f in model.frames)
+                what = "a fixed joint" if fixed else "an unknown joint"
+                raise URDFError(f"{name}: a default value is given for {what}, {j!r} (defaults are for movable "
+                                "joints)")
             if not np.isfinite(val):
                 raise URDFError(f"{name}: the default value of joint {j!r} must be finite, got {val!r}")
         s["_defaults"] = MappingProxyType(dict(defaults or {}))
@@ -100,6 +110,10 @@ class Hand:
         if len(set(passive)) != len(passive):
             raise URDFError(f"{name}: a passive joint belongs to two loop closures")
         relations = compose_mimic(mimic or {}, set(names), name)
+        for f in relations:
+            if f in (defaults or {}):
+                raise URDFError(f"{name}: a default value is given for {f!r}, which follows {relations[f][0]!r} "
+                                "(a mimic joint); give the default of the leader instead")
         for f, (leader, _, _) in relations.items():
             if f in passive or leader in passive:
                 raise URDFError(f"{name}: joint {f!r} mimics {leader!r}, but a loop's passive joint cannot take part "
@@ -153,7 +167,7 @@ class Hand:
         found = locate_hand(name)
         if found is None:
             known = ", ".join(bundled_hands() + list(ERD_HANDS))
-            raise URDFError(f"unknown hand {name!r}; known hands: {known}; or give a URDF path")
+            raise URDFError(f"unknown hand {name!r:.80}; known hands: {known}; or give a URDF path")
         return cls.from_urdf(found.path, fingertips=found.fingertips, package_dirs=found.package_dirs, name=name,
                              root=found.root)
 
@@ -180,11 +194,13 @@ class Hand:
         planar : bool, optional
             Model the hand in the world xy plane (default: the file's ``<pingrasp:planar/>``).
         """
+        fingertips, package_dirs, planar = from_urdf_arguments(fingertips, package_dirs, name, root, planar)
         desc = read_urdf(path)
         model = build_model(desc.path)
+        check_movable(model, desc.path.name)
         defaults = dict(desc.defaults)
         if root is not None:
-            model, defaults = _lock_above(model, desc, root, defaults)
+            model, defaults = lock_above(model, desc, root, defaults)
         if fingertips is None:
             fingertips = desc.fingers or detect_fingers(desc, model, root)
         if not fingertips:
@@ -206,6 +222,11 @@ class Hand:
         for j in passive + actuated:
             if not self.model.existJointName(j):
                 raise URDFError(f"{self.name}: loop {name!r} names unknown joint {j!r}")
+        both = sorted(set(passive) & set(actuated))
+        if both or len(set(passive)) != len(passive) or len(set(actuated)) != len(actuated):
+            what = (f"joint {both[0]!r} is both actuated and passive" if both else "a joint is listed twice")
+            raise URDFError(f"{self.name}: loop {name!r}: {what}; each joint of a loop is either actuated or passive, "
+                            "once")
         ref = spec.get("reference")
         try:
             reference = np.array([float(v) for v in ref.split()]) if ref else np.zeros(len(passive))
@@ -307,8 +328,9 @@ class Hand:
     def frame_placement(self, frame_id: int) -> np.ndarray:
         """Homogeneous transform (4×4, read-only) of a Pinocchio frame relative to its parent joint."""
         cache = self.__dict__.setdefault("_frame_placements", {})   # derived from the immutable model
-        T = cache.get(frame_id)
+        T = cache.get(frame_id) if type(frame_id) is int else None
         if T is None:
+            frame_id = check_count(frame_id, "frame_id", maximum=self.model.nframes - 1)
             T = cache[frame_id] = _frozen(self.model.frames[frame_id].placement.homogeneous)
         return T
 
@@ -325,6 +347,8 @@ class Hand:
         The joints from the root to ``joint_id``; a passive joint of a loop on that chain brings in all the
         loop's actuated joints (the frame follows the whole loop); a mimic follower brings in its leader."""
         cache = self.__dict__.setdefault("_chains", {})   # derived from immutable data: safe to share
+        if type(joint_id) is not int or joint_id not in cache:
+            joint_id = check_count(joint_id, "joint_id", maximum=self.model.njoints - 1)
         if joint_id not in cache:
             cache[joint_id] = tuple(self._compute_chain_joints(joint_id))
         return list(cache[joint_id])
@@ -379,15 +403,17 @@ class Hand:
 
     def configuration_from_values(self, values: np.ndarray) -> np.ndarray:
         """Tangent values (nv) -> Pinocchio configuration (nq; continuous joints are (cos, sin) pairs)."""
+        values = finite_vector(values, "joint values", self.model.nv)
         if self._q_is_values:
-            return np.array(values, dtype=float)
-        return pin.integrate(self.model, pin.neutral(self.model), np.asarray(values, dtype=float))
+            return values
+        return pin.integrate(self.model, pin.neutral(self.model), values)
 
     def values_from_configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration (nq) -> tangent values (nv)."""
+        q = finite_vector(q, "configuration q", self.model.nq)
         if self._q_is_values:
-            return np.array(q, dtype=float)
-        return pin.difference(self.model, pin.neutral(self.model), np.asarray(q, dtype=float))
+            return q
+        return pin.difference(self.model, pin.neutral(self.model), q)
 
     def joint_values(self, q) -> dict[str, float]:
         """Assembled joint values by name (actuated and passive) for a configuration ``q``."""
@@ -405,22 +431,16 @@ class Hand:
             for name, val in q.items():
                 if not isinstance(name, str):
                     raise InvalidGraspError(f"q must map joint names (str) to values, got key {name!r}")
-                try:
-                    val = float(val)
-                except (TypeError, ValueError, OverflowError):
-                    raise InvalidGraspError(f"joint value of {name!r} must be a number, got {val!r:.60}") from None
-                if not math.isfinite(val):
-                    raise InvalidGraspError(f"joint value of {name!r} is {val}")
+                val = check_number(val, f"joint value of {name!r}")
                 if self.mimic and name in self.follower_joint_names:
                     leader = self.mimic.leader_of(name)
                     raise InvalidGraspError(f"joint {name!r} follows {leader!r} (a mimic joint); give {leader!r} instead")
                 values[self.idx_v(name)] = val
                 seeded = seeded or name in self.passive_joint_names
             return self.mimic.apply(values), seeded
-        try:
-            arr = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidGraspError(f"q must be a dict name->value or an array of numbers, got {q!r:.80}") from None
+        if isinstance(q, (str, bytes)) or not isinstance(q, (list, tuple, np.ndarray)):
+            raise InvalidGraspError(f"q must be a dict name->value or an array of numbers, got {q!r:.80}")
+        arr = check_bounded_array(q, "q")
         n = len(self.actuated_joint_names)
         if arr.shape != (n,):
             hint = (" (a full Pinocchio configuration? pass grasp.joint_values, a dict by name)" if arr.shape == (self.model.nq,) else "")
@@ -449,7 +469,8 @@ class Hand:
         values, seeded = self._values_of(q)
         if self.loops:
             if seed is not None:
-                start = self.values_from_configuration(seed)
+                start = self.values_from_configuration(finite_vector(seed, "seed (a configuration, nq)",
+                                                                      self.model.nq))
                 values[self.passive_v] = start[self.passive_v]
                 seeded = True
             elif not seeded:
@@ -496,7 +517,7 @@ class Hand:
         """:class:`pingrasp.kinematics.Kinematics` at ``q`` (Jacobians and Hessians computed once)."""
         from ..kinematics import Kinematics
 
-        return Kinematics(self, self.configuration(q), second_order=second_order)
+        return Kinematics(self, self.configuration(q), second_order=check_flag(second_order, "second_order"))
 
     def fingertip_jacobian(self, q, finger: str, frame: str = "world_aligned") -> np.ndarray:
         """Fingertip Jacobian J_θ (eq. 3.2), 6×m_i (planar hands: 3×m_i on [x, y, θz]).
@@ -552,38 +573,3 @@ def _frame_index(model: pin.Model) -> dict:
         if f.name not in out or f.type == pin.FrameType.BODY:
             out[f.name] = i
     return out
-
-
-def _lock_above(model: pin.Model, desc, root: str, defaults: dict):
-    """The model with every joint not below link ``root`` locked at its default (a fixed base), and the defaults
-    of the joints that remain."""
-    links = {c for _, c in desc.joint_links.values()} | {p for p, _ in desc.joint_links.values()}
-    if root not in links:
-        close = difflib.get_close_matches(str(root), sorted(links), n=3, cutoff=0.6)
-        raise URDFError(f"{desc.path.name}: root={root!r} is not a link of the URDF"
-                        + (f" (did you mean {', '.join(close)}?)" if close else ""))
-    keep = desc.joints_below(root)
-    with warnings.catch_warnings():   # the Hand built from this model warns about dangling tags, once
-        warnings.simplefilter("ignore", URDFWarning)
-        relations = compose_mimic(desc.mimic, set(model.names[1:]), desc.path.name)
-    keep -= {f for f, (leader, _, _) in relations.items() if leader not in keep}  # its leader is locked
-    lock = [model.getJointId(n) for n in model.names[1:] if n not in keep]
-    if not lock:
-        return model, defaults
-    if len(lock) == model.njoints - 1:
-        raise URDFError(f"{desc.path.name}: no movable joint lies below root={root!r}")
-    values = np.zeros(model.nv)
-    for jid in lock:
-        jm, name = model.joints[jid], model.names[jid]
-        lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
-        val = defaults.get(name, 0.0)
-        if jm.nq == 1 and np.isfinite(lo) and np.isfinite(hi) and lo < hi:
-            val = float(np.clip(val, lo, hi)) if name not in defaults else val
-        values[jm.idx_v] = val
-    if relations:  # locked followers of locked leaders
-        for f, (leader, m, b) in relations.items():
-            if f not in keep:
-                values[model.joints[model.getJointId(f)].idx_v] = m * values[model.joints[model.getJointId(leader)].idx_v] + b
-    q_ref = pin.integrate(model, pin.neutral(model), values)
-    reduced = pin.buildReducedModel(model, lock, q_ref)
-    return reduced, {j: v for j, v in defaults.items() if j in keep}

@@ -11,6 +11,9 @@ A run has these phases (``docs/synthesis.md``):
 3. the best exact point seen is kept if the closest phase did not end exact, and a closest result whose fit phase
    came within 1e-4 of the target gets the fit once more from the start with Newton's model (**rescue**).
 
+For rigid square grasps (K_e affine in K_θ) with a tie-break, :func:`synthesize` solves the problem as an SDP
+instead (:class:`~pingrasp.synthesis.sdp.AffineSynthesis`), and runs the phases above only if that fails.
+
 Examples
 --------
 >>> import pingrasp as pg
@@ -35,8 +38,10 @@ from .gauss_newton import TrustRegionFit
 from .least_effort import LeastEffort
 from .objective import Evaluation
 from .problem import SynthesisProblem, check_iteration_limits, check_synthesis_arguments, start_point
-from .result import SynthesisResult, build_synthesis_result
+from .result import SolveCounts, SynthesisResult, build_synthesis_result
+from .sdp import AffineSynthesis
 from .tolerances import TOLERANCES
+from ..threads import single_threaded_blas
 
 __all__ = ["SynthesisRun", "synthesize"]
 
@@ -209,6 +214,7 @@ class SynthesisRun:
         return x, ev, ("exact" if self.rel(ev) <= tol.exact else "closest")
 
 
+@single_threaded_blas
 def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regularization: float = 1e-6,
                pd_margin: float | None = None, bounds=None, max_iter: int = 50, effort_rounds: int = 20,
                time_limit: float = 10.0) -> SynthesisResult:
@@ -282,7 +288,12 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
     Hessian). An exact fit is followed by the tie-break: least ‖K_θ‖_F² on the exact-fit manifold, a
     sequential QP whose equality constraints are the linearised fit. For block patterns (``"intra"``,
     ``"full"``) an unreachable target is refined by Newton's method in the parametrisation K_θ = L Lᵀ + ε′ I
-    (ε′ ≳ ε, L block-lower-triangular, PD by construction); the better admissible point is kept.
+    (ε′ ≳ ε, L block-lower-triangular, PD by construction); the better admissible point is kept. For rigid
+    square grasps (K_e affine in K_θ) with ρ > 0 and ``effort_rounds`` > 0 the problem is an SDP: the least-effort
+    SDP over the exact fits (reachable targets; first by a few rounds of PD cuts, exact when they end inside the
+    cone) or the closest SDP, solved by a primal–dual interior-point method (HKM direction, Mehrotra; Newton
+    systems by Cholesky) whose iterates stay strictly inside the PD cone; ``iterations`` then counts its
+    iterations and the cut QPs.
 
     Examples
     --------
@@ -304,12 +315,21 @@ def synthesize(grasp, K_desired, coupling="full", r_c=None, weights=None, regula
         raise SingularConfigurationError(spec.objective.terms.locking_message())
     if K0 is None:
         K = np.diag(np.clip(np.diag(np.asarray(grasp.joint_stiffness, float)), np.maximum(spec.lo, spec.eps), spec.hi))
-        return build_synthesis_result(grasp, spec, K, None, "infeasible", 0, None, 0.0, t_start,
+        return build_synthesis_result(grasp, spec, K, None, "infeasible", 0, SolveCounts(), 0.0, t_start,
                                       "no admissible K_theta keeps this grasp stable (the hand buckles under the "
                                       "preload for every K_theta tried within the bounds): raise the upper bounds "
                                       "or reduce the contact forces")
     problem = SynthesisProblem.create(spec, ev0, float(regularization), t_start + float(time_limit))
-    run = SynthesisRun(problem, problem.entries.vech(K0), ev0, max_iter, effort_rounds)
+    x0 = problem.entries.vech(K0)
+    if problem.linear_map and problem.rho > 0 and effort_rounds > 0:
+        # K_e affine in K_θ: the problem is an SDP (closest) or, for a reachable target, a least-effort SDP over
+        # the exact fits; the interior-point method solves it (None: it failed, the iterative run follows)
+        out = AffineSynthesis(problem, x0, ev0).run()
+        if out is not None:
+            return build_synthesis_result(grasp, spec, problem.entries.unvech(out.x), out.ev, out.status,
+                                          out.iterations, out.counts, problem.rho, t_start, None)
+    run = SynthesisRun(problem, x0, ev0, max_iter, effort_rounds)
     x, ev, status = run.run()
-    return build_synthesis_result(grasp, spec, problem.entries.unvech(x), ev, status, run.iterations, run.qp,
+    counts = SolveCounts(run.qp.qp_solves, run.qp.pool.n_added, run.qp.qp_iterations)
+    return build_synthesis_result(grasp, spec, problem.entries.unvech(x), ev, status, run.iterations, counts,
                                   problem.rho, t_start, None)

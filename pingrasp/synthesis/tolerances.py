@@ -24,7 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = ["EXACT_TOL", "CutQPTolerances", "TrustRegionTolerances", "LeastEffortTolerances",
-           "FaceRefinementTolerances", "ReportTolerances", "SynthesisTolerances", "TOLERANCES"]
+           "FaceRefinementTolerances", "InteriorPointTolerances", "ReportTolerances", "SynthesisTolerances",
+           "TOLERANCES"]
 
 #: SPEC §4: status ``"exact"`` means a relative residual ≤ 1e-6.
 EXACT_TOL = 1e-6
@@ -202,6 +203,38 @@ class FaceRefinementTolerances:
 
 
 @dataclass(frozen=True)
+class InteriorPointTolerances:
+    """The primal–dual interior-point method of the SDP case (``interior_point.py``, ``sdp.py``)."""
+
+    #: converged when ⟨S, Z⟩ + sᵀw and the stationarity residual (times 1 + max |z|: its share in the objective
+    #: error) are ≤ 1e-8 of the objective f, and the equalities hold to 1e-10 (relative to 1 + max |e|): f is
+    #: then optimal to ~1e-8 relative, far inside the 0.1 % the synthesis is compared at (the face point, see
+    #: ``interior_point.face_point``, then puts an active margin exactly on ε), and the equalities of the
+    #: least-effort problem hold to the 1e-7 fit it keeps. Objectives below 1e-12 count as 1e-12. (On a degenerate
+    #: face the tail converges linearly, μ ÷ 7 per iteration: 1e-9 costs one or two more iterations.)
+    gap: float = 1e-8
+    dual: float = 1e-8
+    primal: float = 1e-10
+    gap_floor: float = 1e-12
+    #: when round-off stops the iteration (the Newton matrix singular to working precision as μ → 0 on a
+    #: degenerate face), the best iterate is accepted within 1000 times these tolerances (gap ~1e-7: still
+    #: 1e4 times inside the 0.1 % at which the synthesis is compared)
+    acceptable: float = 1e3
+    #: the least-effort SDP is first tried by PD cutting planes, at most 3 rounds (solve, add cuts): with one or
+    #: two eigenvalues on the face the pair cuts make the outer approximation exact there in one or two rounds;
+    #: more would crawl on a curved face, where the interior-point method is cheaper
+    cut_rounds: int = 3
+    #: iterations: Mehrotra's method needs 6–25 here; the limit bounds stalled solves
+    max_iter: int = 80
+    #: fraction of the step to the boundary of the cone (the iterates stay strictly inside)
+    step_fraction: float = 0.98
+    #: a step below 1e-10 makes no progress: stalled (an empty feasible set of the equalities, or round-off)
+    min_step: float = 1e-10
+    #: smallest μ of the start (a start that is already stationary)
+    min_start_mu: float = 1e-8
+
+
+@dataclass(frozen=True)
 class ReportTolerances:
     """What the result reports (``result.py``)."""
 
@@ -261,6 +294,7 @@ class SynthesisTolerances:
     trust_region: TrustRegionTolerances = field(default_factory=TrustRegionTolerances)
     least_effort: LeastEffortTolerances = field(default_factory=LeastEffortTolerances)
     face: FaceRefinementTolerances = field(default_factory=FaceRefinementTolerances)
+    sdp: InteriorPointTolerances = field(default_factory=InteriorPointTolerances)
     report: ReportTolerances = field(default_factory=ReportTolerances)
 
 
