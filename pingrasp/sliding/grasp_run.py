@@ -21,6 +21,15 @@ __all__ = ["GraspRun", "subsets"]
 #: the normalised det(−M) at which a load-controlled grasp is taken to collapse (the slip rates grow like its
 #: inverse; at a fold of the load path, det ∝ √(t* − t): within about its square, relative, of the limit load)
 _COLLAPSE = 1e-5
+#: default cap on the right-hand-side evaluations of all the sliding stretches of one run (each is a handful of
+#: small dense solves; 10⁵ is a few seconds): past it the run ends with status "failed" rather than running on
+MAX_EVALUATIONS = 100_000
+#: cap on the events (face changes, pauses past a touching face) of one run, for the same reason
+MAX_EVENTS = 10_000
+
+
+class _Budget(Exception):
+    """Raised inside the integrator when the run's evaluation budget is spent."""
 
 
 def subsets(items):
@@ -32,8 +41,9 @@ def subsets(items):
 class GraspRun:
     """One simulation over the samples of a :class:`pingrasp.sliding.grasp_sliding.Model`."""
 
-    def __init__(self, model, faces, f0, E, tol):
+    def __init__(self, model, faces, f0, E, tol, max_evaluations=MAX_EVALUATIONS):
         self.m, self.faces, self.f0, self.E, self.tol = model, faces, np.asarray(f0, dtype=float), E, tol
+        self.max_evaluations, self.n_evaluations, self.n_steps = int(max_evaluations), 0, 0
         self.N = model.load.shape[0]
         c = np.array([faces.mu[i] * max(f0[i, faces.idx[2]], 0.0) for i in range(f0.shape[0])])
         self.scale = np.maximum(c, 1e-12 * max(c.max(initial=0.0), 1e-300) + 1e-300)
@@ -48,6 +58,9 @@ class GraspRun:
         key = (sigma.tobytes(), seg, float(u))
         hit = self.memo.get(key)
         if hit is None:
+            self.n_evaluations += 1
+            if self.n_evaluations > self.max_evaluations:
+                raise _Budget
             if len(self.memo) > 32:
                 self.memo.clear()
             x, fb, th, lam = self.m.state(sigma, seg, u)
@@ -75,6 +88,23 @@ class GraspRun:
         s = np.linalg.lstsq(M, -(a[A] @ q), rcond=1e-14)[0]      # finite up to a collapse (M singular)
         return s, b[A].T @ s, M
 
+    def conditioning(self, a, b, A, S):
+        """det(−M) of the active faces A (M = a_A S b_Aᵀ), normalised into [−1, 1]; 0 for an absorbed slip.
+
+        Two bounds of |det M|, and the smaller ratio: Hadamard's over M's rows (rows that become dependent) and
+        ∏‖a_j‖∏‖S b_j‖ (Cauchy–Binet: a face whose gradient turns orthogonal to the load change its slip
+        causes, the fold of a 1×1 M, for which Hadamard's ratio is always ±1). An absorbed slip, S b_j = 0 up
+        to rounding against L_s b_j (the same slip with the object held), is the collapse of a grasp that the
+        sliding contacts leave free to move (two soft fingers, one sliding, Ex. 4.3): M is then rounding noise
+        of either sign, and its inverse the runaway slip rate that stalled the integrator."""
+        Y = S @ b[A].T
+        y = np.linalg.norm(Y, axis=0)
+        if (y <= 1e-8 * np.linalg.norm(self.m.L_s @ b[A].T, axis=0)).any():
+            return 0.0
+        M = a[A] @ Y
+        bound = max(float(np.prod(np.linalg.norm(M, axis=1))), float(np.prod(np.linalg.norm(a[A], axis=1) * y)))
+        return float(np.linalg.det(-M)) / max(bound, 1e-300)
+
     # ---- the complementarity problem ----------------------------------------------------------
     def lcp(self, sigma, seg, u):
         """The active faces at (seg, u): ``(active, collapsed)``."""
@@ -89,11 +119,10 @@ class GraspRun:
         for A in subsets(cand):
             A = list(A)
             if A:
-                M = a[A] @ S @ b[A].T
-                if np.linalg.det(-M) <= _COLLAPSE * max(np.prod(np.linalg.norm(M, axis=1)), 1e-300):
+                if self.conditioning(a, b, A, S) <= _COLLAPSE:
                     singular = singular or bool((r[A] > 0).any())
                     continue
-                s = np.linalg.solve(M, -r[A])
+                s = np.linalg.solve(a[A] @ S @ b[A].T, -r[A])
                 if (s < -1e-12 * (np.abs(s).max() + 1e-300)).any():
                     continue
                 rate = r + (a @ S @ b[A].T) @ s
@@ -188,9 +217,11 @@ class GraspRun:
             events.append(ev)
             kinds.append(("separate", i))
         if load_controlled:
+            S = self.rates(seg)[2]
+
             def ev_collapse(t, y):
-                M = self.active_rates(y, seg, t, A)[2]           # det(−M) over Hadamard's bound: in [−1, 1]
-                return float(np.linalg.det(-M) / max(np.prod(np.linalg.norm(M, axis=1)), 1e-300)) - _COLLAPSE
+                *_, a, b = self.evaluate(y, seg, t)
+                return self.conditioning(a, b, A, S) - _COLLAPSE
             ev_collapse.terminal, ev_collapse.direction = True, -1.0
             events.append(ev_collapse)
             kinds.append(("collapse", None))
@@ -243,21 +274,34 @@ class GraspRun:
             self.events.append((seg, seg + u, "stick", i))
 
     def run(self):
+        """Simulate the samples in order, within the budgets (``max_evaluations`` state evaluations, MAX_EVENTS
+        steps): a run that spends one ends with status "failed" and the samples reached so far."""
         sigma = np.zeros(self.m.n)
         self.record(sigma, 0, 0.0, ())
-        active = ()
-        for seg in range(self.N - 1):
-            u = 0.0
-            while self.status == "ok":
-                step = self.sliding_step(sigma, seg, u, active) if active else self.sticking_step(sigma, seg, u)
-                if step is None:
+        active, where = (), (0, 0.0)
+        try:
+            for seg in range(self.N - 1):
+                u = 0.0
+                while self.status == "ok":
+                    self.n_steps += 1
+                    if self.n_steps > MAX_EVENTS:
+                        raise _Budget
+                    step = self.sliding_step(sigma, seg, u, active) if active else self.sticking_step(sigma, seg, u)
+                    if step is None:
+                        break
+                    sigma, u, active = step
+                    where = (seg, u)
+                    if u >= 1.0:
+                        break
+                if self.status != "ok":
                     break
-                sigma, u, active = step
-                if u >= 1.0:
-                    break
-            if self.status != "ok":
-                break
-            self.record(sigma, seg, 1.0, active)
+                self.record(sigma, seg, 1.0, active)
+        except _Budget:
+            self.status = "failed"
+            spent = (f"{self.max_evaluations} state evaluations" if self.n_evaluations > self.max_evaluations
+                     else f"{MAX_EVENTS} steps")
+            self.notes.append(f"stopped after {spent} near tau = {where[0] + where[1]:.6g} (the run's budget; "
+                              "raise max_evaluations, or sample the path more coarsely): the samples after it are NaN")
         return self
 
     def change(self, sigma, seg, u, active):

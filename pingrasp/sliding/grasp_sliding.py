@@ -55,12 +55,12 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import GraspWarning, InvalidGraspError, SingularConfigurationError
+from ..io.arguments import check_bounded_array, check_count, check_number
 from ..friction.slip import friction_parameters, grasp_setup
 from ..results import Result
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import stiffness_terms
-from ..validation import check_array
-from .grasp_run import GraspRun
+from .grasp_run import MAX_EVALUATIONS, GraspRun
 
 __all__ = ["grasp_sliding", "GraspSliding", "GraspSlideEvent", "OBJECT_AXES"]
 
@@ -268,7 +268,7 @@ def _inputs(N_ref, d, m, load, object_motion, joint_references, held, axes):
         if value is None:
             arrays.append(None)
             continue
-        A = check_array(value, name)
+        A = check_bounded_array(value, name)
         if A.ndim != 2 or A.shape[1] != width:
             raise InvalidGraspError(f"{name} must be an (N, {width}) array of samples, got shape {A.shape}")
         arrays.append(A)
@@ -297,7 +297,8 @@ def _inputs(N_ref, d, m, load, object_motion, joint_references, held, axes):
 
 
 def grasp_sliding(grasp, load=None, *, object_motion=None, joint_references=None, held=None, model="ellipse",
-                  mu=None, m_max=None, stiffness: str = "exact", tol: float = 1e-9) -> GraspSliding:
+                  mu=None, m_max=None, stiffness: str = "exact", tol: float = 1e-9,
+                  max_evaluations: int = MAX_EVALUATIONS) -> GraspSliding:
     """Which contacts of a grasp slide, and how the object moves, along a quasistatic path (module docstring).
 
     Parameters
@@ -314,7 +315,9 @@ def grasp_sliding(grasp, load=None, *, object_motion=None, joint_references=None
         "linearized", "decoupled", "cone"; point contacts always use the cone).
     stiffness : "exact" (K_e and the exact contact force changes, the multipliers λ), "first_order" (K_b with
         eq. 4.5: K_J = 0) or "eq4.5" (K_e for the object, eq. 4.5 for the contacts: ``pg.max_load``'s model).
-    tol : relative tolerance of the integration.
+    tol : relative tolerance of the integration (in [1e-13, 1e-3]).
+    max_evaluations : budget of state evaluations for the whole run (each a few small dense solves): a run that
+        spends it stops with status "failed", a message and a GraspWarning, the later samples NaN.
     """
     setup = grasp_setup(grasp)
     fr = friction_parameters(grasp, setup, model, mu, m_max)
@@ -322,12 +325,14 @@ def grasp_sliding(grasp, load=None, *, object_motion=None, joint_references=None
     load_, motion_, refs, mask = _inputs(None, d, grasp.n_joints, load, object_motion, joint_references, held, axes)
     if not isinstance(stiffness, str) or stiffness not in STIFFNESS:
         raise InvalidGraspError(f"stiffness must be one of {', '.join(map(repr, STIFFNESS))}, got {stiffness!r}")
+    tol = check_number(tol, "tol", minimum=1e-13, maximum=1e-3)
+    max_evaluations = check_count(max_evaluations, "max_evaluations", minimum=1)
     mdl = Model(grasp, stiffness, mask, load_, motion_, refs)
     const = grasp.contact_matrices
     P = const.P if grasp.planar else np.eye(6 * len(setup.kinds))
     E = (P @ const.H.T).reshape(len(setup.kinds), d, mdl.n)
     faces = Faces(setup, fr, E)
-    run = GraspRun(mdl, faces, setup.f0, E, tol)
+    run = GraspRun(mdl, faces, setup.f0, E, tol, max_evaluations)
     _check_start(run)
     res = _result(run.run(), setup, tuple(a for a, h in zip(axes, mask) if h), fr.model, stiffness)
     if res.status not in ("ok", "collapsed"):
