@@ -1,7 +1,7 @@
 """Which fingers of a grasp slide, and how the object moves, under a load path, a prescribed object motion or moving
 finger references (thesis ch. 4 onset + ch. 6 motion, on any URDF grasp): ``pg.grasp_sliding``.
 
-**The model** (docs/sliding-urdf.md §3) is the exact stiffness problem of ch. 3 (SPEC §2) with the contacts'
+**The model** (docs/grasp-sliding.md) is the exact stiffness problem of ch. 3 (SPEC §2) with the contacts'
 rest positions shifted by their slips σ (the finger relative to the object, in the transmitted contact
 components). Its Lagrangian, quadratic about the nominal grasp,
 
