@@ -34,13 +34,14 @@ The JPL hand's first finger pressed (1 N) against a plane and dragged by its fir
 
 >>> import numpy as np, pingrasp as pg
 >>> hand = pg.Hand.load("jpl")
->>> th0 = np.array([0.0, np.pi / 6, 0.0])
+>>> th0 = np.array([0.0, 0.2, 0.9])                              # bent (straight is singular)
 >>> refs = th0 + np.outer(np.linspace(0, 1, 5), [0.12, 0.0, 0.0])
->>> plane = pg.sliding.Plane([0, -0.015, 0], [0, 1, 0])         # the plane y = -0.015, object on +y
+>>> tip = pg.sliding.finger.FingerKinematics(hand, "f1")(th0)[0]
+>>> plane = pg.sliding.Plane([0, 0, tip[2]], [0, 0, -1])         # the plane through the tip, object above
 >>> tr = pg.slide_finger(hand, "f1", refs, plane, 0.5, joint_stiffness=[10, 5.65, 3.66], preload=1.0)
 >>> tr.status, tr.sliding.tolist(), [e.kind for e in tr.events]
-('ok', [False, False, True, True, True], ['slip'])
->>> bool(np.abs(tr.x[:, 1] + 0.015).max() < 1e-12), round(float(tr.f_n[0]), 6)
+('ok', [False, True, True, True, True], ['slip'])
+>>> bool(np.abs(tr.x[:, 2] - tip[2]).max() < 1e-12), round(float(tr.f_n[0]), 6)
 (True, 1.0)
 """
 
