@@ -62,6 +62,20 @@ def test_onset_is_max_load_when_K_J_vanishes(angle):
             assert np.abs(D[other] @ r.collapse_twist).max() < 1e-9 < np.abs(D[ml.contact] @ r.collapse_twist).max()
 
 
+def test_example_4_3_has_no_equilibrium_past_the_onset():
+    """The collapse of Ex. 4.3 checked independently: the return mapping (no code of grasp_sliding) holds the load
+    up to 0.99 of max_load and finds no consistent state past it, even in steps of 1/1024 of a segment."""
+    g = example_4_3()
+    d = np.array([1.0, 0, 0.3, 0, 0, 0.02])
+    t = pg.max_load(g, d, model="ellipse", mu=0.7, m_max=1.4 / 3).magnitude
+    lam = (1.4 / 3) / (0.7 * np.array([c.wrench[2] for c in g.contacts]))
+    x, _ = return_mapping(g, np.ones(6, dtype=bool), [0.7, 0.7], lam, 4, loads=np.outer([0, 0.99 * t], d))
+    r = pg.grasp_sliding(g, np.outer([0, 0.99 * t], d), mu=0.7, m_max=1.4 / 3, stiffness="first_order")
+    assert r.status == "ok" and not r.events and np.abs(x - r.dx_b).max() < 1e-12 * np.abs(x).max()
+    with pytest.raises(AssertionError, match="no consistent active set"):
+        return_mapping(g, np.ones(6, dtype=bool), [0.7, 0.7], lam, 4, loads=np.outer([0, 1.2 * t], d))
+
+
 @pytest.mark.parametrize("seed", [0, 2])
 def test_onset_on_a_urdf_grasp(seed):
     """Allegro (soft, point, soft, soft; preloaded, K_J ≠ 0): with the eq. 4.5 forces the onset is max_load's; the

@@ -30,10 +30,13 @@ A point finger dragged over a sphere of radius 5 cm by a frame 2 mm inside it (k
 >>> a = np.radians(np.linspace(0, 30, 7))
 >>> ref = (R - 0.002) * np.stack([np.sin(a), np.zeros(7), np.cos(a)], 1)
 >>> tr = pg.slide_on_surface(200.0 * np.eye(3), ref, pg.Sphere([0, 0, 0], R), 0.5)
->>> tr.status, tr.sliding.tolist()
-('ok', [False, False, True, True, True, True, True])
+>>> tr.status, tr.sliding.tolist()        # slips 1.2° into the first 5° step (stretch μ f_n/k = 1 mm)
+('ok', [False, True, True, True, True, True, True])
 >>> float(np.abs(np.linalg.norm(tr.r, axis=1) - R).max()) < 1e-12, round(float(tr.f_n[-1]), 3)
-(True, 0.4)
+(True, 0.402)
+
+Sliding, the contact trails the frame by Δφ with R·Δφ ≈ 1 mm, so f_n = k(R − |r_e| cos Δφ) is a little above
+k · 2 mm.
 """
 
 from __future__ import annotations
