@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidGraspError
+from .io.arguments import check_number
 
 __all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "component_names",
            "PLANAR_CONTACT_ROWS", "contact_axes"]
@@ -132,6 +133,18 @@ class Contact:
     structural_compliance : array_like or StructuralCompliance, optional
         C_s,i, 6×6 symmetric PSD in fingertip (= contact) coordinates (planar: 3×3 on [l, n, ω]),
         or a component model (:class:`pingrasp.compliance.StructuralCompliance`). None: rigid.
+
+    Examples
+    --------
+    A soft finger on the fingertip of finger f1, pressing with 1 N along its normal (world +y):
+
+    >>> c = Contact(finger="f1", kind="soft", normal=[0, 1, 0], force=[0, 0, 1.0, 0], mu=0.7, m_max=0.005)
+    >>> c.label, c.mu
+    ("finger 'f1'", 0.7)
+    >>> Contact(finger="f1", mu="0.7")
+    Traceback (most recent call last):
+    ...
+    pingrasp.errors.InvalidGraspError: contact mu must be a real number, got '0.7'
     """
 
     finger: str | None = None
@@ -154,14 +167,10 @@ class Contact:
             val = getattr(self, attr)
             if val is not None and not isinstance(val, str):
                 raise InvalidGraspError(f"contact {attr} must be a name (str), got {val!r:.80}")
-        for attr in ("mu", "m_max"):
+        for attr in ("mu", "m_max"):   # a real number: "0.7" and True were accepted and failed later
             val = getattr(self, attr)
-            try:
-                ok = val is None or (np.isfinite(float(val)) and 0 <= float(val) <= 1e100)
-            except (TypeError, ValueError, OverflowError):   # OverflowError: an int too large for a float
-                ok = False
-            if not ok:
-                raise InvalidGraspError(f"contact {attr} must be a non-negative number, got {val!r}")
+            if val is not None:
+                object.__setattr__(self, attr, check_number(val, f"contact {attr}", nonnegative=True))
 
     @property
     def label(self) -> str:

@@ -132,13 +132,13 @@ class LimitSurface(Result):
 
     def with_normal_force(self, f_n: float) -> "LimitSurface":
         """The same surface at normal force ``f_n`` with μ and λ fixed (SPEC §6: ``m_max′ = λ μ f_n′``)."""
-        f_n = _positive(f_n, "f_n")
+        f_n = check_number(f_n, "f_n", positive=True)
         return dataclasses.replace(self, f_n=f_n, m_max=self.lam * self.mu * f_n)
 
     def with_mu(self, mu: float) -> "LimitSurface":
         """The same surface with Coulomb coefficient ``mu`` (e.g. kinetic μ_k) at the same λ (SPEC §7:
         ``m_max′ = λ μ′ f_n``, as ``m_max = μ∫p ρ dA`` scales with μ)."""
-        mu = _positive(mu, "mu")
+        mu = check_number(mu, "mu", positive=True)
         return dataclasses.replace(self, mu=mu, m_max=self.lam * mu * self.f_n)
 
     # ------------------------------------------------------------------ coordinates
@@ -296,8 +296,10 @@ def _fields_equal(a, b) -> bool:
     return a == b
 
 
-def _positive(value, name: str) -> float:
-    return check_number(value, name, positive=True)
+
+#: Most loads or twists one call evaluates: the exact surfaces take about 45 µs each (1e6: some 45 s), the
+#: closed-form models far less; split larger sets into batches.
+MAX_VECTORS = 1_000_000
 
 
 def _vectors(value, name: str) -> np.ndarray:
@@ -305,6 +307,9 @@ def _vectors(value, name: str) -> np.ndarray:
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise InvalidGraspError(f"{name} must have shape (..., 3) (components l, m, n-moment/rotation), "
                                 f"got shape {arr.shape}")
+    if arr.size > 3 * MAX_VECTORS:
+        raise InvalidGraspError(f"{name} holds {arr.size // 3} vectors; one call evaluates at most {MAX_VECTORS:,} "
+                                "(bounded time): split them into batches")
     return arr
 
 
@@ -342,10 +347,23 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
         accuracy of the ρ quadrature, an edge at ρ = a does not) on the disk of ``radius``; or samples
         ``(points, forces)``: (N, 2) points in the (l, m) plane about the contact point and (N,) normal
         forces ≥ 0. Any pressure is normalised to carry ``f_n``.
+
+    Examples
+    --------
+    The ellipse (eq. 4.3) with μ f_n = 1 N and m_max = 0.01 N·m: a load (f_l, f_m, m_n) = (0.5, 0, 0.005) has
+    |f′|² + m′² = 0.25 + 0.25, so its gauge is √0.5; a pure sliding twist gets the load μ f_n along it
+    (maximum dissipation); the exact uniform disk of radius a has m_max = (2/3) μ f_n a:
+
+    >>> import pingrasp as pg
+    >>> ls = pg.limit_surface("ellipse", 0.5, 2.0, m_max=0.01)
+    >>> ls.gauge([[0.5, 0, 0.005], [1.0, 0, 0]]).round(6).tolist(), ls.load([1.0, 0, 0]).round(6).tolist()
+    ([0.707107, 1.0], [1.0, 0.0, 0.0])
+    >>> round(float(pg.limit_surface("exact", 0.5, 2.0, radius=0.01).m_max), 8)     # (2/3)(0.5)(2)(0.01)
+    0.00666667
     """
     model = _check_model(model)
-    mu = _positive(mu, "mu")
-    f_n = _positive(f_n, "f_n")
+    mu = check_number(mu, "mu", positive=True)
+    f_n = check_number(f_n, "f_n", positive=True)
     if model == "cone":
         for name, val in (("m_max", m_max), ("radius", radius), ("pressure", pressure)):
             if val is not None:
@@ -360,7 +378,7 @@ def limit_surface(model: str, mu: float, f_n: float, m_max: float | None = None,
     if m_max is not None:
         if radius is not None or pressure is not None:
             raise InvalidGraspError("give either m_max or radius (with pressure), not both")
-        m_max = _positive(m_max, "m_max")
+        m_max = check_number(m_max, "m_max", positive=True)
         return LimitSurface(model, mu, f_n, m_max, m_max / (mu * f_n), _shape=_ANALYTIC[model]())
     if radius is None and pressure is None:
         raise InvalidGraspError(f"model {model!r} (a soft contact) needs m_max > 0, or radius and pressure "
@@ -380,7 +398,7 @@ def _patch(radius, pressure):
         if radius is not None:
             raise InvalidGraspError("radius is not used with sampled pressures (points, forces)")
         return sampled_patch(pressure)
-    return axisymmetric_patch(_positive(radius, "radius") if radius is not None else _missing_radius(),
+    return axisymmetric_patch(check_number(radius, "radius", positive=True) if radius is not None else _missing_radius(),
                               "uniform" if pressure is None else pressure)
 
 
