@@ -1,4 +1,4 @@
-"""Regenerate the sliding figures of docs/sliding.md (thesis Figs. 5.6, 5.7, 5.10 and two pg.slide plots).
+"""Regenerate the sliding figures of docs/sliding.md (thesis Figs. 5.6, 5.7, 5.10, two pg.slide plots and App. C.2 on the JPL finger).
 
     python docs/make_sliding_figures.py [OUTDIR]      (default: the docs/ directory of this script)
 """
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 import pingrasp as pg
-from pingrasp.sliding import plots
+from pingrasp.sliding import finger_plots, plots
 
 
 def main(argv=None) -> int:
@@ -28,8 +28,9 @@ def main(argv=None) -> int:
     for model in ("ellipse", "linearized"):
         tr = pg.slide(K, ref, 2.0, 1.0, mu_k=0.8, m_max=7e-3, model=model)
         plots.plot_slide(tr, out / f"sliding_soft_{model}.png", title=f"soft finger, {model} surface")
+    finger_plots.figure_c2(out / "sliding_c2_finger.png")      # App. C.2 on the JPL finger (about 10 s)
     for name in ("sliding_fig5_6", "sliding_fig5_7", "sliding_fig5_10", "sliding_soft_ellipse",
-                 "sliding_soft_linearized"):
+                 "sliding_soft_linearized", "sliding_c2_finger"):
         print(out / f"{name}.png")
     return 0
 
