@@ -129,3 +129,56 @@ def test_the_shipped_slide_example_runs_without_warnings():
                           str(ROOT / "examples" / "slides" / "ex5_3.yaml"), "--json"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert '"slip"' in out.stdout and out.stderr == ""
+
+
+# ---------------------------------------------------------------------------------------------
+# the sliding APIs of issue 10 items 3 and 5 (a second review)
+# ---------------------------------------------------------------------------------------------
+
+def _jpl_finger_on_plane():
+    h = pg.Hand.load("jpl")
+    th0 = np.array([0.0, 0.2, 0.9])
+    tip = pg.sliding.finger.FingerKinematics(h, "f1")(th0)[0]
+    return h, th0, pg.sliding.Plane([0, 0, tip[2]], [0, 0, -1])
+
+
+def test_slide_finger_ends_within_its_budget():
+    """μ = 1e-12 ran for minutes: the run now stops at max_evaluations with status 'failed' and a warning."""
+    h, th0, plane = _jpl_finger_on_plane()
+    refs = th0 + np.outer(np.linspace(0, 1, 5), [0.12, 0, 0])
+    with pytest.warns(pg.GraspWarning, match="budget"):
+        r = pg.slide_finger(h, "f1", refs, plane, 1e-12, joint_stiffness=[10, 5.65, 3.66], preload=1.0,
+                            max_evaluations=2000)
+    assert r.status == "failed" and "stopped after 2000 evaluations" in r.message
+    assert np.isnan(r.x[-1]).all() and np.isfinite(r.x[0]).all()
+    with pytest.raises(pg.InvalidGraspError, match="tol"):
+        pg.slide_finger(h, "f1", refs, plane, 0.5, joint_stiffness=[10, 5.65, 3.66], preload=1.0, tol=1e6)
+
+
+def test_slide_on_surface_reports_loads_outside_the_friction_surface():
+    """μ = 1e-12 on a sphere reported α up to 7e6 with status 'ok'."""
+    R = 0.05
+    a = np.radians(np.linspace(0, 30, 7))
+    ref = (R - 0.002) * np.stack([np.sin(a), 0 * a, np.cos(a)], 1)
+    with pytest.warns(pg.GraspWarning, match="outside the friction surface"):
+        tr = pg.slide_on_surface(200 * np.eye(3), ref, pg.Sphere([0, 0, 0], R), 1e-12)
+    assert tr.status == "failed"
+    ok = pg.slide_on_surface(200 * np.eye(3), ref, pg.Sphere([0, 0, 0], R), 0.5)
+    assert ok.status == "ok" and np.nanmax(ok.alpha) <= 1 + 1e-6
+    with pytest.raises(pg.InvalidGraspError, match="tol"):
+        pg.slide_on_surface(200 * np.eye(3), ref, pg.Sphere([0, 0, 0], R), 0.5, tol=1e6)
+
+
+def test_grasp_sliding_long_paths_and_argument_types():
+    """A path of more than 10⁴ samples that only sticks failed on a 10⁴-step cap; an empty path raised IndexError, held=3 a
+    TypeError; a dict for held and a boolean load were taken silently."""
+    from pingrasp.friction.examples import example_4_1
+    g = example_4_1()
+    r = pg.grasp_sliding(g, np.zeros((10_500, 6)), mu=1.0, model="cone")
+    assert r.status == "ok" and np.isfinite(r.dx_b).all()
+    path = np.outer([0, 3.0], [-1, -1, 0, 0, 0, 0])
+    for kw, match in ((dict(load=np.zeros((0, 6))), "N ≥ 1"), (dict(load=path, held=3), "held must be a list"),
+                      (dict(load=path, held={"x": 1}), "held must be a list"),
+                      (dict(load=np.ones((2, 6), bool)), "boolean")):
+        with pytest.raises(pg.InvalidGraspError, match=match):
+            pg.grasp_sliding(g, mu=1.0, model="cone", **kw)

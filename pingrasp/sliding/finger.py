@@ -57,13 +57,18 @@ from ..errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from ..hand import Hand
 from ..kinematics import Kinematics
 from ..results import Result, freeze
+from ..io.arguments import check_count, check_number
 from ..validation import check_array, check_positive_definite, check_vector
 from .inputs import positive
 from .single import SlideEvent
-from .surface_flow import FlowRun, Geometry
+from .surface_flow import FlowRun, Geometry, outside_friction_note
 from .surfaces import Circle
 
 __all__ = ["slide_finger", "FingerSlide", "FingerKinematics", "finger_inverse_kinematics"]
+
+#: Default budget of :func:`slide_finger`: evaluations of the finger's kinematics, Hessians and stiffness (about
+#: 0.3 ms each: some 15 s), the slide_on_surface default being for a much cheaper law.
+FINGER_EVALUATIONS = 50_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -294,7 +299,8 @@ def _tip_stiffness(kin: FingerKinematics, K_theta, theta):
 
 
 def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, joint_stiffness, control="joint",
-                 cartesian_stiffness=None, preload=None, start=None, frame=None, tol: float = 1e-9) -> FingerSlide:
+                 cartesian_stiffness=None, preload=None, start=None, frame=None, tol: float = 1e-9,
+                 max_evaluations: int = FINGER_EVALUATIONS) -> FingerSlide:
     """A finger's fingertip, driven by joint servo references, sliding on a plane or a sphere (thesis ch. 5).
 
     Parameters
@@ -316,8 +322,12 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     start : (m,) joint configuration at the first sample (its fingertip is put on the surface); default: the
         finger at rest on the surface with no friction load.
     frame : a frame of the hand to take as the contact point (default: the finger's fingertip frame).
-    tol : relative tolerance of the integration.
+    tol : relative tolerance of the integration, in [1e-13, 1e-3].
+    max_evaluations : budget of the run (evaluations of the finger's kinematics and stiffness); a run that spends it
+        ends with status "failed" and NaN samples after the point reached.
     """
+    tol = check_number(tol, "tol", minimum=1e-13, maximum=1e-3)
+    max_evaluations = check_count(max_evaluations, "max_evaluations", minimum=1, maximum=10 ** 9)
     kin = FingerKinematics(hand, finger, frame)
     m, names = kin.m, kin.joint_names
     refs = check_array(joint_references, "joint_references")
@@ -332,14 +342,14 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     muk = mus if mu_k is None else positive(mu_k, "mu_k")
     if muk > mus * (1 + 1e-12):
         raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
-    muk, tol = min(muk, mus), positive(tol, "tol")
+    muk = min(muk, mus)
     law = _build_law(kin, geo, K_theta, refs, control, cartesian_stiffness, preload)
     th0 = _settle(law, geo, law_guess(law, refs)) if start is None else law.project(check_vector(start, "start", m))
     fn0 = float(geo.normal(law.at(th0, 0, 0.0, False)[0]) @ law.at(th0, 0, 0.0, False)[1])
     if fn0 <= 0:
         raise InvalidGraspError(f"the first references do not press the fingertip onto the surface (normal force "
                                 f"{fn0:.4g} N at the start): push them into the surface or give preload=")
-    run = FlowRun(law, geo, Circle(), mus, muk, refs.shape[0], tol).run(th0)
+    run = FlowRun(law, geo, Circle(), mus, muk, refs.shape[0], tol, max_evaluations).run(th0)
     return _result(run, law, kin, geo, K_theta, control, mus, muk)
 
 
@@ -400,12 +410,15 @@ def _result(run, law, kin, geo, K_theta, control, mus, muk) -> FingerSlide:
            f"{run.n_integrated} stretches integrated (largest error estimate {run.max_error:.3g} m)")
     if run.notes:
         msg += "; " + "; ".join(run.notes)
-    if run.status != "ok":
+    status, outside = run.status, outside_friction_note(ft / (mus * fn))
+    if outside is not None and status == "ok":
+        status, msg = "failed", msg + "; " + outside
+    if status != "ok":
         warnings.warn(f"slide_finger: {msg}", GraspWarning, stacklevel=3)
     return FingerSlide(
         theta=th, x=X, frame=frames, force=F, f_n=fn, friction=ft, normal=nrm, torque=tq, K_p=Kp, sliding=S,
         twist=T, alpha=ft / (mus * fn), error=E, events=ev,
         event_tau=np.array([e.index + e.u for e in run.events], dtype=float),
         event_force=np.array([e.w[:3] for e in run.events], dtype=float).reshape(-1, 3), joint_references=refs,
-        joint_names=kin.joint_names, control=control, surface=geo.kind, mu=mus, mu_k=muk, status=run.status,
+        joint_names=kin.joint_names, control=control, surface=geo.kind, mu=mus, mu_k=muk, status=status,
         message=msg)

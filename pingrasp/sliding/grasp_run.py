@@ -274,7 +274,7 @@ class GraspRun:
             self.events.append((seg, seg + u, "stick", i))
 
     def run(self):
-        """Simulate the samples in order, within the budgets (``max_evaluations`` state evaluations, MAX_EVENTS
+        """Simulate the samples in order, within the budgets (``max_evaluations`` state evaluations, MAX_EVENTS + N
         steps): a run that spends one ends with status "failed" and the samples reached so far."""
         sigma = np.zeros(self.m.n)
         self.record(sigma, 0, 0.0, ())
@@ -284,7 +284,7 @@ class GraspRun:
                 u = 0.0
                 while self.status == "ok":
                     self.n_steps += 1
-                    if self.n_steps > MAX_EVENTS:
+                    if self.n_steps > MAX_EVENTS + self.N:       # one step per sample, plus the events
                         raise _Budget
                     step = self.sliding_step(sigma, seg, u, active) if active else self.sticking_step(sigma, seg, u)
                     if step is None:
@@ -299,7 +299,7 @@ class GraspRun:
         except _Budget:
             self.status = "failed"
             spent = (f"{self.max_evaluations} state evaluations" if self.n_evaluations > self.max_evaluations
-                     else f"{MAX_EVENTS} steps")
+                     else f"{MAX_EVENTS + self.N} steps")
             self.notes.append(f"stopped after {spent} near tau = {where[0] + where[1]:.6g} (the run's budget; "
                               "raise max_evaluations, or sample the path more coarsely): the samples after it are NaN")
         return self

@@ -268,9 +268,11 @@ def _inputs(N_ref, d, m, load, object_motion, joint_references, held, axes):
         if value is None:
             arrays.append(None)
             continue
+        if isinstance(value, np.ndarray) and value.dtype == bool:   # True/False are not loads
+            raise InvalidGraspError(f"{name} must be numbers, got a boolean array")
         A = check_bounded_array(value, name)
-        if A.ndim != 2 or A.shape[1] != width:
-            raise InvalidGraspError(f"{name} must be an (N, {width}) array of samples, got shape {A.shape}")
+        if A.ndim != 2 or A.shape[1] != width or A.shape[0] < 1:
+            raise InvalidGraspError(f"{name} must be an (N, {width}) array of N ≥ 1 samples, got shape {A.shape}")
         arrays.append(A)
     given = [a for a in arrays if a is not None]
     if not given:
@@ -283,8 +285,14 @@ def _inputs(N_ref, d, m, load, object_motion, joint_references, held, axes):
     if held is None:
         mask = np.full(d, object_motion is not None)
     else:
-        names = [held] if isinstance(held, str) else list(held)
-        bad = [h for h in names if h not in axes]
+        if isinstance(held, str):
+            names = [held]
+        elif isinstance(held, (list, tuple)):
+            names = list(held)
+        else:                                # an int, a dict, a set (no order): say what is expected
+            raise InvalidGraspError(f"held must be a list of object component names ({', '.join(axes)}), got "
+                                    f"{type(held).__name__}")
+        bad = [h for h in names if not isinstance(h, str) or h not in axes]
         if bad:
             raise InvalidGraspError(f"held names object components {', '.join(map(repr, bad))}; use {', '.join(axes)}")
         mask = np.array([a in names for a in axes])

@@ -48,10 +48,11 @@ import numpy as np
 
 from ..errors import GraspWarning, InvalidGraspError
 from ..results import Result, freeze
+from ..io.arguments import check_count, check_number
 from ..validation import check_array, check_positive_definite, check_vector
 from .inputs import positive, soft_surface
 from .single import SlideEvent
-from .surface_flow import FlowRun, Geometry
+from .surface_flow import MAX_EVALUATIONS, FlowRun, Geometry, outside_friction_note
 from .surfaces import Circle
 
 __all__ = ["slide_on_surface", "SurfaceSlide"]
@@ -163,7 +164,7 @@ def settle(law: SpringLaw, geometry: Geometry, y_guess: np.ndarray) -> np.ndarra
 
 
 def slide_on_surface(stiffness, reference, surface, mu, mu_k=None, m_max=None, model="ellipse", start=None, *,
-                     tol: float = 1e-9) -> SurfaceSlide:
+                     tol: float = 1e-9, max_evaluations: int = MAX_EVALUATIONS) -> SurfaceSlide:
     """Prediction for a point or soft finger on a sphere or a plane (§5.2.5, Ex. 5.5): the contact's motion.
 
     Parameters
@@ -178,7 +179,9 @@ def slide_on_surface(stiffness, reference, surface, mu, mu_k=None, m_max=None, m
         ``mu`` at the start's normal force (λ = m_max/(μ f_n) is then held fixed); model : "ellipse" | "exact".
     start : (k,) the contact state at the first sample (projected onto the surface); default: where a
         frictionless contact would rest under the first frame sample (zero friction load).
-    tol : relative tolerance of the integration.
+    tol : relative tolerance of the integration, in [1e-13, 1e-3].
+    max_evaluations : budget of the run (evaluations of the spring law); a run that spends it ends with status
+        "failed" and NaN samples after the point reached.
 
     Returns
     -------
@@ -196,7 +199,8 @@ def slide_on_surface(stiffness, reference, surface, mu, mu_k=None, m_max=None, m
     if muk > mus * (1 + 1e-12):
         raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
     muk = min(muk, mus)
-    tol = positive(tol, "tol")
+    tol = check_number(tol, "tol", minimum=1e-13, maximum=1e-3)
+    max_evaluations = check_count(max_evaluations, "max_evaluations", minimum=1, maximum=10 ** 9)
     law = SpringLaw(geo, K, ref)
     y0 = settle(law, geo, ref[0]) if start is None else law.project(check_vector(start, "start", k))
     fn0 = float(geo.normal(y0[:3]) @ law.at(y0, 0, 0.0, False)[1][:3])
@@ -216,7 +220,7 @@ def slide_on_surface(stiffness, reference, surface, mu, mu_k=None, m_max=None, m
                                     "plane's sweeping process): use 'ellipse' or 'exact', or pg.slide on a plane")
         lam = positive(m_max, "m_max") / (mus * fn0)
         surf = soft_surface(model, lam, mus, fn0)
-    run = FlowRun(law, geo, surf, mus, muk, N, tol).run(y0)
+    run = FlowRun(law, geo, surf, mus, muk, N, tol, max_evaluations).run(y0)
     return _result(run, law, geo, ref, K, surf, mus, muk, lam)
 
 
@@ -248,11 +252,14 @@ def _result(run: FlowRun, law: SpringLaw, geo: Geometry, ref, K, surf, mus, muk,
            f"integrated (largest error estimate {run.max_error:.3g} m)")
     if run.notes:
         msg += "; " + "; ".join(run.notes)
-    if run.status != "ok":
+    status, outside = run.status, outside_friction_note(alpha)
+    if outside is not None and status == "ok":
+        status, msg = "failed", msg + "; " + outside
+    if status != "ok":
         warnings.warn(f"slide_on_surface: {msg}", GraspWarning, stacklevel=3)
     return SurfaceSlide(
         r=Y, load=W, f_n=fn, normal=nrm, friction_load=fl, sliding=S, twist=T, alpha=alpha, error=E, events=ev,
         event_tau=np.array([e.index + e.u for e in run.events], dtype=float),
         event_load=np.array([e.w for e in run.events], dtype=float).reshape(-1, k), reference=ref, stiffness=K,
-        surface=geo.kind, model="circle" if k == 3 else surf.name, mu=mus, mu_k=muk, lam=lam, status=run.status,
+        surface=geo.kind, model="circle" if k == 3 else surf.name, mu=mus, mu_k=muk, lam=lam, status=status,
         message=msg)

@@ -1,5 +1,5 @@
 """Stick/slip of one contact on a plane or a sphere, driven through a load law (the core of ``slide_finger`` and
-``slide_on_surface``; docs/sliding-urdf.md).
+``slide_on_surface``; docs/sliding.md, "On a sphere, and on a URDF finger").
 
 The contact point x lies on the object's surface S (a plane or a sphere, normal n(x) into the object,
 curvature κ = 0 or 1/R); the load on the object is w = (f, [m_n]): the force by the finger (world axes) and, for
@@ -56,9 +56,43 @@ import numpy as np
 from ..errors import GraspWarning, InvalidGraspError
 from ..validation import check_vector
 
-__all__ = ["Plane", "Geometry", "FlowRun", "FlowEvent"]
+__all__ = ["Plane", "Geometry", "FlowRun", "FlowEvent", "MAX_EVALUATIONS", "outside_friction_note"]
 
 _PUSH_TOL = 1e-9
+#: Default budget of a run: evaluations of the law (kinematics and stiffness at a state). A run that spends it
+#: ends with status "failed" instead of running on (μ = 1e-12 or 1e5 samples on a finger ran for minutes).
+MAX_EVALUATIONS = 200_000
+
+
+def outside_friction_note(alpha: np.ndarray) -> str | None:
+    """A note when a reported sample's load is outside the static friction surface (gauge α > 1 + 1e-6): the run
+    lost its accuracy (μ = 1e-12 reported α up to 7e6 with status "ok"); None when all are inside."""
+    finite = alpha[np.isfinite(alpha)]
+    if finite.size and finite.max() > 1 + 1e-6:
+        i = int(np.nanargmax(np.where(np.isfinite(alpha), alpha, -np.inf)))
+        return (f"sample {i}'s load is outside the friction surface (alpha = {alpha[i]:.3g} > 1): the integration "
+                "lost its accuracy (a friction coefficient this small is frictionless in practice)")
+    return None
+
+
+class _BudgetSpent(Exception):
+    """Raised by :class:`_CountedLaw` when a run has spent its evaluations (caught by :meth:`FlowRun.run`)."""
+
+
+class _CountedLaw:
+    """A law whose ``at`` counts its calls against a budget; everything else is the law's own."""
+
+    def __init__(self, law, budget: int):
+        self._law, self.budget, self.used = law, budget, 0
+
+    def at(self, y, seg, u, rates):
+        self.used += 1
+        if self.used > self.budget:
+            raise _BudgetSpent(seg + u)
+        return self._law.at(y, seg, u, rates)
+
+    def __getattr__(self, name):
+        return getattr(self._law, name)
 
 
 @dataclass(frozen=True)
@@ -133,8 +167,9 @@ class FlowRun:
     ``hold(y, x)``, back onto the held contact point x after a sticking integration), ``state_scale`` and
     ``affine`` (w affine in u at fixed y). ``surf`` is a unit surface (k = 2: circle; 3: soft finger)."""
 
-    def __init__(self, law, geometry: Geometry, surf, mus: float, muk: float, n_samples: int, tol: float = 1e-9):
-        self.law, self.geo, self.surf = law, geometry, surf
+    def __init__(self, law, geometry: Geometry, surf, mus: float, muk: float, n_samples: int, tol: float = 1e-9,
+                 max_evaluations: int = MAX_EVALUATIONS):
+        self.law, self.geo, self.surf = _CountedLaw(law, int(max_evaluations)), geometry, surf
         self.mus, self.muk, self.N, self.tol = mus, muk, n_samples, tol
         self.soft = surf.k == 3
         self.events: list[FlowEvent] = []
@@ -439,9 +474,16 @@ class FlowRun:
                           GraspWarning, stacklevel=4)
             y, pending = self.onset(y, 0, 0.0)
             state = (y, 0, 0.0, True, pending)
-        while state is not None and state[1] < self.N - 1 and self.status == "ok":
-            y, seg, u, sliding, pending = state
-            state = self.sliding_step(y, seg, u, pending) if sliding else self.sticking_step(y, seg, u)
+        try:
+            while state is not None and state[1] < self.N - 1 and self.status == "ok":
+                y, seg, u, sliding, pending = state
+                state = self.sliding_step(y, seg, u, pending) if sliding else self.sticking_step(y, seg, u)
+        except _BudgetSpent as spent:
+            tau = float(spent.args[0])
+            self.fail("failed", f"stopped after {self.law.budget} evaluations near tau = {tau:.6g} (raise "
+                                "max_evaluations, or sample the path more coarsely): the samples after it are NaN")
+            warnings.warn(f"the sliding run spent its budget of {self.law.budget} evaluations near tau = {tau:.6g}",
+                          GraspWarning, stacklevel=4)
         return self
 
 
