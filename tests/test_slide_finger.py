@@ -120,7 +120,7 @@ def test_stiffness_follows_the_configuration(jpl):
                        - FingerKinematics(jpl, "f1")(JPL_REFS[1])[0], atol=1e-12)   # frames: FK of the references
 
 
-def test_appendix_c2_comparison():
+def test_appendix_c2_comparison(tmp_path):
     """App. C.2 on the JPL finger (Ex. 5.5's sphere and friction): the two controllers given the same references.
 
     Measured: along the planned arc the joint-space stiffness t K_p t varies from 545 to 1380 N/m (a factor 2.5),
@@ -128,8 +128,10 @@ def test_appendix_c2_comparison():
     part by up to 0.7 mm (sideways), the deflections |frame − contact| differ by 13.5 % at the end of the arc
     (the thesis: "about 14 %" for its C.2 case). The deflection follows the first-order relation
     δ ≈ K_p(θ)⁻¹ f of each controller to 2.5 % (the rest is the load-dependent term of a preloaded finger)."""
-    from pingrasp.sliding.finger_plots import c2_comparison
+    from pingrasp.sliding.finger_plots import c2_comparison, figure_c2
     joint, cart, arc = c2_comparison()
+    figure_c2(tmp_path / "c2.png", (joint, cart, arc))                  # docs/sliding.md's figure
+    assert (tmp_path / "c2.png").stat().st_size > 10_000
     assert joint.status == cart.status == "ok"
     t = np.gradient(arc, axis=0)
     t /= np.linalg.norm(t, axis=1, keepdims=True)
@@ -147,7 +149,7 @@ def test_appendix_c2_comparison():
 
 
 def test_plots(tmp_path, jpl):
-    from pingrasp.sliding.finger_plots import figure_c2, plot_finger_slide
+    from pingrasp.sliding.finger_plots import plot_finger_slide
     tr = pg.slide_finger(jpl, "f1", JPL_REFS, PLANE[0], 0.5, joint_stiffness=JPL_K, preload=1.0)
     plot_finger_slide(tr, tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 1000
