@@ -25,26 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import PingraspError
 from ..hand import Hand
+from .plots import new_figure, save_figure
 from .finger import FingerKinematics, FingerSlide, finger_inverse_kinematics, slide_finger
 
-__all__ = ["c2_comparison", "figure_c2", "plot_finger_slide", "tangent_axes", "arc_axes", "save_figure"]
-
-
-def _figure_for(size):
-    try:
-        from matplotlib.figure import Figure
-    except ImportError:                                   # pragma: no cover - matplotlib is a dependency
-        raise PingraspError("plotting needs matplotlib (pip install matplotlib)") from None
-    return Figure(figsize=size, constrained_layout=True)
-
-
-def save_figure(fig, path):
-    """Write ``fig`` to ``path`` (format from the suffix) when a path is given; return it."""
-    if path is not None:
-        fig.savefig(path, dpi=120)
-    return fig
+__all__ = ["c2_comparison", "figure_c2", "plot_finger_slide", "tangent_axes", "arc_axes"]
 
 
 def tangent_axes(result: FingerSlide) -> np.ndarray:
@@ -64,7 +49,7 @@ def tangent_axes(result: FingerSlide) -> np.ndarray:
 def plot_finger_slide(result: FingerSlide, path=None, title: str | None = None):
     """The contact path and the frame (undeflected fingertip) in two tangent axes (mm), and f_n, |f_t| over τ,
     with the events marked."""
-    fig = _figure_for((9.0, 4.0))
+    fig = new_figure((9.0, 4.0))
     ax1, ax2 = fig.subplots(1, 2)
     A = tangent_axes(result)
     o = result.x[0]
@@ -127,7 +112,7 @@ def arc_axes(arc: np.ndarray) -> np.ndarray:
 def figure_c2(path=None, results=None):
     """App. C.2 on the JPL finger: contact paths, stiffness along the arc, forces, deflections."""
     joint, cart, arc = results if results is not None else c2_comparison()
-    fig = _figure_for((10.0, 7.0))
+    fig = new_figure((10.0, 7.0))
     (a1, a2), (a3, a4) = fig.subplots(2, 2)
     A = arc_axes(arc)
     o = arc[len(arc) // 2]

@@ -22,10 +22,11 @@ from .closed_form import lti_solution
 from .problems import plan_slide
 from .single import SlideResult, slide
 
-__all__ = ["plot_slide", "figure_5_6", "figure_5_7", "figure_5_10"]
+__all__ = ["plot_slide", "figure_5_6", "figure_5_7", "figure_5_10", "new_figure", "save_figure"]
 
 
-def _figure(size):
+def new_figure(size):
+    """A matplotlib Figure (no pyplot: headless, thread-safe) with constrained layout."""
     try:
         from matplotlib.figure import Figure
     except ImportError:                                   # pragma: no cover - matplotlib is a dependency
@@ -33,7 +34,8 @@ def _figure(size):
     return Figure(figsize=size, constrained_layout=True)
 
 
-def _save(fig, path):
+def save_figure(fig, path):
+    """Write ``fig`` to ``path`` (format from the suffix) when a path is given; return it."""
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig
@@ -52,7 +54,7 @@ def plot_slide(result: SlideResult, path=None, title: str | None = None, unit: s
     a third the rotation φ)."""
     scale = {"mm": 1e3, "m": 1.0}[unit]
     k = result.r.shape[1]
-    fig = _figure((11, 4.5) if k == 2 else (15, 4.5))
+    fig = new_figure((11, 4.5) if k == 2 else (15, 4.5))
     axes = fig.subplots(1, 2 if k == 2 else 3)
     ax = axes[0]
     ax.plot(scale * result.reference[:, 0], scale * result.reference[:, 1], "--", color="0.5", label="frame $r_e$")
@@ -81,7 +83,7 @@ def plot_slide(result: SlideResult, path=None, title: str | None = None, unit: s
         ax.set_xlabel("sample")
         ax.set_ylabel("rotation (rad)")
         ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_5_6(path=None, R: float = 0.01, k: float = 100.0, mu_fn: float = 0.5):
@@ -91,7 +93,7 @@ def figure_5_6(path=None, R: float = 0.01, k: float = 100.0, mu_fn: float = 0.5)
     plan = plan_slide(k * np.eye(2), R * np.stack([np.cos(tau), np.sin(tau)], 1), 1.0, mu_fn,
                       twist=np.stack([-np.sin(tau), np.cos(tau)], 1))
     zeta = mu_fn / k
-    fig = _figure((6, 6))
+    fig = new_figure((6, 6))
     ax = fig.subplots()
     ax.plot(1e3 * plan.r[:, 0], 1e3 * plan.r[:, 1], color="tab:blue", label=f"disk $r(\\tau)$, R = {1e3 * R:g} mm")
     ax.plot(1e3 * plan.reference[:, 0], 1e3 * plan.reference[:, 1], "--", color="tab:red",
@@ -106,7 +108,7 @@ def figure_5_6(path=None, R: float = 0.01, k: float = 100.0, mu_fn: float = 0.5)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.legend(fontsize=8, loc="lower left")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_5_7(path=None, R: float = 0.01, k: float = 100.0, mu_fn: float = 0.5, revolutions: float = 2.0,
@@ -123,7 +125,7 @@ def figure_5_7(path=None, R: float = 0.01, k: float = 100.0, mu_fn: float = 0.5,
     t1 = np.radians(29.0)
     tt = th[th >= t1]
     approx = lti_solution(xi, [R, 0.0], tt, R * np.stack([np.cos(tt), np.sin(tt)], 1))
-    fig = _figure((6.5, 6))
+    fig = new_figure((6.5, 6))
     ax = fig.subplots()
     ax.plot(1e3 * ref[:, 0], 1e3 * ref[:, 1], "--", color="0.5", label="frame $r_e(\\tau)$")
     ax.plot(1e3 * tr.r[:, 0], 1e3 * tr.r[:, 1], color="tab:blue", label="disk $r(\\tau)$, exact (pg.slide)")
@@ -137,7 +139,7 @@ def figure_5_7(path=None, R: float = 0.01, k: float = 100.0, mu_fn: float = 0.5,
     ax.set_title(f"Fig. 5.7: frame on a circle (R = {1e3 * R:g} mm, ζ = {1e3 * zeta:g} mm)\nslides at "
                  f"{onset:.3f}°, steady radius {1e3 * np.sqrt(R * R - zeta * zeta):.3f} mm, lag 30°")
     ax.legend(fontsize=8, loc="lower left")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_5_10(path=None, x_leg: float = 0.06, samples: int = 2001, k: float = 85.0, f_n: float = 2.5,
@@ -153,7 +155,7 @@ def figure_5_10(path=None, x_leg: float = 0.06, samples: int = 2001, k: float = 
     stage4 = s >= 0.04 + slip2.r_e[0]
     tt = s[stage4] - s[stage4][0]
     approx = lti_solution(k / (mu_k * f_n), slip2.r, tt, ref[stage4])
-    fig = _figure((12, 5))
+    fig = new_figure((12, 5))
     ax, bx = fig.subplots(1, 2)
     ax.plot(1e3 * ref[:, 0], 1e3 * ref[:, 1], "--", color="0.5", label="frame $r_e$")
     ax.plot(1e3 * tr.r[:, 0], 1e3 * tr.r[:, 1], color="tab:blue", label="disk $r$, exact (pg.slide)")
@@ -177,4 +179,4 @@ def figure_5_10(path=None, x_leg: float = 0.06, samples: int = 2001, k: float = 
     bx.set_ylabel("tangential force (N)")
     bx.set_title("tangential force (cf. Fig. 5.9b)")
     bx.legend(fontsize=8, loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
