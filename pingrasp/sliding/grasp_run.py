@@ -26,6 +26,8 @@ _COLLAPSE = 1e-5
 MAX_EVALUATIONS = 100_000
 #: cap on the events (face changes, pauses past a touching face) of one run, for the same reason
 MAX_EVENTS = 10_000
+#: length (m; rad for torsion slips) against which slips are integrated to tol absolutely
+_SLIP_LENGTH = 1e-3
 
 
 class _Budget(Exception):
@@ -226,9 +228,12 @@ class GraspRun:
             events.append(ev_collapse)
             kinds.append(("collapse", None))
         scale = max(float(np.abs(self.m.L_s).max()), 1e-300)
+        # absolute slip accuracy: the slip that changes a force by μ f_n through the stiffest entry, but at least
+        # tol × 1 mm. The stiffest entry alone gave 7.5e-17 m on an Allegro grasp: LSODA then took 682 steps on a
+        # smooth, non-stiff segment (156 with the floor) and the run spent its budget before the path's end.
+        atol = max(self.tol * float(self.scale.max()) / scale, self.tol * _SLIP_LENGTH)
         try:
-            sol = solve_ivp(rhs, (u0, 1.0), sigma, method="LSODA", rtol=self.tol,
-                            atol=self.tol * float(self.scale.max()) / scale, events=events)
+            sol = solve_ivp(rhs, (u0, 1.0), sigma, method="LSODA", rtol=self.tol, atol=atol, events=events)
         except ValueError as exc:            # an event root scipy could not bracket (a zero-length last step)
             sol = type("Failed", (), {"status": -1, "message": str(exc)})()
         self.n_integrated += 1
