@@ -15,6 +15,7 @@ import itertools
 import numpy as np
 
 from ..results import freeze
+from .surface_flow import budget_note
 
 __all__ = ["GraspRun", "subsets"]
 
@@ -305,8 +306,7 @@ class GraspRun:
             self.status = "failed"
             spent = (f"{self.max_evaluations} state evaluations" if self.n_evaluations > self.max_evaluations
                      else f"{MAX_EVENTS + self.N} steps")
-            self.notes.append(f"stopped after {spent} near tau = {where[0] + where[1]:.6g} (the run's budget; "
-                              "raise max_evaluations, or sample the path more coarsely): the samples after it are NaN")
+            self.notes.append(budget_note(spent, where[0] + where[1]))
         return self
 
     def change(self, sigma, seg, u, active):

@@ -56,12 +56,18 @@ import numpy as np
 from ..errors import GraspWarning, InvalidGraspError
 from ..validation import check_vector
 
-__all__ = ["Plane", "Geometry", "FlowRun", "FlowEvent", "MAX_EVALUATIONS", "outside_friction_note"]
+__all__ = ["Plane", "Geometry", "FlowRun", "FlowEvent", "MAX_EVALUATIONS", "outside_friction_note", "budget_note"]
 
 _PUSH_TOL = 1e-9
 #: Default budget of a run: evaluations of the law (kinematics and stiffness at a state). A run that spends it
 #: ends with status "failed" instead of running on (μ = 1e-12 or 1e5 samples on a finger ran for minutes).
 MAX_EVALUATIONS = 200_000
+
+
+def budget_note(spent: str, tau: float) -> str:
+    """The message of a sliding run that spent its budget (``spent``: "N evaluations", "N steps") at ``tau``."""
+    return (f"stopped after {spent} near tau = {tau:.6g} (the run's budget; raise max_evaluations, or sample the "
+            "path more coarsely): the samples after it are NaN")
 
 
 def outside_friction_note(alpha: np.ndarray) -> str | None:
@@ -480,8 +486,7 @@ class FlowRun:
                 state = self.sliding_step(y, seg, u, pending) if sliding else self.sticking_step(y, seg, u)
         except _BudgetSpent as spent:
             tau = float(spent.args[0])
-            self.fail("failed", f"stopped after {self.law.budget} evaluations near tau = {tau:.6g} (raise "
-                                "max_evaluations, or sample the path more coarsely): the samples after it are NaN")
+            self.fail("failed", budget_note(f"{self.law.budget} evaluations", tau))
             warnings.warn(f"the sliding run spent its budget of {self.law.budget} evaluations near tau = {tau:.6g}",
                           GraspWarning, stacklevel=4)
         return self
