@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidGraspError
-from .io.arguments import check_number
+from .io.arguments import check_flag, check_number
 
 __all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "component_names",
            "PLANAR_CONTACT_ROWS", "contact_axes"]
@@ -59,9 +59,7 @@ def selection_matrix(kind: str, planar: bool = False) -> np.ndarray:
     [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 0, 0, 0, 1]]
     """
     _check_kind(kind)
-    if not isinstance(planar, (bool, np.bool_)):     # bool("no") is True: a string would pick the planar rows
-        raise InvalidGraspError(f"planar must be True or False, got {planar!r:.80}")
-    return _SELECTIONS[(kind, bool(planar))]
+    return _SELECTIONS[(kind, check_flag(planar, "planar"))]   # bool("no") is True: flags must be bools
 
 
 def _frozen_rows(M: np.ndarray) -> np.ndarray:

@@ -29,7 +29,7 @@ from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_cont
 from .grasp_matrices import ContactMatrices, stacked_contact_matrices
 from .hand import Hand
 from .hand_tables import kinds_layout
-from .io.arguments import MAX_MAGNITUDE, check_bounded_array
+from .io.arguments import MAX_MAGNITUDE, check_bounded_array, is_bounded
 from .kinematics import Kinematics
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
@@ -404,20 +404,21 @@ class MatrixGrasp(Grasp):
             dJ = np.zeros((nc, 6, m, m))
             for i in range(nc):
                 cols = slice(offsets[i], offsets[i + 1])
-                dJi = check_array(jacobian_derivatives[i], f"jacobian_derivatives[{i}]", (d, sizes[i], sizes[i]))
+                dJi = check_bounded_array(jacobian_derivatives[i], f"jacobian_derivatives[{i}]",
+                                          (d, sizes[i], sizes[i]))
                 dJ[i][:, cols, cols] = dJi if emb is None else np.einsum("ab,bjk->ajk", emb, dJi)
         Cs = None
         if structural_compliance is not None:
             Cs = np.zeros((nc, 6, 6))
             for i, Ci in enumerate(structural_compliance):
                 if Ci is not None:
-                    Ci = check_positive_semidefinite(Ci, f"structural_compliance[{i}]", d)
+                    Ci = check_positive_semidefinite(check_bounded_array(Ci, f"structural_compliance[{i}]"),
+                                                     f"structural_compliance[{i}]", d)
                     Cs[i] = Ci if emb is None else emb @ Ci @ emb.T
         frames = _IDENTITY_FRAMES[:nc] if nc <= 8 else np.broadcast_to(np.eye(4), (nc, 3, 4, 4))
         cs = ContactSet(kinds_layout(kinds, planar), (-1,) * nc, A, None, _matrix_forces(forces, kinds, planar), Cs,
                         tuple(names[offsets[i]:offsets[i + 1]] for i in range(nc)), frames=frames,
                         points=np.zeros((nc, 3)))
-        _check_magnitudes(cs.forces, Cs, dJ)   # J_theta and J_B were bounded by _matrices
         s = self.__dict__
         s.update(hand=None, planar=planar, q=None, joint_names=names, _contact_set=cs)
         J.flags.writeable = False
@@ -440,15 +441,6 @@ class MatrixGrasp(Grasp):
         raise InvalidGraspError("a grasp built from matrices has no joint values")
 
 
-def _check_magnitudes(*arrays) -> None:
-    """Matrix-grasp inputs within ±MAX_MAGNITUDE: entries of 1e300 are finite but their products in K_b overflow
-    and came back as a NaN K_e."""
-    for a in arrays:
-        if a is not None and a.size and max(a.max(), -a.min()) > MAX_MAGNITUDE:
-            raise InvalidGraspError(f"a matrix-grasp input has entries up to {np.abs(a).max():.3g}; numbers are "
-                                    f"limited to ±{MAX_MAGNITUDE:g} (SI units)")
-
-
 _IDENTITY_FRAMES = np.broadcast_to(np.eye(4), (8, 3, 4, 4))
 
 
@@ -462,7 +454,7 @@ def _matrices(items, name: str, shape) -> list | np.ndarray:
         except ValueError:   # several shapes
             out = None
         if out is not None and out.ndim == 3 and (shape is None or out.shape[1:] == shape) \
-                and (np.abs(out) <= MAX_MAGNITUDE).all():
+                and is_bounded(out):
             return out
     return [check_bounded_array(x, f"{name}[{i}]", shape) for i, x in enumerate(items)]
 
@@ -474,7 +466,7 @@ def _matrix_forces(forces, kinds, planar: bool) -> np.ndarray | None:
     out = []
     for i, (f, kind) in enumerate(zip(forces, kinds)):
         n_i = selection_matrix(kind, planar).shape[0]
-        f = np.zeros(n_i) if f is None else check_array(f, f"forces[{i}]")
+        f = np.zeros(n_i) if f is None else check_bounded_array(f, f"forces[{i}]")
         if f.shape != (n_i,):
             raise InvalidGraspError(f"forces[{i}] ({kind}) must have {n_i} components "
                                     f"{component_names(kind, planar)}, got shape {f.shape}")

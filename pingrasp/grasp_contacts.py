@@ -21,7 +21,7 @@ from .errors import InvalidGraspError
 from .grasp_checks import FAR_CONTACT
 from .hand.chain_kinematics import skew_stack
 from .hand_tables import hand_tables, kinds_layout
-from .io.arguments import MAX_MAGNITUDE, check_bounded_array
+from .io.arguments import check_bounded_array, is_bounded
 from .validation import check_symmetric, check_vector
 
 __all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "contact_list", "adjoint", "skew_stack"]
@@ -196,14 +196,14 @@ def _rows(contacts, attr: str, defaults: np.ndarray, sizes, what: str) -> np.nda
     if len(given) == len(contacts) and 3 in sizes:   # all given: no defaults to keep
         try:
             vals = np.array([v for _, v in given], dtype=float)
-            if vals.shape == (len(contacts), 3) and (np.abs(vals) <= MAX_MAGNITUDE).all():
+            if vals.shape == (len(contacts), 3) and is_bounded(vals):
                 return vals
         except (TypeError, ValueError, OverflowError):
             pass
     out = defaults.copy()
     try:
         vals = np.array([v for _, v in given], dtype=float)
-        ok = vals.ndim == 2 and vals.shape[1] in sizes and (np.abs(vals) <= MAX_MAGNITUDE).all()
+        ok = vals.ndim == 2 and vals.shape[1] in sizes and is_bounded(vals)
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:  # mixed sizes, or a bad value: one by one, with the validator's message
@@ -257,7 +257,7 @@ def _forces(contacts, layout, planar: bool) -> np.ndarray | None:
                 else:
                     flat.extend(f)
             out = np.array(flat, dtype=float)
-        if out.shape == (sum(sizes),) and (np.abs(out) <= MAX_MAGNITUDE).all():
+        if out.shape == (sum(sizes),) and is_bounded(out):
             return out
     except (TypeError, ValueError, OverflowError):
         pass
@@ -302,7 +302,7 @@ def _bulk_compliances(contacts, planar: bool):
     if planar or not all(type(v) is np.ndarray and v.shape == (6, 6) and v.dtype == np.float64 for v in vals):
         return None
     Cs = np.array(vals)
-    if not (np.abs(Cs) <= MAX_MAGNITUDE).all():     # NaN, inf or too large: worded one by one
+    if not is_bounded(Cs):                          # NaN, inf or too large: worded one by one
         return None
     if (Cs * _OFF_DIAGONAL).any() and not (Cs == Cs.transpose(0, 2, 1)).all():   # diagonal ones are symmetric
         return None

@@ -15,8 +15,8 @@ import numpy as np
 from .threads import single_threaded_blas
 from .errors import InfeasibleError, InvalidGraspError
 from .results import Result
-from .io.arguments import check_number
-from .synthesis.arguments import check_count, check_real
+from .io.arguments import check_count, check_number
+from .synthesis.arguments import check_real
 from .synthesis.cut_qp import QPProblem, QPSettings, cut_rows, kkt_residuals, solve_qp
 from .validation import check_array
 

@@ -17,8 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .pinocchio_compat import frame_jacobian, hessian_is_column_major, kinematic_hessian
-from .errors import InvalidGraspError
-from .validation import check_array
+from .validation import finite_vector
 
 __all__ = ["Kinematics"]
 
@@ -26,17 +25,6 @@ __all__ = ["Kinematics"]
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
-
-
-def _check_configuration(q, nq: int) -> np.ndarray:
-    """q as a finite (nq,) float array: Pinocchio aborts or returns NaN on a wrong size or a NaN entry."""
-    if type(q) is not np.ndarray or q.dtype != np.float64:
-        q = check_array(q, "q")
-    if q.shape != (nq,):
-        raise InvalidGraspError(f"q must be a configuration of {nq} entries (the hand's nq), got shape {q.shape}")
-    if not np.isfinite(q).all():
-        raise InvalidGraspError("q contains NaN or infinite entries")
-    return q
 
 
 class Kinematics:
@@ -75,7 +63,7 @@ class Kinematics:
     def __init__(self, hand, q: np.ndarray, second_order: bool = True, data=None):
         self.hand = hand
         self.second_order = bool(second_order or hand.loops)
-        q = _check_configuration(q, hand.model.nq)
+        q = finite_vector(q, "q (a configuration of the hand's nq entries)", hand.model.nq, copy=False)
         self.q = q if not q.flags.writeable else _readonly(q.copy())   # a read-only q is shared, not copied
         model = hand.model
         self.data = data = model.createData() if data is None else data

@@ -14,6 +14,7 @@ from .errors import InvalidGraspError
 __all__ = [
     "check_array",
     "check_vector",
+    "finite_vector",
     "check_symmetric",
     "check_positive_definite",
     "check_positive_semidefinite",
@@ -66,6 +67,22 @@ def check_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
         raise InvalidGraspError(
             f"{name} must be a vector of length {' or '.join(map(str, sizes))}, got shape {arr.shape}")
     return arr
+
+
+def finite_vector(value, name: str, size: int, copy: bool = True) -> np.ndarray:
+    """A finite float vector of length ``size``: the fast path (a float64 array of that shape) costs one isfinite
+    check; ``copy=False`` returns such an array itself (callers that keep read-only inputs).
+
+    Examples
+    --------
+    >>> finite_vector([0, 1.5], "q", 2).tolist()
+    [0.0, 1.5]
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        if not np.isfinite(value).all():
+            raise InvalidGraspError(f"{name} contains NaN or infinite entries")
+        return value.copy() if copy else value
+    return check_array(value, name, (size,))
 
 
 def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-8) -> np.ndarray:

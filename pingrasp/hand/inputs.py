@@ -23,8 +23,8 @@ from typing import Mapping
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidGraspError, URDFError
-from ..validation import check_array
+from ..errors import URDFError
+from ..validation import finite_vector
 
 __all__ = ["check_movable", "finite_vector", "from_urdf_arguments"]
 
@@ -35,15 +35,6 @@ def check_movable(model: pin.Model, where: str) -> None:
     if model.nv == 0:
         raise URDFError(f"{where}: the robot has no movable joint (revolute, continuous or prismatic); a hand needs "
                         "at least one")
-
-
-def finite_vector(value, name: str, size: int) -> np.ndarray:
-    """A finite float vector of length ``size`` (a new array): the fast path costs one isfinite check."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        if not np.isfinite(value).all():
-            raise InvalidGraspError(f"{name} contains NaN or infinite entries")
-        return value.copy()
-    return check_array(value, name, (size,))
 
 
 def from_urdf_arguments(fingertips, package_dirs, name, root, planar):

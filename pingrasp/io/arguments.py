@@ -30,10 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidGraspError
-from ..validation import check_array
+from ..validation import check_array, check_positive_definite
 
 __all__ = ["MAX_MAGNITUDE", "MIN_POSITIVE", "check_number", "check_optional_number", "check_count", "check_flag",
-           "check_choice", "check_names", "check_output_path", "check_bounded_array", "check_type"]
+           "check_choice", "check_names", "check_output_path", "check_bounded_array", "is_bounded",
+           "check_joint_stiffness", "check_type"]
 
 #: Largest magnitude of any number pingrasp accepts (SI units: beyond it, the products a stiffness is made of
 #: overflow to inf and come back as NaN).
@@ -182,6 +183,31 @@ def check_bounded_array(value, name: str, shape: tuple | None = None) -> np.ndar
         raise InvalidGraspError(f"{name} has entries up to {np.abs(arr).max():.3g}; numbers are limited to "
                                 f"±{MAX_MAGNITUDE:g} (SI units)")
     return arr
+
+
+def is_bounded(arr: np.ndarray) -> bool:
+    """Every entry finite and within ±MAX_MAGNITUDE, in one pass (NaN compares false): the bulk test of the fast
+    paths, which word their errors through :func:`check_bounded_array` when it fails."""
+    return bool((np.abs(arr) <= MAX_MAGNITUDE).all())
+
+
+def check_joint_stiffness(value, names) -> np.ndarray:
+    """A symmetric positive definite K_θ over the joints ``names``, given as an m×m matrix or its m diagonal
+    entries (a bounded copy).
+
+    Examples
+    --------
+    >>> check_joint_stiffness([10, 5.65], ("j1", "j2")).tolist()
+    [[10.0, 0.0], [0.0, 5.65]]
+    """
+    m = len(names)
+    K = check_bounded_array(value, "joint_stiffness")
+    if K.shape == (m,):
+        K = np.diag(K)
+    if K.shape != (m, m):
+        raise InvalidGraspError(f"joint_stiffness must be {m}x{m} (or its {m} diagonal entries) over {list(names)}, "
+                                f"got shape {K.shape}")
+    return check_positive_definite(K, "joint_stiffness")
 
 
 def check_type(value, name: str, cls, what: str):

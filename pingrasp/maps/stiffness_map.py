@@ -29,9 +29,9 @@ from ..hand import Hand
 from ..results import Result
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import contact_compliance, embed_contact_stiffness
-from ..io.arguments import check_bounded_array
+from ..io.arguments import check_bounded_array, check_joint_stiffness
 from ..threads import single_threaded_blas
-from ..validation import check_positive_definite, check_positive_semidefinite
+from ..validation import check_positive_semidefinite
 from .batch import FingerBatchKinematics, fingertip_jacobians_per_point
 
 __all__ = ["StiffnessMap", "stiffness_map", "MAP_MEASURES", "MAX_MAP_POINTS"]
@@ -149,13 +149,7 @@ def stiffness_map(hand: Hand, finger: str, thetas, joint_stiffness, kind: str = 
                                 f"{MAX_MAP_POINTS:,}; use a coarser grid")
     grid_shape = th.shape[:-1]
     th = th.reshape(-1, m)
-    K = check_bounded_array(joint_stiffness, "joint_stiffness")
-    if K.shape == (m,):
-        K = np.diag(K)
-    if K.shape != (m, m):
-        raise InvalidGraspError(f"joint_stiffness must be {m}x{m} (or a vector of {m}) over {list(names)}, "
-                                f"got shape {K.shape}")
-    K = check_positive_definite(K, "joint_stiffness")
+    K = check_joint_stiffness(joint_stiffness, names)
     planar = hand.planar
     d = 3 if planar else 6
     # contact axes along the world's: (l, m, n) = (x, y, z); planar (l, n) = (x, y), rows of [x, y, θz]

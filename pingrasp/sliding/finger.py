@@ -57,7 +57,7 @@ from ..errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from ..hand import Hand
 from ..kinematics import Kinematics
 from ..results import Result, freeze
-from ..io.arguments import check_count, check_number
+from ..io.arguments import check_count, check_joint_stiffness, check_number
 from ..validation import check_array, check_positive_definite, check_vector
 from .inputs import positive
 from .single import SlideEvent
@@ -282,16 +282,6 @@ def _settle(law, geo: Geometry, theta_guess):
     return th
 
 
-def _joint_stiffness(K, m, names):
-    K = check_array(K, "joint_stiffness")
-    if K.shape == (m,):
-        K = np.diag(K)
-    if K.shape != (m, m):
-        raise InvalidGraspError(f"joint_stiffness must be {m}x{m} (or {m} diagonal entries) over {list(names)}, "
-                                f"got shape {K.shape}")
-    return check_positive_definite(K, "joint_stiffness")
-
-
 def _tip_stiffness(kin: FingerKinematics, K_theta, theta):
     """K_p = (J C_θ Jᵀ)⁻¹ at θ (eq. 3.21 with C_s = 0, world axes)."""
     J = kin(theta)[1]
@@ -334,7 +324,7 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     if refs.ndim != 2 or refs.shape[1] != m or refs.shape[0] < 1:
         raise InvalidGraspError(f"joint_references must be an (N, {m}) array over {list(names)}, got shape "
                                 f"{refs.shape}")
-    K_theta = _joint_stiffness(joint_stiffness, m, names)
+    K_theta = check_joint_stiffness(joint_stiffness, names)
     if control not in ("joint", "cartesian"):
         raise InvalidGraspError(f"control must be 'joint' or 'cartesian', got {control!r}")
     geo = Geometry(surface)

@@ -1,31 +1,22 @@
-"""Checks of :func:`pingrasp.synthesize`'s scalar and bound arguments: a clear error naming the argument.
+"""Checks of :func:`pingrasp.synthesize`'s complex and bound arguments: a clear error naming the argument.
 
-The matrix arguments (target, weights) go through :mod:`pingrasp.validation`; these checks add what it does not
-cover: complex input (numpy would silently drop the imaginary part), numbers given as strings or None, and
-per-joint bounds of the wrong length.
+The matrix arguments (target, weights) go through :mod:`pingrasp.validation` and the scalar ones through
+:mod:`pingrasp.io.arguments`; these checks add what neither covers: complex input (numpy would silently drop the
+imaginary part) and per-joint bounds of the wrong length.
 
 Examples
 --------
->>> check_number(0.5, "time_limit", positive=True)
-0.5
->>> check_number("abc", "pd_margin")
-Traceback (most recent call last):
-...
-pingrasp.errors.InvalidGraspError: pd_margin must be a real number, got 'abc'
 >>> check_bounds((0.0, [1.0, 2.0]), 2, 1e-3, ("a", "b"))
 (array([0., 0.]), array([1., 2.]))
 """
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from ..errors import InfeasibleError, InvalidGraspError
-from ..io.arguments import check_number as _check_number
 
-__all__ = ["check_real", "check_number", "check_count", "check_bounds"]
+__all__ = ["check_real", "check_bounds"]
 
 
 def check_real(value, name: str):
@@ -45,44 +36,6 @@ def check_real(value, name: str):
     if complex_input:
         raise InvalidGraspError(f"{name} must be real-valued, got complex entries")
     return value
-
-
-def check_number(value, name: str, positive: bool = False, non_negative: bool = False,
-                 allow_inf: bool = False) -> float:
-    """A real number (not a string, bool, None or complex), optionally > 0 or ≥ 0; NaN always refused.
-
-    The checks are :func:`pingrasp.io.arguments.check_number`'s (one home for the rules, including the magnitude
-    bound ±1e100 and integers too large for a float); this keeps synthesis's keyword spelling.
-
-    Examples
-    --------
-    >>> check_number(None, "time_limit")
-    Traceback (most recent call last):
-    ...
-    pingrasp.errors.InvalidGraspError: time_limit must be a real number, got None
-    >>> check_number(-1, "regularization", non_negative=True)
-    Traceback (most recent call last):
-    ...
-    pingrasp.errors.InvalidGraspError: regularization must be a non-negative number, got -1
-    >>> check_number(10 ** 400, "regularization")
-    Traceback (most recent call last):
-    ...
-    pingrasp.errors.InvalidGraspError: regularization must be a finite number, got an integer of 401 digits
-    """
-    return _check_number(value, name, positive=positive, nonnegative=non_negative, allow_inf=allow_inf)
-
-
-def check_count(value, name: str) -> int:
-    """A non-negative integer (an iteration count).
-
-    Examples
-    --------
-    >>> check_count(3, "max_iter"), check_count(np.int64(0), "effort_rounds")
-    (3, 0)
-    """
-    if not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_)) or value < 0:
-        raise InvalidGraspError(f"{name} must be a non-negative integer, got {value!r:.80}")
-    return int(value)
 
 
 def _bound(value, m: int, default: float, which: str, names) -> np.ndarray:

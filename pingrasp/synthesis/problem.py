@@ -30,7 +30,8 @@ import numpy as np
 
 from ..errors import InvalidGraspError
 from ..grasp import Grasp, MatrixGrasp
-from .arguments import check_bounds, check_count, check_number, check_real
+from ..io.arguments import check_count, check_number
+from .arguments import check_bounds, check_real
 from .objective import Evaluation, Objective
 from .pattern import FreeEntries, coupling_mask, mask_blocks
 from .tolerances import TOLERANCES, SynthesisTolerances
@@ -76,7 +77,7 @@ def check_synthesis_arguments(grasp, K_desired, coupling, r_c, weights, regulari
     if not isinstance(grasp, (Grasp, MatrixGrasp)):
         raise InvalidGraspError(f"synthesize needs a pingrasp.Grasp, got {type(grasp).__name__}")
     check_number(time_limit, "time_limit", positive=True, allow_inf=True)
-    check_number(regularization, "regularization", non_negative=True)
+    check_number(regularization, "regularization", nonnegative=True)
     if r_c is not None:
         check_real(r_c, "r_c")
     ob = Objective(grasp, K_desired, r_c, weights)
