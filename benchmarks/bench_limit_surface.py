@@ -33,11 +33,16 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 import pingrasp as pg  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from limit_surface_oracle import centre_polar_load, graded_gauss_legendre  # noqa: E402  (the tests' reference)
 
 PRESSURE = {"uniform": lambda r: (r <= 1) / np.pi,
             "hertz": lambda r: 1.5 / np.pi * np.sqrt(np.clip(1 - r * r, 0, None)),
@@ -59,42 +64,6 @@ def brute_force(p, twists, nr=300, nphi=600, block=8):
         k = W / np.hypot(ux, uy)
         out[i:i + block] = np.stack([(ux * k).sum(1), (uy * k).sum(1), ((X * uy - Y * ux) * k).sum(1)], -1)
     return out
-
-
-def _gl01(n):
-    x, w = np.polynomial.legendre.leggauss(n)
-    s = 0.5 * (x + 1)
-    return s * s * (3 - 2 * s), 0.5 * w * 6 * s * (1 - s)
-
-
-def centre_polar(p, twists, nr=64, nb=512):
-    """The same integral in polar coordinates (r, β) about the rotation centre c (unit disk)."""
-    sig, wsig = _gl01(nr)
-    out = []
-    for vx, vy, om in twists:
-        if om == 0:
-            v = np.hypot(vx, vy)
-            out.append([vx / v, vy / v, 0.0])
-            continue
-        c = np.array([-vy, vx]) / om
-        cc = c @ c
-        if cc < 1:
-            beta, wb = np.arange(nb) * 2 * np.pi / nb, np.full(nb, 2 * np.pi / nb)
-        else:
-            b0, half = np.arctan2(-c[1], -c[0]), np.arcsin(1 / np.sqrt(cc))
-            sb, wsb = _gl01(nb)
-            beta, wb = b0 - half + 2 * half * sb, 2 * half * wsb
-        e = np.stack([np.cos(beta), np.sin(beta)], -1)
-        ce = e @ c
-        disc = np.sqrt(np.maximum(ce * ce - cc + 1, 0))
-        rp, rm = -ce + disc, np.maximum(-ce - disc, 0)
-        r = rm[:, None] + (rp - rm)[:, None] * sig
-        Xc = c + r[..., None] * e[:, None, :]
-        Wc = p(np.hypot(Xc[..., 0], Xc[..., 1])) * r * (rp - rm)[:, None] * wsig * wb[:, None]
-        sg = np.sign(om)
-        out.append([sg * np.sum(Wc * -np.sin(beta)[:, None]), sg * np.sum(Wc * np.cos(beta)[:, None]),
-                    sg * np.sum(Wc * (ce[:, None] + r))])
-    return np.array(out)
 
 
 def brute_force_about_centre(p, twists, nr=300, nphi=600, block=4):
@@ -119,7 +88,7 @@ def brute_force_about_centre(p, twists, nr=300, nphi=600, block=4):
         # all around c: midpoints (periodic, smooth integrand); over the span of an outside c: graded
         # Gauss-Legendre (the ray length vanishes like a square root at the span's ends)
         u_mid, w_mid = (np.arange(nphi) + 0.5) / nphi, np.full(nphi, 1.0 / nphi)
-        u_gl, w_gl = _gl01(nphi)
+        u_gl, w_gl = graded_gauss_legendre(nphi)
         u = np.where(inside[:, None], u_mid, u_gl)
         beta = b0[:, None] - half[:, None] + 2 * half[:, None] * u          # (B, nphi)
         wb = 2 * half[:, None] * np.where(inside[:, None], w_mid, w_gl)
@@ -233,7 +202,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     brute_disk = brute_force(PRESSURE[args.pressure], twists) * (mu * f_n)
     t_brute_disk = time.perf_counter() - t0
-    ref = centre_polar(PRESSURE[args.pressure], twists) * (mu * f_n)
+    ref = centre_polar_load(PRESSURE[args.pressure], 1.0, twists) * (mu * f_n)   # unit disk
 
     err_fb = np.abs((fast - brute) / norm).max()
     err_fr = np.abs((fast - ref) / norm).max()

@@ -12,6 +12,7 @@ References written here, independent of pingrasp.friction's elliptic-integral an
 
 import numpy as np
 import pytest
+from limit_surface_oracle import centre_polar_load
 
 import pingrasp as pg
 
@@ -22,45 +23,6 @@ PRESSURES = {            # normalised to ∫p dA = 1 on the unit disk; first pol
 }
 A = 0.012        # disk radius (m)
 MU, FN = 0.8, 2.5
-
-
-def _gl01(n):
-    x, w = np.polynomial.legendre.leggauss(n)
-    s = 0.5 * (x + 1)
-    return s * s * (3 - 2 * s), 0.5 * w * 6 * s * (1 - s)      # smoothstep-graded nodes and weights on [0, 1]
-
-
-def centre_polar_load(p, a, twists, nr=64, nb=512):
-    """μ f_n-normalised (μ = 1, ∫p dA = 1) load (f_l, f_m, m_n) of the twists, integrating in polar
-    coordinates (r, β) about the rotation centre c = ẑ × v/ω: there û = sign(ω)(−sin β, cos β) and
-    (x × û)·ẑ = sign(ω)(c·e_β + r); the disk is r between the roots of |c + r e_β| = a."""
-    sig, wsig = _gl01(nr)
-    out = []
-    for vx, vy, om in np.asarray(twists, float):
-        if om == 0:
-            v = np.hypot(vx, vy)
-            out.append([vx / v, vy / v, 0.0])
-            continue
-        c = np.array([-vy, vx]) / om
-        cc = c @ c
-        if cc < a * a:
-            beta = np.arange(nb) * 2 * np.pi / nb
-            wb = np.full(nb, 2 * np.pi / nb)
-        else:                    # only the rays from c that meet the disk
-            b0, half = np.arctan2(-c[1], -c[0]), np.arcsin(a / np.sqrt(cc))
-            sb, wsb = _gl01(nb)
-            beta, wb = b0 - half + 2 * half * sb, 2 * half * wsb
-        e = np.stack([np.cos(beta), np.sin(beta)], -1)
-        ce = e @ c
-        disc = np.sqrt(np.maximum(ce * ce - cc + a * a, 0))
-        rp, rm = -ce + disc, np.maximum(-ce - disc, 0)
-        r = rm[:, None] + (rp - rm)[:, None] * sig
-        X = c + r[..., None] * e[:, None, :]
-        W = p(np.hypot(X[..., 0], X[..., 1]) / a) / a ** 2 * r * (rp - rm)[:, None] * wsig * wb[:, None]
-        sg = np.sign(om)
-        out.append([sg * np.sum(W * -np.sin(beta)[:, None]), sg * np.sum(W * np.cos(beta)[:, None]),
-                    sg * np.sum(W * (ce[:, None] + r))])
-    return np.array(out)
 
 
 def disk_polar_grid_load(p, a, twists, nr=200, nphi=400):
