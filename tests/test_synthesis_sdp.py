@@ -27,7 +27,7 @@ from pingrasp.analysis import scaling_matrix
 from pingrasp.synthesis import coupling_mask, synthesize
 from pingrasp.synthesis.pattern import FreeEntries
 from test_synthesis import reference_synthesis
-from test_synthesis_edge import check_invariants
+from test_synthesis_edge import _forward, _random_pd, check_invariants
 from test_synthesis_effort import least_effort_reference
 
 warnings.filterwarnings("ignore", category=pg.GraspWarning)
@@ -156,15 +156,6 @@ def sdp_reference(grasp, K_d, mask, rho, eps, r_c=None, bounds=None, exact=False
                 break
     info["wall"] = time.perf_counter() - t_start
     return K, F, info
-
-
-def _random_pd(rng, m, scale):
-    A = rng.normal(size=(m, m)) * 0.3
-    return (A @ A.T + np.diag(rng.uniform(0.5, 2.0, m))) * scale
-
-
-def _forward(grasp, K):
-    return pg.grasp_stiffness(grasp, joint_stiffness=K).K_e
 
 
 def _indefinite(K_e):
