@@ -15,6 +15,7 @@ stiffness gives another grasp (:meth:`Grasp.with_joint_stiffness`), so cached qu
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 from typing import Sequence
 
@@ -26,13 +27,15 @@ from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_m
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
 from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_contacts
+from .grasp_lean import bounded, resolve_common
 from .grasp_matrices import ContactMatrices, stacked_contact_matrices
 from .hand import Hand
-from .hand_tables import kinds_layout
+from .hand_tables import hand_tables, kinds_layout
 from .io.arguments import MAX_MAGNITUDE, check_bounded_array, is_bounded
 from .kinematics import Kinematics
 from .spatial import PLANAR_TWIST_ROWS
-from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
+from .validation import (check_array, check_positive_definite, check_positive_semidefinite, check_vector,
+                         positive_definite_factor)
 
 __all__ = ["Grasp", "MatrixGrasp", "ContactState", "as_se3", "check_grasp"]
 
@@ -59,6 +62,32 @@ def as_se3(pose, name: str = "object_pose") -> pin.SE3:
     >>> as_se3(np.eye(4)).translation.tolist()
     [0.0, 0.0, 0.0]
     """
+    return _pose_parts(pose, name)[0]
+
+
+def _pose_parts(pose, name: str = "object_pose") -> tuple:
+    """(:func:`as_se3`, its rotation, its translation): a float 4×4 array that is a rigid transform to round-off is
+    read in Python floats (one conversion; the rotation and translation returned are views of it, for immediate
+    use); anything else, or a rotation whose orthonormality error is near the re-orthonormalisation threshold, takes
+    :func:`_as_se3` (which words the errors)."""
+    if type(pose) is np.ndarray and pose.dtype.char == "d" and pose.shape == (4, 4):
+        (a, b, c, x), (d, e, f, y), (g, h, i, z), bottom = rows = pose.tolist()
+        if math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])) and bottom == [0.0, 0.0, 0.0, 1.0] \
+                and max(abs(x), abs(y), abs(z)) <= MAX_MAGNITUDE \
+                and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0:
+            err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0), abs(c * c + f * f + i * i - 1.0),
+                      abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
+            # RᵀR − I in another summation order than numpy's differs by at most an ulp of 1 (2.2e-16): below
+            # 1.5e-16 numpy's error is below the 4e-16 threshold too; near it, numpy's error decides
+            if err < 1.5e-16 or (err < 7e-16 and float(np.abs(pose[:3, :3].T @ pose[:3, :3] - _EYE3).max()) <= 4e-16):
+                R, t = pose[:3, :3], pose[:3, 3]
+                return pin.SE3(R, t), R, t
+    M = _as_se3(pose, name)
+    return M, M.rotation, M.translation
+
+
+def _as_se3(pose, name: str) -> pin.SE3:
+    """:func:`as_se3` (the general path)."""
     if pose is None:
         return pin.SE3.Identity()
     M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
@@ -81,6 +110,19 @@ def as_se3(pose, name: str = "object_pose") -> pin.SE3:
 
 _EYE3 = np.eye(3)
 _EYE3.flags.writeable = False
+
+
+def _configuration(hand: Hand, q) -> np.ndarray:
+    """``hand.configuration(q)`` (a new array); for a hand whose configuration is its actuated joint values (no
+    loops, no mimic joints, nq = nv, actuated tangent indices 0..nv−1), a float array over the actuated joints within
+    the magnitude bound is that configuration itself, copied (one bound test instead of the general path's passes)."""
+    simple = hand_tables(hand).memo("grasp.configuration_is_values", lambda: bool(
+        not hand.loops and not hand.mimic and hand.model.nq == hand.model.nv and hand.model.nv > 0
+        and np.array_equal(hand.actuated_v, np.arange(hand.model.nv))))
+    if simple and type(q) is np.ndarray and q.dtype.char == "d" and q.shape == (hand.model.nv,) \
+            and bounded(q):
+        return q.copy()
+    return hand.configuration(q)
 
 
 def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
@@ -139,13 +181,19 @@ class Grasp:
         contacts = contact_list(contacts)
         s = self.__dict__
         s["hand"], s["planar"] = hand, bool(hand.planar)
-        s["q"] = _readonly(hand.configuration(q))   # a new array
-        s["object_pose"] = as_se3(object_pose)
-        if self.planar and abs(self.object_pose.rotation[2, 2] - 1.0) > 1e-9:
+        s["q"] = _readonly(_configuration(hand, q))   # a new array
+        pose, R_B, p_B = _pose_parts(object_pose)
+        s["object_pose"] = pose
+        if self.planar and abs(R_B[2, 2] - 1.0) > 1e-9:
             raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
         with hand.scratch_data() as data:   # the kinematics are used here, once; the grasp keeps their results
             kin = Kinematics(hand, self.q, second_order=True, data=data)
-            cs, layout, offsets, reaches = resolve_contacts(hand, kin, self.object_pose, contacts, self.planar)
+            cs = offsets = reaches = None
+            if not self.planar:   # the common case in few numpy calls (pingrasp.grasp_lean), else the general path
+                layout = hand_tables(hand).contact_layout(contacts, False)
+                cs = resolve_common(layout, data.oMi, (pose, R_B, p_B), contacts)
+            if cs is None:
+                cs, layout, offsets, reaches = resolve_contacts(hand, kin, pose, contacts, self.planar)
             if layout.shared_joints:   # contacts on one link: each point once
                 _check_distinct(cs)
             s["joint_names"] = layout.joint_names
@@ -158,8 +206,11 @@ class Grasp:
             s["contact_jacobian_derivatives"] = dJ
         else:   # dJ = Ad T, made on first use (contact_jacobian_derivatives)
             T.flags.writeable = False
-        s["joint_stiffness"] = _readonly(self._check_stiffness(joint_stiffness))   # a validated copy
-        check_grasp_physics(self, cs, offsets, reaches)
+        K, L = self._check_stiffness(joint_stiffness)   # a validated copy and its Cholesky factor
+        s["joint_stiffness"] = _readonly(K)
+        if L is not None:
+            s["_joint_factor"] = (K, L)
+        check_grasp_physics(self, cs, offsets, reaches, p_B)
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Grasp is read-only (cannot set {key!r}); use grasp.with_joint_stiffness(K) or "
@@ -170,13 +221,21 @@ class Grasp:
 
     # ---- construction helpers ----------------------------------------------------------
 
-    def _check_stiffness(self, K) -> np.ndarray:
+    def _check_stiffness(self, K) -> tuple:
+        """K_θ validated (a copy) and its lower Cholesky factor (None if the positive-definiteness test did not make
+        it; :func:`pingrasp.validation.positive_definite_factor`)."""
         m = len(self.joint_names)
         K = check_array(K, "joint_stiffness")
         if K.shape != (m, m):
             raise InvalidGraspError(
                 f"joint_stiffness must be {m}x{m} over grasp.joint_names {list(self.joint_names)}, got shape {K.shape}")
-        return check_positive_definite(K, "joint_stiffness")
+        return positive_definite_factor(K, "joint_stiffness")
+
+    def joint_factor(self, K_theta: np.ndarray) -> np.ndarray | None:
+        """The lower Cholesky factor of ``K_theta`` (LAPACK potrf) if it is this grasp's own joint stiffness array and
+        construction factored it (else None)."""
+        pair = self.__dict__.get("_joint_factor")
+        return pair[1] if pair is not None and pair[0] is K_theta else None
 
     # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
@@ -251,11 +310,14 @@ class Grasp:
     def jacobian_condition(self) -> dict:
         """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
         grows like 1/σ_min² and its domain of validity shrinks)."""
+        return dict(zip([c.label for c in self.stacked_contacts.contacts], self.contact_condition_numbers()))
+
+    def contact_condition_numbers(self, indices=None) -> list:
+        """cond(B_i) (:attr:`jacobian_condition`) of the contacts at these indices (None: all), as a list."""
         cs = self.stacked_contacts
         layout = self.__dict__.get("_layout")
         gathers = layout.condition_gathers if layout is not None else None
-        return dict(zip([c.label for c in cs.contacts],
-                        contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers).tolist()))
+        return contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers, indices).tolist()
 
     @property
     def n_joints(self) -> int:
@@ -299,9 +361,13 @@ class Grasp:
     def with_joint_stiffness(self, joint_stiffness) -> "Grasp":
         """The same grasp (contacts, configuration, kinematics: shared, they are read-only) with another K_θ."""
         new = object.__new__(type(self))
-        keep = {k: v for k, v in self.__dict__.items() if k not in ("joint_stiffness", "joint_compliance")}
+        keep = {k: v for k, v in self.__dict__.items()
+                if k not in ("joint_stiffness", "joint_compliance", "_joint_factor")}
         new.__dict__.update(keep)
-        new.__dict__["joint_stiffness"] = _frozen(self._check_stiffness(joint_stiffness))
+        K, L = self._check_stiffness(joint_stiffness)
+        new.__dict__["joint_stiffness"] = _readonly(K)
+        if L is not None:
+            new.__dict__["_joint_factor"] = (K, L)
         return new
 
     def __repr__(self) -> str:
@@ -343,15 +409,19 @@ def _check_distinct(cs) -> None:
         seen[key] = c.label
 
 
-def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None) -> np.ndarray:
-    """cond(B_i) of every contact (n_c,): B_i = H_i J_θ,i on the transmitted rows and the contact's own joints
-    (its chain; row signs do not change it), from LAPACK's singular values (``inf`` for a rank-deficient B_i).
-    ``gathers``: the flat indices of :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known."""
-    if gathers is None:
+def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None, indices=None) -> np.ndarray:
+    """cond(B_i) of every contact (n_c,), or of those at ``indices``: B_i = H_i J_θ,i on the transmitted rows and the
+    contact's own joints (its chain; row signs do not change it), from LAPACK's singular values (``inf`` for a
+    rank-deficient B_i). ``gathers``: the flat indices of
+    :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known."""
+    if gathers is not None and indices is not None:
+        gathers = [gathers[i] for i in indices]
+    elif gathers is None:
         position = {n: k for k, n in enumerate(joint_names)}
         b, local_rows, m = cs.layout.bounds_list, (cs.rows % 6).tolist(), J.shape[2]
         gathers = [((np.array(local_rows[b[i]:b[i + 1]])[:, None] * m + [position[n] for n in cs.chains[i]]
-                     + i * 6 * m).ravel(), (b[i + 1] - b[i], len(cs.chains[i]))) for i in range(len(cs))]
+                     + i * 6 * m).ravel(), (b[i + 1] - b[i], len(cs.chains[i])))
+                   for i in (range(len(cs)) if indices is None else indices)]
     Jf = J.ravel()
     out = []
     for idx, shape in gathers:

@@ -103,20 +103,24 @@ def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
         low, up = np.full(lo.shape, -np.inf), np.full(hi.shape, np.inf)
         low[a], up[a] = lo[a] - 1e-9, hi[a] + 1e-9
         bounds = (low, up)
-    out = (values < bounds[0]) | (values > bounds[1])
-    if not out.any():
+    low, up = bounds[0].tolist(), bounds[1].tolist()   # a few comparisons on Python floats
+    out = [v for v, (x, a, b) in enumerate(zip(values.tolist(), low, up)) if x < a or x > b]
+    if not out:
         return
     position = {v: k for k, v in enumerate(hand.actuated_v.tolist())}
-    bad = sorted((position[v], v) for v in np.flatnonzero(out).tolist())[:5]
+    bad = sorted((position[v], v) for v in out)[:5]
     for k, v in bad:
         _warn(f"joint {hand.actuated_joint_names[k]!r} = {float(values[v]):.4g} is outside its URDF limits "
               f"[{float(lo[v]):.4g}, {float(hi[v]):.4g}]")
 
 
-def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None) -> None:
+def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None, p_B=None) -> None:
     """Every check of the module docstring on a freshly built grasp with contact set ``cs``
     (:class:`~pingrasp.grasp_contacts.ContactSet`); ``reaches`` is None when no contact point is farther than
-    ``FAR_CONTACT[0]`` from its frame's origin.
+    ``FAR_CONTACT[0]`` from its frame's origin; ``p_B`` the object's position, if at hand.
+
+    Only rigid contacts can be near-singular fingers (with structural compliance the stiffness stays bounded), so
+    cond(B_i) is computed for them only (:attr:`pingrasp.Grasp.jacobian_condition` gives every contact's, on demand).
 
     Examples
     --------
@@ -133,13 +137,20 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
     contacts, wrenches = cs.contacts, cs.wrenches.tolist()
     check_friction(contacts, wrenches)
     if len(contacts) > 1:
-        p_B = grasp.object_pose.translation.tolist()
+        p_B = (grasp.object_pose.translation if p_B is None else p_B).tolist()
         lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
         resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
-        check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)
+        summed = [sum(abs(w[k]) for w in wrenches) for k in range(6)]   # Σ_i |w_i|, in the contacts' order
+        check_balance(resultant, summed, max(lever, 1e-3), summed=True)
     if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
         check_far_contacts([c.label for c in contacts], offsets, reaches)
-    check_conditioning(grasp.jacobian_condition, dict(zip([c.label for c in contacts], cs.rigid)))
+    labels = [c.label for c in contacts]
+    last = {label: i for i, label in enumerate(labels)}   # a label given twice: its last contact speaks for it
+    rigid = [i for i, r in enumerate(cs.rigid) if r and last[labels[i]] == i]
+    if rigid:
+        conds = grasp.contact_condition_numbers(rigid)
+        check_conditioning({labels[i]: c for i, c in zip(rigid, conds)}, dict.fromkeys(labels, True))
     hand = grasp.hand
     values = grasp.q if hand.model.nq == hand.model.nv else hand.values_from_configuration(grasp.q)
     check_joint_limits(hand, values, hand_tables(hand).actuated_limits)
+

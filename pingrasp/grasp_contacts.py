@@ -422,10 +422,17 @@ class ContactSet:
     @property
     def rigid(self) -> tuple:
         """Per contact: no structural compliance on its transmitted components (C̃_i = 0)."""
+        lay = self.layout
+        n_c = len(lay.kinds)
         if self.C is _ZEROS.get(self.C.shape):
-            return (True,) * len(self.layout.kinds)
-        b = self.layout.bounds_list
-        return tuple(not self.C[b[i]:b[i + 1], b[i]:b[i + 1]].any() for i in range(len(self.layout.kinds)))
+            return (True,) * n_c
+        nz = (self.structural_compliances.take(lay.block_source) != 0.0).tolist()   # the blocks H_i C_s,i H_iᵀ
+        b, out, k = lay.bounds_list, [], 0
+        for i in range(n_c):
+            size = (b[i + 1] - b[i]) ** 2
+            out.append(not any(nz[k:k + size]))
+            k += size
+        return tuple(out)
 
     @property
     def contacts(self) -> tuple:

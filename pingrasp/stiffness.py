@@ -217,8 +217,13 @@ class StiffnessTerms:
         B, D, n = self.B, self.D, self.n
         if geometric:
             L = _cholesky(K_theta + self._G, rtol=None)
-        else:
-            L = True if C_theta is not None else _cholesky(K_theta, rtol=None)
+        elif C_theta is not None:
+            L = True
+        else:   # the grasp's own K_θ was factored when the grasp was built (the same potrf call)
+            factor = getattr(self.grasp, "joint_factor", None)
+            L = factor(K_theta) if factor is not None else None
+            if L is None:
+                L = _cholesky(K_theta, rtol=None)
         if L is None:
             return self._solve_indefinite(K_theta, geometric)
         if L is True:

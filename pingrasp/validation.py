@@ -19,6 +19,7 @@ __all__ = [
     "check_positive_definite",
     "check_positive_semidefinite",
     "symmetric_eigenvalues",
+    "positive_definite_factor",
 ]
 
 
@@ -116,6 +117,7 @@ def symmetric_eigenvalues(a: np.ndarray) -> np.ndarray:
 
 
 _dsyevd = scipy.linalg.lapack.dsyevd
+_potrf, _trtri = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dtrtri
 
 
 def check_positive_definite(value, name: str, size: int | None = None) -> np.ndarray:
@@ -137,6 +139,32 @@ def check_positive_definite(value, name: str, size: int | None = None) -> np.nda
             f"{name} must be positive definite; its smallest eigenvalue is {ev[0]:.6g} "
             f"(largest {ev[-1]:.6g})")
     return arr
+
+
+def positive_definite_factor(value, name: str, size: int | None = None) -> tuple:
+    """:func:`check_positive_definite` and the lower Cholesky factor of the matrix (LAPACK potrf, None when it fails).
+
+    The factor usually decides the test without an eigenvalue decomposition: λ_min ≥ 1/tr(K⁻¹) = 1/‖L⁻¹‖_F² and
+    λ_max ≤ tr(K), so tr(K)·‖L⁻¹‖_F² < 0.5e12 proves λ_min > 2e-12 λ_max (the test's threshold with a factor 2 for
+    round-off); otherwise (an ill-conditioned or indefinite matrix) the eigenvalues decide, as in
+    :func:`check_positive_definite`, with its message.
+
+    Examples
+    --------
+    >>> K, L = positive_definite_factor(np.diag([4.0, 1.0]), "K")
+    >>> L.tolist()
+    [[2.0, 0.0], [0.0, 1.0]]
+    """
+    arr = check_symmetric(value, name, size)
+    if not arr.size:
+        return check_positive_definite(arr, name), None
+    L, info = _potrf(arr, lower=1, clean=1)
+    if info != 0:
+        return check_positive_definite(arr, name), None
+    Li, info = _trtri(L, lower=1)
+    if info == 0 and float(np.vdot(Li, Li)) * float(arr.trace()) < 0.5e12:
+        return arr, L
+    return check_positive_definite(arr, name), L
 
 
 def check_positive_semidefinite(value, name: str, size: int | None = None) -> np.ndarray:

@@ -1,0 +1,150 @@
+"""The common case of a grasp's construction in few numpy calls (issue 11): what :class:`pingrasp.Grasp` builds for a
+spatial hand whose contacts give their normals, forces and structural compliances as plain float arrays.
+
+Each small numpy call costs microseconds, more than the arithmetic it does on a few contacts, so this path reads
+the contacts' inputs once, validates them in bulk (one bound test per kind of input) and computes the contact axes
+of all contacts in plain Python floats. Anything else — a missing or doubtful value, a point or tangent given, a
+planar hand, a component compliance model, a contact on a link no actuated joint moves — returns None, and the
+caller takes the general path (:func:`pingrasp.grasp_contacts.resolve_contacts`), which words every error and
+handles every case. The two paths compute the same quantities by the same formulas (tests/test_grasp_lean.py
+compares them); nothing is cached across grasps except what depends on the hand and the contacts' frames and kinds
+(:meth:`pingrasp.hand_tables.HandTables.contact_layout`), never on a contact's (mutable) arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .grasp_contacts import ContactSet, adjoint
+from .io.arguments import MAX_MAGNITUDE
+
+__all__ = ["resolve_common", "contact_axes_list", "bounded"]
+
+_OFF_DIAGONAL = 1.0 - np.eye(6)
+_OFF_DIAGONAL.flags.writeable = False
+_MAX, _MIN = np.maximum.reduce, np.minimum.reduce   # the ufunc reductions: ndarray.max() wraps them in Python
+
+
+def bounded(a: np.ndarray) -> bool:
+    """Every entry finite and within ±MAX_MAGNITUDE (NaN propagates through the maximum and compares false): the
+    test of :func:`pingrasp.io.arguments.is_bounded`, in two numpy calls.
+
+    Examples
+    --------
+    >>> bounded(np.array([1.0, -2.0])), bounded(np.array([1.0, np.nan]))
+    (True, False)
+    """
+    return bool(_MAX(np.abs(a), None) <= MAX_MAGNITUDE)
+
+
+def _plain(a, shape: tuple) -> bool:
+    """A float64 ndarray of this shape (what the bulk path reads without conversion)."""
+    return type(a) is np.ndarray and a.dtype.char == "d" and a.shape == shape
+
+
+def contact_axes_list(normals: list) -> list | None:
+    """Contact axes [[l, m, n] as columns] of each normal (a list of 3-lists of floats), as
+    :func:`pingrasp.grasp_contacts.contact_frames` makes them without tangents (n normalised; l the world axis least
+    aligned with n, projected on the tangent plane; m = n × l), in Python floats; None if a normal is zero, not
+    finite or beyond ±MAX_MAGNITUDE (the general path then words the error).
+
+    Examples
+    --------
+    >>> contact_axes_list([[0.0, 0.0, 2.0]])
+    [[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]]
+    """
+    out = []
+    for x, y, z in normals:
+        if not (abs(x) <= MAX_MAGNITUDE and abs(y) <= MAX_MAGNITUDE and abs(z) <= MAX_MAGNITUDE):
+            return None
+        s = math.sqrt(x * x + y * y + z * z)
+        if not s > 1e-12:
+            return None
+        n0, n1, n2 = x / s, y / s, z / s
+        a0, a1, a2 = abs(n0), abs(n1), abs(n2)
+        if a0 <= a1 and a0 <= a2:     # argmin |n| (the first of equal ones), t = e − (e·n) n
+            t0, t1, t2 = 1.0 - n0 * n0, 0.0 - n0 * n1, 0.0 - n0 * n2
+        elif a1 <= a2:
+            t0, t1, t2 = 0.0 - n1 * n0, 1.0 - n1 * n1, 0.0 - n1 * n2
+        else:
+            t0, t1, t2 = 0.0 - n2 * n0, 0.0 - n2 * n1, 1.0 - n2 * n2
+        tn = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+        l0, l1, l2 = t0 / tn, t1 / tn, t2 / tn
+        out.append([[l0, n1 * l2 - n2 * l1, n0], [l1, n2 * l0 - n0 * l2, n1], [l2, n0 * l1 - n1 * l0, n2]])
+    return out
+
+
+def _forces(contacts, bounds) -> np.ndarray | None | bool:
+    """The concatenated forces when every contact gives a float array of its size within the bound (None: no
+    contact gives one); False otherwise (the general path)."""
+    forces = [c.force for c in contacts]
+    if all(f is None for f in forces):
+        return None
+    if not all(_plain(f, (bounds[i + 1] - bounds[i],)) for i, f in enumerate(forces)):
+        return False
+    out = np.concatenate(forces)
+    return out if bounded(out) else False
+
+
+def _compliances(contacts) -> np.ndarray | None | bool:
+    """C_s,i (n_c, 6, 6) when every given one is a float 6×6 array within the bound, symmetric and positive
+    semi-definite by inspection (diagonal, non-negative); None when all contacts are rigid; False otherwise (the
+    general path checks them, with an eigenvalue test)."""
+    vals = [c.structural_compliance for c in contacts]
+    idx = [i for i, v in enumerate(vals) if v is not None]
+    if not idx:
+        return None
+    if not all(_plain(vals[i], (6, 6)) for i in idx):
+        return False
+    Cs = np.zeros((len(vals), 6, 6))
+    Cs[idx] = [vals[i] for i in idx]
+    if not (bounded(Cs) and _MIN(Cs, None) >= 0.0) or np.count_nonzero(Cs * _OFF_DIAGONAL):
+        return False
+    return Cs
+
+
+def resolve_common(lay, oMi, object_pose, contacts):
+    """:func:`pingrasp.grasp_contacts.resolve_contacts` for the common case of the module docstring: the
+    :class:`ContactSet` (with the contact points at the frames' origins, so no far-contact distances), or None.
+
+    ``lay``: the contacts' :class:`~pingrasp.hand_tables.ContactLayout`; ``oMi``: the joints' world placements of
+    the kinematic state; ``object_pose``: (pin.SE3, R_B, p_B), the object pose and its rotation and translation."""
+    if not all(lay.chains):
+        return None
+    normals = []
+    for c in contacts:
+        if c.point is not None or c.tangent is not None:
+            return None
+        if c.normal is None:
+            normals.append(None)
+        elif _plain(c.normal, (3,)):
+            normals.append(c.normal.tolist())
+        else:
+            return None
+    forces = _forces(contacts, lay.kinds.bounds_list)
+    Cs = _compliances(contacts) if forces is not False else False
+    if Cs is False:
+        return None
+    jids = lay.joint_ids
+    T_j = np.array([oMi[j].homogeneous for j in jids])
+    T_f = T_j @ lay.placements
+    if None in normals:   # the frame's +z axis
+        z = T_f[:, :3, 2].tolist()
+        normals = [z[i] if v is None else v for i, v in enumerate(normals)]
+    axes = contact_axes_list(normals)
+    if axes is None:
+        return None
+    R_OP = np.array(axes)
+    points = T_f[:, :3, 3]
+    # X_PB = X_BP⁻¹ and X_Fj = X_jF⁻¹: rotation R_OPᵀ R, translation R_OPᵀ (origin − p)
+    pose, R_B, p_B = object_pose
+    n_c = len(contacts)
+    R_PO = R_OP.transpose(0, 2, 1)
+    rot, org = np.empty((2, n_c, 3, 3)), np.empty((2, n_c, 3, 1))
+    rot[0], rot[1] = R_PO @ R_B, R_PO @ T_j[:, :3, :3]
+    org[0, :, :, 0], org[1, :, :, 0] = p_B - points, T_j[:, :3, 3] - points
+    Ad = adjoint(rot, (R_PO @ org)[..., 0])                   # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
+    return ContactSet(lay.kinds, jids, Ad[0], Ad[1], forces, Cs, lay.chains, tuple(contacts),
+                      frame_parts=(R_OP, points, pose, T_j), points=points)

@@ -1,0 +1,192 @@
+"""The lean construction path of a grasp (pingrasp.grasp_lean, issue 11) against the general path it short-cuts, and
+the safety of what it keeps: no value of a contact's (mutable) arrays is cached, layouts are per contact structure,
+the Cholesky factor of K_θ belongs to its array."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.linalg import lapack
+
+import pingrasp as pg
+import pingrasp.grasp as grasp_module
+from pingrasp.errors import InvalidGraspError
+from pingrasp.grasp_lean import contact_axes_list, resolve_common
+from pingrasp.hand_tables import hand_tables
+from pingrasp.validation import check_positive_definite, positive_definite_factor
+
+from grasps import allegro_grasp, jpl_rivet_grasp
+
+warnings.filterwarnings("ignore", category=pg.GraspWarning)
+
+
+def _inputs(g):
+    hand = g.hand
+    q = hand.values_from_configuration(g.q)[hand.actuated_v]
+    return hand, q, np.array(g.object_pose.homogeneous), [s.contact for s in g.contacts], np.array(g.joint_stiffness)
+
+
+def _general(monkeypatch, *args):
+    """The same grasp built by the general path only (resolve_common disabled)."""
+    with monkeypatch.context() as m:
+        m.setattr(grasp_module, "resolve_common", lambda *a: None)
+        return pg.Grasp(*args)
+
+
+def _close(a, b, rtol=1e-12):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    assert np.abs(a - b).max() <= rtol * max(np.abs(b).max(), 1.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("kinds", [("soft",) * 4, ("soft", "point", "frictionless", "complete")])
+def test_lean_path_matches_the_general_path(monkeypatch, seed, kinds):
+    g = allegro_grasp(seed, kinds=kinds, preload=1.0)
+    args = _inputs(g)
+    lean, general = pg.Grasp(*args), _general(monkeypatch, *args)
+    lay = hand_tables(args[0]).contact_layout(args[3], False)
+    with args[0].scratch_data() as data:
+        pg.kinematics.Kinematics(args[0], lean.q, data=data)
+        assert resolve_common(lay, data.oMi, grasp_module._pose_parts(args[2]), args[3]) is not None   # taken
+    a, b = lean.stacked_contacts, general.stacked_contacts
+    for name in ("J_B", "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "points", "frames"):
+        _close(getattr(a, name), getattr(b, name))
+    assert a.rigid == b.rigid and a.chains == b.chains and a.joint_ids == b.joint_ids
+    _close(lean.contact_jacobians, general.contact_jacobians)
+    _close(lean.contact_jacobian_derivatives, general.contact_jacobian_derivatives)
+    ra, rb = pg.grasp_stiffness(lean), pg.grasp_stiffness(general)
+    for name in ("K_p", "K_b", "K_e", "joint_motion"):
+        _close(getattr(ra, name), getattr(rb, name), 1e-10)
+    assert lean.jacobian_condition.keys() == general.jacobian_condition.keys()
+    _close(list(lean.jacobian_condition.values()), list(general.jacobian_condition.values()), 1e-9)
+
+
+def test_default_normals_and_unusual_inputs_fall_back_or_match(monkeypatch):
+    g = allegro_grasp(1, kinds=("soft",) * 4)
+    hand, q, X, contacts, K = _inputs(g)
+    variants = [
+        [pg.Contact(finger=c.finger, kind=c.kind, force=c.force) for c in contacts],   # normals: the frames' +z
+        [pg.Contact(finger=c.finger, kind=c.kind, normal=list(c.normal), force=list(c.force)) for c in contacts],
+        [pg.Contact(finger=c.finger, kind=c.kind, normal=c.normal, tangent=[1.0, 0.0, 0.0], force=c.force)
+         for c in contacts],
+        [pg.Contact(finger=c.finger, kind=c.kind, normal=c.normal, force=c.force,
+                    structural_compliance=np.full((6, 6), 1e-4) + np.eye(6) * 1e-3) for c in contacts],
+        [pg.Contact(finger=c.finger, kind=c.kind, normal=c.normal.astype(np.float32), force=c.force) for c in contacts],
+    ]
+    for cts in variants:
+        ga, gb = pg.Grasp(hand, q, X, cts, K), _general(monkeypatch, hand, q, X, cts, K)
+        _close(ga.stacked_contacts.J_B, gb.stacked_contacts.J_B)
+        try:
+            rb = pg.grasp_stiffness(gb)
+        except pg.errors.SingularConfigurationError as exc:   # the frames' +z normals lock these fingers
+            with pytest.raises(pg.errors.SingularConfigurationError, match=str(exc)[:40]):
+                pg.grasp_stiffness(ga)
+            continue
+        _close(pg.grasp_stiffness(ga).K_e, rb.K_e, 1e-10)
+
+
+def test_mutating_inputs_after_construction_changes_nothing_built():
+    g = allegro_grasp(2, kinds=("soft",) * 4)
+    hand, q, X, contacts, K = _inputs(g)
+    normal, force = contacts[0].normal.copy(), contacts[0].force.copy()
+    C = np.diag(np.r_[np.full(3, 1e-3), np.full(3, 1e-2)])
+    cts = [pg.Contact(finger=contacts[0].finger, kind="soft", normal=normal, force=force, structural_compliance=C)]
+    cts += contacts[1:]
+    g1 = pg.Grasp(hand, q, X, cts, K)
+    K1 = pg.grasp_stiffness(g1).K_e.copy()
+    frames1 = g1.stacked_contacts.J_B.copy()
+    normal[:] = [0.0, 0.0, 1.0]       # the user edits the arrays in place
+    force *= 2.0
+    C *= 10.0
+    q[0] += 0.1
+    X[:3, 3] += 0.01
+    K *= 2.0
+    g2 = pg.Grasp(hand, q, X, cts, K)
+    fresh = [pg.Contact(finger=contacts[0].finger, kind="soft", normal=normal.copy(), force=force.copy(),
+                        structural_compliance=C.copy())] + contacts[1:]
+    g3 = pg.Grasp(hand, q.copy(), X.copy(), fresh, K.copy())
+    np.testing.assert_array_equal(pg.grasp_stiffness(g1).K_e, K1)         # the first grasp kept its inputs
+    np.testing.assert_array_equal(g1.stacked_contacts.J_B, frames1)
+    np.testing.assert_array_equal(pg.grasp_stiffness(g2).K_e, pg.grasp_stiffness(g3).K_e)   # the second saw the edits
+    assert not np.allclose(pg.grasp_stiffness(g2).K_e, K1)
+
+
+def test_layouts_are_per_contact_structure():
+    g = allegro_grasp(3, kinds=("soft",) * 4)
+    hand, q, X, contacts, K = _inputs(g)
+    tables = hand_tables(hand)
+    other = [pg.Contact(finger=c.finger, kind=k, normal=c.normal) for c, k in
+             zip(contacts, ("point", "soft", "soft", "soft"))]
+    same = [pg.Contact(finger=c.finger, kind=c.kind, normal=-c.normal) for c in contacts]
+    assert tables.contact_layout(contacts, False) is tables.contact_layout(same, False)
+    lay = tables.contact_layout(other, False)
+    assert lay is not tables.contact_layout(contacts, False) and lay.kinds.n == 15
+    g_other = pg.Grasp(hand, q, X, other, K)
+    assert g_other.transmitted_jacobian.shape == (15, 16)
+    assert pg.Grasp(hand, q, X, contacts, K).transmitted_jacobian.shape == (16, 16)
+
+
+def test_joint_factor_belongs_to_its_stiffness_array():
+    g = jpl_rivet_grasp()
+    K2 = 2.0 * np.array(g.joint_stiffness)
+    g2 = g.with_joint_stiffness(K2)
+    L = lapack.dpotrf(K2, lower=1, clean=1)[0]
+    np.testing.assert_array_equal(g2.joint_factor(g2.joint_stiffness), L)
+    assert g2.joint_factor(g.joint_stiffness) is None and g.joint_factor(g2.joint_stiffness) is None
+    _close(pg.grasp_stiffness(g2).K_b, pg.grasp_stiffness(g, joint_stiffness=K2).K_b)
+
+
+@pytest.mark.parametrize("cond", [1.0, 1e3, 1e9, 1e11, 0.9e12, 1.1e12, 1e14, -1.0])
+def test_positive_definite_factor_decides_as_the_eigenvalue_test(cond):
+    rng = np.random.default_rng(int(abs(np.log10(abs(cond)))) if cond > 0 else 99)
+    Q, _ = np.linalg.qr(rng.normal(size=(8, 8)))
+    ev = np.geomspace(1.0, 1.0 / cond, 8) if cond > 0 else np.r_[np.ones(7), -0.5]
+    K = (Q * ev) @ Q.T
+    K = 0.5 * (K + K.T)
+    try:
+        expected = check_positive_definite(K, "K")
+    except InvalidGraspError as exc:
+        with pytest.raises(InvalidGraspError, match=str(exc).split(";")[0]):
+            positive_definite_factor(K, "K")
+        return
+    arr, L = positive_definite_factor(K, "K")
+    np.testing.assert_array_equal(arr, expected)
+    if L is not None:
+        np.testing.assert_array_equal(L, lapack.dpotrf(K, lower=1, clean=1)[0])
+
+
+def test_pose_fast_path_matches_the_general_path():
+    rng = np.random.default_rng(5)
+    for k in range(300):
+        X = np.eye(4)
+        X[:3, :3] = pin.exp3(rng.normal(size=3))
+        X[:3, 3] = rng.normal(size=3)
+        if k % 3 == 1:
+            X[:3, :3] += rng.normal(scale=3e-16, size=(3, 3))   # near the re-orthonormalisation threshold
+        elif k % 3 == 2:
+            X[:3, :3] = np.round(X[:3, :3], 9)                    # printed: re-orthonormalised
+        M, R, t = grasp_module._pose_parts(X)
+        ref = grasp_module._as_se3(X.copy(), "object_pose")
+        np.testing.assert_array_equal(M.homogeneous, ref.homogeneous)
+        np.testing.assert_array_equal(R, ref.rotation)
+        np.testing.assert_array_equal(t, ref.translation)
+    for bad in (np.diag([1.0, 1.0, -1.0, 1.0]), np.full((4, 4), np.nan), np.eye(4) * 2):
+        with pytest.raises(InvalidGraspError, match="object_pose"):
+            grasp_module.as_se3(bad)
+
+
+def test_contact_axes_list_matches_contact_frames():
+    from pingrasp.grasp_contacts import contact_frames
+
+    rng = np.random.default_rng(7)
+    N = rng.normal(size=(500, 3))
+    N[::7, 0] = 0.0
+    N[::5, 2] = 0.0
+    np.testing.assert_allclose(np.array(contact_axes_list(N.tolist())), contact_frames(N, [None] * len(N)),
+                               rtol=0, atol=1e-15)
+    for bad in ([0.0, 0.0, 0.0], [np.nan, 0.0, 1.0], [1e101, 0.0, 1.0]):
+        assert contact_axes_list([bad]) is None
