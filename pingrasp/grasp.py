@@ -47,7 +47,7 @@ def _frozen(a) -> np.ndarray:
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
@@ -114,14 +114,16 @@ _EYE3.flags.writeable = False
 
 def _configuration(hand: Hand, q) -> np.ndarray:
     """``hand.configuration(q)`` (a new array); for a hand whose configuration is its actuated joint values (no
-    loops, no mimic joints, nq = nv, actuated tangent indices 0..nv−1), a float array over the actuated joints within
-    the magnitude bound is that configuration itself, copied (one bound test instead of the general path's passes)."""
+    loops, no mimic joints, nq = nv, every joint actuated), a float array over the actuated joints within the
+    magnitude bound is that configuration, permuted to the tangent order (one bound test instead of the general
+    path's passes)."""
     simple = hand_tables(hand).memo("grasp.configuration_is_values", lambda: bool(
         not hand.loops and not hand.mimic and hand.model.nq == hand.model.nv and hand.model.nv > 0
-        and np.array_equal(hand.actuated_v, np.arange(hand.model.nv))))
-    if simple and type(q) is np.ndarray and q.dtype.char == "d" and q.shape == (hand.model.nv,) \
-            and bounded(q):
-        return q.copy()
+        and sorted(hand.actuated_v.tolist()) == list(range(hand.model.nv))))
+    if simple and type(q) is np.ndarray and q.dtype.char == "d" and q.shape == (hand.model.nv,) and bounded(q):
+        out = np.empty(q.shape)
+        out[hand.actuated_v] = q
+        return out
     return hand.configuration(q)
 
 
@@ -199,13 +201,11 @@ class Grasp:
             s["joint_names"] = layout.joint_names
             J, T, dJ = kin.local_jacobians_factored(cs.joint_ids, cs.joint_adjoints, layout.columns)
         s["_contact_set"], s["_layout"], s["_joint_hessians"] = cs, layout, T
-        J.flags.writeable = False
+        J.setflags(write=False)
         s["contact_jacobians"] = J
         if dJ is not None:
-            dJ.flags.writeable = False
+            dJ.setflags(write=False)
             s["contact_jacobian_derivatives"] = dJ
-        else:   # dJ = Ad T, made on first use (contact_jacobian_derivatives)
-            T.flags.writeable = False
         K, L = self._check_stiffness(joint_stiffness)   # a validated copy and its Cholesky factor
         s["joint_stiffness"] = _readonly(K)
         if L is not None:
@@ -229,7 +229,7 @@ class Grasp:
         if K.shape != (m, m):
             raise InvalidGraspError(
                 f"joint_stiffness must be {m}x{m} over grasp.joint_names {list(self.joint_names)}, got shape {K.shape}")
-        return positive_definite_factor(K, "joint_stiffness")
+        return positive_definite_factor(K, "joint_stiffness", validated=True)
 
     def joint_factor(self, K_theta: np.ndarray) -> np.ndarray | None:
         """The lower Cholesky factor of ``K_theta`` (LAPACK potrf) if it is this grasp's own joint stiffness array and
@@ -285,9 +285,7 @@ class Grasp:
     def contact_jacobian_derivatives(self) -> np.ndarray | None:
         """∂J_θ,i/∂θ of every contact frame (n_c, 6, m, m), ``[i, :, j, k] = ∂J_i[:, j]/∂θ_k`` in F_i axes (eq. 3.2;
         through the loop closures), read-only."""
-        T = self._joint_hessians
-        n, m = T.shape[0], T.shape[2]
-        return _readonly((self._contact_set.joint_adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m))
+        return _readonly(self._joint_hessians.derivatives(self._contact_set.joint_adjoints))
 
     @cached_property
     def geometric_terms(self) -> tuple | None:
@@ -296,9 +294,7 @@ class Grasp:
         const, T = self.contact_matrices, self.__dict__.get("_joint_hessians")
         if "contact_jacobian_derivatives" not in self.__dict__ and T is not None:
             # ⟨w_i, Ad_i T_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩: contract the joints' Hessians without forming dJ
-            n, m = T.shape[0], T.shape[2]
-            w = (const.wrenches[:, None, :] @ self._contact_set.joint_adjoints).reshape(6 * n)
-            w_dJ = (w @ T.reshape(6 * n, m * m)).reshape(m, m)
+            w_dJ = T.contract(np.matmul(const.wrenches[:, None, :], self._contact_set.joint_adjoints)[:, 0])
         else:
             dJ = self.contact_jacobian_derivatives
             if dJ is None:

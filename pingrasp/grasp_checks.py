@@ -103,15 +103,15 @@ def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
         low, up = np.full(lo.shape, -np.inf), np.full(hi.shape, np.inf)
         low[a], up[a] = lo[a] - 1e-9, hi[a] + 1e-9
         bounds = (low, up)
-    low, up = bounds[0].tolist(), bounds[1].tolist()   # a few comparisons on Python floats
-    out = [v for v, (x, a, b) in enumerate(zip(values.tolist(), low, up)) if x < a or x > b]
+    vals = values.tolist()   # a few comparisons on Python floats
+    out = [v for v, (x, a, b) in enumerate(zip(vals, bounds[0].tolist(), bounds[1].tolist())) if x < a or x > b]
     if not out:
         return
     position = {v: k for k, v in enumerate(hand.actuated_v.tolist())}
-    bad = sorted((position[v], v) for v in out)[:5]
-    for k, v in bad:
-        _warn(f"joint {hand.actuated_joint_names[k]!r} = {float(values[v]):.4g} is outside its URDF limits "
-              f"[{float(lo[v]):.4g}, {float(hi[v]):.4g}]")
+    lo, hi = lo.tolist(), hi.tolist()
+    for k, v in sorted((position[v], v) for v in out)[:5]:
+        _warn(f"joint {hand.actuated_joint_names[k]!r} = {vals[v]:.4g} is outside its URDF limits "
+              f"[{lo[v]:.4g}, {hi[v]:.4g}]")
 
 
 def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None, p_B=None) -> None:
@@ -140,8 +140,7 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
         p_B = (grasp.object_pose.translation if p_B is None else p_B).tolist()
         lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
         resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
-        summed = [sum(abs(w[k]) for w in wrenches) for k in range(6)]   # Σ_i |w_i|, in the contacts' order
-        check_balance(resultant, summed, max(lever, 1e-3), summed=True)
+        check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)
     if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
         check_far_contacts([c.label for c in contacts], offsets, reaches)
     labels = [c.label for c in contacts]

@@ -390,8 +390,8 @@ class ContactSet:
         self.J_B, self.joint_adjoints, self.forces = J_B, joint_adjoints, forces
         self.wrenches, self.structural_compliances, self.C = wrenches, Cs, C
         for a in (J_B, joint_adjoints, forces, wrenches, Cs, C, points):
-            if a is not None and a.flags.writeable:
-                a.flags.writeable = False
+            if a is not None:
+                a.setflags(write=False)
 
     @classmethod
     def from_states(cls, states, planar: bool) -> "ContactSet":

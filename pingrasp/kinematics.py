@@ -19,7 +19,7 @@ import pinocchio as pin
 from .pinocchio_compat import frame_jacobian, hessian_is_column_major, kinematic_hessian
 from .validation import finite_vector
 
-__all__ = ["Kinematics"]
+__all__ = ["Kinematics", "JointHessians"]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -187,16 +187,16 @@ class Kinematics:
         ``hand.actuated_joint_names``), through the loop closures and mimic couplings (eq. 9.2)."""
         J, T, dJ = self.local_jacobians_factored(joint_ids, adjoints, columns, second_order)
         if T is not None:
-            n, m = T.shape[0], T.shape[2]
-            dJ = (adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m)
+            dJ = T.derivatives(adjoints)
         return J, dJ
 
     def local_jacobians_factored(self, joint_ids: Sequence[int], adjoints: np.ndarray, columns: np.ndarray,
                                  second_order: bool = True):
         """:meth:`local_jacobians` with the derivatives left factored where that is cheaper: returns
-        ``(J, T, dJ)`` with either ``T`` (n, 6, m, m), the joints' own LOCAL Hessians over the columns, so that
-        dJ = Ad T (open chains without mimic joints: contractions ⟨w, dJ⟩ = ⟨Adᵀw, T⟩ need no product), or ``dJ``
-        itself (loops, mimic joints); both None without ``second_order``."""
+        ``(J, T, dJ)`` with either ``T`` a :class:`JointHessians`, the joints' own LOCAL Hessians as Pinocchio gives
+        them, so that dJ = Ad T over the columns (open chains without mimic joints: contractions
+        ⟨w, dJ⟩ = ⟨Adᵀw, T⟩ need neither the product nor the gather of T's columns), or ``dJ`` itself (loops,
+        mimic joints); both None without ``second_order``."""
         model, data = self.hand.model, self.data
         n, nv, local = len(joint_ids), model.nv, pin.LOCAL
         Jj = np.array([pin.getJointJacobian(model, data, j, local) for j in joint_ids]).reshape(n, 6, nv)
@@ -212,7 +212,7 @@ class Kinematics:
             J = adjoints @ Jj.take(tv, axis=2)
             if raw is None:
                 return J, None, None
-            return J, raw.reshape(n, -1).take(_hessian_gather(nv, tv), axis=1), None   # T[:, :, tv][:, :, :, tv]
+            return J, JointHessians(raw, nv, tv), None
         S = self.S[:, columns]
         Jq = adjoints @ Jj
         J = Jq @ S
@@ -227,6 +227,49 @@ class Kinematics:
         return J, None, dJ
 
 
+class JointHessians:
+    """The LOCAL kinematic Hessians of some joints, (n, 6, nv, nv) in the binding's buffer layout, kept as Pinocchio
+    gives them (read-only), with the tangent indices ``tv`` (m,) of a grasp's joints: T_i = the Hessian of joint i
+    over those columns, ``T[i, a, j, k] = ∂J_i[a, tv_j]/∂q_tv_k``.
+
+    :meth:`contract` gives Σ_i ⟨v_i, T_i⟩ (m × m) from the raw buffers (one product, then a gather of m² entries);
+    :meth:`gathered` the (n, 6, m, m) stack itself, made on first use."""
+
+    def __init__(self, raw: np.ndarray, nv: int, tv: np.ndarray):
+        raw.setflags(write=False)
+        self.raw, self.nv, self.tv = raw, nv, tv
+        self._gathered = None
+
+    @property
+    def shape(self) -> tuple:
+        m = self.tv.size
+        return (self.raw.shape[0], 6, m, m)
+
+    def gathered(self) -> np.ndarray:
+        """T (n, 6, m, m), read-only."""
+        if self._gathered is None:
+            n = self.raw.shape[0]
+            T = self.raw.reshape(n, -1).take(_hessian_gather(self.nv, self.tv), axis=1)   # T[:, :, tv][:, :, :, tv]
+            T.setflags(write=False)
+            self._gathered = T
+        return self._gathered
+
+    def contract(self, v: np.ndarray) -> np.ndarray:
+        """Σ_i Σ_a v[i, a] T[i, a] (m × m) for v (n, 6)."""
+        n, nv = self.raw.shape[0], self.nv
+        if hessian_is_column_major():   # buffer [b, c, a]: Σ_a over the last axis, then Σ_i
+            full = np.add.reduce(np.matmul(self.raw.reshape(n, nv * nv, 6), v[:, :, None]), axis=0)
+        else:                           # buffer [a, c, b]
+            full = v.reshape(6 * n) @ self.raw.reshape(6 * n, nv * nv)
+        return full.take(_contraction_gather(nv, self.tv))
+
+    def derivatives(self, adjoints: np.ndarray) -> np.ndarray:
+        """dJ = Ad T (n, 6, m, m) for the frames' adjoints Ad(X_jF⁻¹) (n, 6, 6)."""
+        T = self.gathered()
+        n, m = T.shape[0], T.shape[2]
+        return (adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m)
+
+
 def _hessian_layout(raw: np.ndarray, n: int, nv: int) -> np.ndarray:
     """Stacked raw kinematic Hessians (as the binding returns them) in the layout T[i, a, c, b] = ∂J_i[a, c]/∂q_b
     (see :func:`pingrasp.pinocchio_compat.kinematic_hessian`)."""
@@ -236,6 +279,22 @@ def _hessian_layout(raw: np.ndarray, n: int, nv: int) -> np.ndarray:
 
 
 _GATHER: dict = {}
+_CONTRACTION: dict = {}
+
+
+def _contraction_gather(nv: int, tv: np.ndarray) -> np.ndarray:
+    """Flat indices (m, m) into a contracted Hessian buffer (nv², :meth:`JointHessians.contract`) that read
+    [j, k] = Σ_a v_a T[a, tv_j, tv_k] (cached per column set)."""
+    key = (nv, tv.tobytes())
+    idx = _CONTRACTION.get(key)
+    if idx is None:
+        c, b = tv[:, None], tv[None, :]
+        idx = b * nv + c if hessian_is_column_major() else c * nv + b
+        idx.flags.writeable = False
+        if len(_CONTRACTION) > 256:
+            _CONTRACTION.clear()
+        _CONTRACTION[key] = idx
+    return idx
 
 
 def _hessian_gather(nv: int, tv: np.ndarray) -> np.ndarray:

@@ -55,7 +55,7 @@ def check_array(value, name: str, shape: tuple | None = None) -> np.ndarray:
         if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
             want = "x".join("n" if s is None else str(s) for s in shape)
             raise InvalidGraspError(f"{name} must have shape {want}, got shape {'x'.join(map(str, arr.shape)) or 'scalar'}")
-    if not np.isfinite(arr).all():
+    if _count_nonzero(np.isfinite(arr)) != arr.size:
         raise InvalidGraspError(f"{name} contains NaN or infinite entries")
     return arr
 
@@ -88,10 +88,14 @@ def finite_vector(value, name: str, size: int, copy: bool = True) -> np.ndarray:
 
 def check_symmetric(value, name: str, size: int | None = None, rtol: float = 1e-8) -> np.ndarray:
     """Return a square finite matrix, symmetrised, after checking it is symmetric to ``rtol``."""
-    arr = check_array(value, name, (size, size))
+    return _symmetrised(check_array(value, name, (size, size)), name, rtol)
+
+
+def _symmetrised(arr: np.ndarray, name: str, rtol: float = 1e-8) -> np.ndarray:
+    """:func:`check_symmetric` of a finite float 2-D array (check_array's output)."""
     if arr.shape[0] != arr.shape[1]:
         raise InvalidGraspError(f"{name} must be square, got shape {arr.shape}")
-    if (arr == arr.T).all():   # the usual case, in two numpy calls (each costs microseconds here)
+    if not _count_nonzero(arr != arr.T):   # the usual case, in two numpy calls (each costs microseconds here)
         return arr
     asym = np.abs(arr - arr.T)
     if asym.max() > rtol * max(np.abs(arr).max(), 1e-300):
@@ -118,6 +122,7 @@ def symmetric_eigenvalues(a: np.ndarray) -> np.ndarray:
 
 _dsyevd = scipy.linalg.lapack.dsyevd
 _potrf, _trtri = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dtrtri
+_dot, _count_nonzero = np.dot, np.count_nonzero
 
 
 def check_positive_definite(value, name: str, size: int | None = None) -> np.ndarray:
@@ -141,7 +146,7 @@ def check_positive_definite(value, name: str, size: int | None = None) -> np.nda
     return arr
 
 
-def positive_definite_factor(value, name: str, size: int | None = None) -> tuple:
+def positive_definite_factor(value, name: str, size: int | None = None, validated: bool = False) -> tuple:
     """:func:`check_positive_definite` and the lower Cholesky factor of the matrix (LAPACK potrf, None when it fails).
 
     The factor usually decides the test without an eigenvalue decomposition: λ_min ≥ 1/tr(K⁻¹) = 1/‖L⁻¹‖_F² and
@@ -149,21 +154,26 @@ def positive_definite_factor(value, name: str, size: int | None = None) -> tuple
     round-off); otherwise (an ill-conditioned or indefinite matrix) the eigenvalues decide, as in
     :func:`check_positive_definite`, with its message.
 
+    ``validated``: ``value`` is already :func:`check_array`'s output (a finite float square array of the right
+    size, owned by the caller), not converted again.
+
     Examples
     --------
     >>> K, L = positive_definite_factor(np.diag([4.0, 1.0]), "K")
     >>> L.tolist()
     [[2.0, 0.0], [0.0, 1.0]]
     """
-    arr = check_symmetric(value, name, size)
+    arr = _symmetrised(value, name) if validated else check_symmetric(value, name, size)
     if not arr.size:
         return check_positive_definite(arr, name), None
     L, info = _potrf(arr, lower=1, clean=1)
     if info != 0:
         return check_positive_definite(arr, name), None
     Li, info = _trtri(L, lower=1)
-    if info == 0 and float(np.vdot(Li, Li)) * float(arr.trace()) < 0.5e12:
-        return arr, L
+    if info == 0:   # tr(K) = ‖L‖_F², tr(K⁻¹) = ‖L⁻¹‖_F² (potrf and trtri return Fortran-ordered triangles)
+        l, li = L.ravel(order="K"), Li.ravel(order="K")
+        if float(_dot(l, l)) * float(_dot(li, li)) < 0.5e12:
+            return arr, L
     return check_positive_definite(arr, name), L
 
 
