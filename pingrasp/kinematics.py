@@ -200,25 +200,25 @@ class Kinematics:
         model, data = self.hand.model, self.data
         n, nv, local = len(joint_ids), model.nv, pin.LOCAL
         Jj = np.array([pin.getJointJacobian(model, data, j, local) for j in joint_ids]).reshape(n, 6, nv)
-        raw = None
+        hessians = None
         if second_order:
             if not self.second_order:
                 raise RuntimeError("this Kinematics was built with second_order=False")
-            raw = np.array([pin.getJointKinematicHessian(model, data, j, local) for j in joint_ids])
+            hessians = [pin.getJointKinematicHessian(model, data, j, local) for j in joint_ids]
         columns = np.asarray(columns, dtype=int)
         m = columns.size
         if self.selection:   # open chains, no mimic: S selects the columns
             tv = self.hand.actuated_v[columns]
             J = adjoints @ Jj.take(tv, axis=2)
-            if raw is None:
+            if hessians is None:
                 return J, None, None
-            return J, JointHessians(raw, nv, tv), None
+            return J, JointHessians(hessians, nv, tv), None
         S = self.S[:, columns]
         Jq = adjoints @ Jj
         J = Jq @ S
-        if raw is None:
+        if hessians is None:
             return J, None, None
-        T = _hessian_layout(raw, n, nv)                                # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
+        T = _hessian_layout(np.array(hessians), n, nv)                                # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
         T = (adjoints @ T.reshape(n, 6, nv * nv)).reshape(n, 6, nv, nv)
         dJ = S.T @ (T @ S)                                             # Σ_cb T[:, :, c, b] S_cj S_bk
         if self.dS is not None:
@@ -228,14 +228,20 @@ class Kinematics:
 
 
 class JointHessians:
-    """The LOCAL kinematic Hessians of some joints, (n, 6, nv, nv) in the binding's buffer layout, kept as Pinocchio
-    gives them (read-only), with the tangent indices ``tv`` (m,) of a grasp's joints: T_i = the Hessian of joint i
-    over those columns, ``T[i, a, j, k] = ∂J_i[a, tv_j]/∂q_tv_k``.
+    """The LOCAL kinematic Hessians of some joints with the tangent indices ``tv`` (m,) of a grasp's joints:
+    T_i = the Hessian of joint i over those columns, ``T[i, a, j, k] = ∂J_i[a, tv_j]/∂q_tv_k``.
 
-    :meth:`contract` gives Σ_i ⟨v_i, T_i⟩ (m × m) from the raw buffers (one product, then a gather of m² entries);
-    :meth:`gathered` the (n, 6, m, m) stack itself, made on first use."""
+    They are stored as one (nv², n, 6) buffer ``raw`` (read-only), row p = (c, b) in the binding's order
+    (:func:`pingrasp.pinocchio_compat.hessian_is_column_major`), so that :meth:`contract`, Σ_i ⟨v_i, T_i⟩ (m × m),
+    is one matrix-vector product and a gather of m² entries; :meth:`gathered` gives the (n, 6, m, m) stack itself,
+    made on first use."""
 
-    def __init__(self, raw: np.ndarray, nv: int, tv: np.ndarray):
+    def __init__(self, hessians, nv: int, tv: np.ndarray):
+        n = len(hessians)
+        raw = np.empty((nv * nv, n, 6))
+        column_major = hessian_is_column_major()
+        for i, H in enumerate(hessians):   # each (6, nv, nv) as the binding returns it
+            raw[:, i, :] = H.reshape(nv * nv, 6) if column_major else H.reshape(6, nv * nv).T
         raw.setflags(write=False)
         self.raw, self.nv, self.tv = raw, nv, tv
         self._gathered = None
@@ -243,25 +249,23 @@ class JointHessians:
     @property
     def shape(self) -> tuple:
         m = self.tv.size
-        return (self.raw.shape[0], 6, m, m)
+        return (self.raw.shape[1], 6, m, m)
 
     def gathered(self) -> np.ndarray:
         """T (n, 6, m, m), read-only."""
         if self._gathered is None:
-            n = self.raw.shape[0]
-            T = self.raw.reshape(n, -1).take(_hessian_gather(self.nv, self.tv), axis=1)   # T[:, :, tv][:, :, :, tv]
+            n, nv, tv = self.raw.shape[1], self.nv, self.tv
+            p = _contraction_gather(nv, tv)                          # (m, m): the row of (tv_j, tv_k)
+            idx = p[None, None] * (6 * n) + (np.arange(n)[:, None, None, None] * 6 + np.arange(6)[:, None, None])
+            T = self.raw.reshape(-1).take(idx)
             T.setflags(write=False)
             self._gathered = T
         return self._gathered
 
     def contract(self, v: np.ndarray) -> np.ndarray:
         """Σ_i Σ_a v[i, a] T[i, a] (m × m) for v (n, 6)."""
-        n, nv = self.raw.shape[0], self.nv
-        if hessian_is_column_major():   # buffer [b, c, a]: Σ_a over the last axis, then Σ_i
-            full = np.add.reduce(np.matmul(self.raw.reshape(n, nv * nv, 6), v[:, :, None]), axis=0)
-        else:                           # buffer [a, c, b]
-            full = v.reshape(6 * n) @ self.raw.reshape(6 * n, nv * nv)
-        return full.take(_contraction_gather(nv, self.tv))
+        n = self.raw.shape[1]
+        return (self.raw.reshape(-1, 6 * n) @ v.reshape(6 * n)).take(_contraction_gather(self.nv, self.tv))
 
     def derivatives(self, adjoints: np.ndarray) -> np.ndarray:
         """dJ = Ad T (n, 6, m, m) for the frames' adjoints Ad(X_jF⁻¹) (n, 6, 6)."""
@@ -278,7 +282,6 @@ def _hessian_layout(raw: np.ndarray, n: int, nv: int) -> np.ndarray:
     return raw.reshape(n, 6, nv, nv)
 
 
-_GATHER: dict = {}
 _CONTRACTION: dict = {}
 
 
@@ -294,18 +297,4 @@ def _contraction_gather(nv: int, tv: np.ndarray) -> np.ndarray:
         if len(_CONTRACTION) > 256:
             _CONTRACTION.clear()
         _CONTRACTION[key] = idx
-    return idx
-
-
-def _hessian_gather(nv: int, tv: np.ndarray) -> np.ndarray:
-    """Flat indices (6, m, m) into one raw Hessian buffer that read T[:, tv][:, :, tv] (cached per column set)."""
-    key = (nv, tv.tobytes())
-    idx = _GATHER.get(key)
-    if idx is None:
-        a, c, b = np.arange(6)[:, None, None], tv[None, :, None], tv[None, None, :]
-        idx = b * nv * 6 + c * 6 + a if hessian_is_column_major() else a * nv * nv + c * nv + b
-        idx.flags.writeable = False
-        if len(_GATHER) > 256:
-            _GATHER.clear()
-        _GATHER[key] = idx
     return idx
