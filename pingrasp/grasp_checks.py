@@ -107,7 +107,8 @@ def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
     out = [v for v, (x, a, b) in enumerate(zip(vals, bounds[0].tolist(), bounds[1].tolist())) if x < a or x > b]
     if not out:
         return
-    position = {v: k for k, v in enumerate(hand.actuated_v.tolist())}
+    position = hand_tables(hand).memo("grasp_checks.actuated_position",
+                                      lambda: {v: k for k, v in enumerate(hand.actuated_v.tolist())})
     lo, hi = lo.tolist(), hi.tolist()
     for k, v in sorted((position[v], v) for v in out)[:5]:
         _warn(f"joint {hand.actuated_joint_names[k]!r} = {vals[v]:.4g} is outside its URDF limits "

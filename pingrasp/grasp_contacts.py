@@ -368,7 +368,7 @@ class ContactSet:
     """
 
     __slots__ = ("layout", "given_contacts", "joint_ids", "given_frames", "frame_parts", "points", "J_B",
-                 "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "chains")
+                 "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "chains", "given_rigid")
 
     def __init__(self, layout, joint_ids, J_B, joint_adjoints, forces, Cs, chains, contacts=None, frames=None,
                  frame_parts=None, points=None):
@@ -389,6 +389,7 @@ class ContactSet:
         self.given_frames, self.frame_parts, self.points = frames, frame_parts, points
         self.J_B, self.joint_adjoints, self.forces = J_B, joint_adjoints, forces
         self.wrenches, self.structural_compliances, self.C = wrenches, Cs, C
+        self.given_rigid = None   # set by a builder that knows it (pingrasp.grasp_lean)
         for a in (J_B, joint_adjoints, forces, wrenches, Cs, C, points):
             if a is not None:
                 a.setflags(write=False)
@@ -422,6 +423,8 @@ class ContactSet:
     @property
     def rigid(self) -> tuple:
         """Per contact: no structural compliance on its transmitted components (C̃_i = 0)."""
+        if self.given_rigid is not None:
+            return self.given_rigid
         lay = self.layout
         n_c = len(lay.kinds)
         if self.C is _ZEROS.get(self.C.shape):

@@ -146,5 +146,11 @@ def resolve_common(lay, oMi, object_pose, contacts):
     rot[0], rot[1] = R_PO @ R_B, R_PO @ T_j[:, :3, :3]
     org[0, :, :, 0], org[1, :, :, 0] = p_B - points, T_j[:, :3, 3] - points
     Ad = adjoint(rot, (R_PO @ org)[..., 0])                   # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
-    return ContactSet(lay.kinds, jids, Ad[0], Ad[1], forces, Cs, lay.chains, tuple(contacts),
-                      frame_parts=(R_OP, points, pose, T_j), points=points)
+    cs = ContactSet(lay.kinds, jids, Ad[0], Ad[1], forces, Cs, lay.chains, tuple(contacts),
+                    frame_parts=(R_OP, points, pose, T_j), points=points)
+    if Cs is None:
+        cs.given_rigid = (True,) * n_c
+    else:   # diagonal C_s,i: H_i C_s,i H_iᵀ is the diagonal of C on contact i's rows
+        d, b = cs.C.diagonal().tolist(), lay.kinds.bounds_list
+        cs.given_rigid = tuple(not any(d[b[i]:b[i + 1]]) for i in range(n_c))
+    return cs

@@ -251,7 +251,7 @@ class StiffnessTerms:
             K = D.T @ y
         K += K.T
         K *= 0.5
-        return self.object_coordinates(K), motion, Kc, True
+        return (self.object_coordinates(K) if self.planar else K), motion, Kc, True
 
     def set_stacked_rhs(self, rhs: np.ndarray) -> None:
         """Give [Bᵀ, W_θx] if already built (read-only; :func:`stiffness_terms` passes the grasp's)."""

@@ -80,7 +80,7 @@ def finite_vector(value, name: str, size: int, copy: bool = True) -> np.ndarray:
     [0.0, 1.5]
     """
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        if not np.isfinite(value).all():
+        if _count_nonzero(np.isfinite(value)) != size:
             raise InvalidGraspError(f"{name} contains NaN or infinite entries")
         return value.copy() if copy else value
     return check_array(value, name, (size,))
