@@ -210,7 +210,7 @@ class Grasp:
         s["joint_stiffness"] = _readonly(K)
         if L is not None:
             s["_joint_factor"] = (K, L)
-        check_grasp_physics(self, cs, offsets, reaches, p_B)
+        check_grasp_physics(self, cs, offsets, reaches)
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Grasp is read-only (cannot set {key!r}); use grasp.with_joint_stiffness(K) or "

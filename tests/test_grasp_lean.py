@@ -190,3 +190,18 @@ def test_contact_axes_list_matches_contact_frames():
                                rtol=0, atol=1e-15)
     for bad in ([0.0, 0.0, 0.0], [np.nan, 0.0, 1.0], [1e101, 0.0, 1.0]):
         assert contact_axes_list([bad]) is None
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_joint_hessians_contract_and_gather_as_pinocchio_frames(seed):
+    """The factored Hessians (kinematics.JointHessians) against the frames' own Pinocchio Hessians
+    (Kinematics.contact_jacobians, one frame at a time): dJ and ⟨w, dJ⟩."""
+    g = allegro_grasp(seed, kinds=("soft", "point", "soft", "complete"))
+    assert "contact_jacobian_derivatives" not in g.__dict__          # factored: made on first use
+    J_ref, dJ_ref = g.contact_jacobians_at(g.q)
+    _close(g.contact_jacobians, J_ref)
+    _close(g.contact_jacobian_derivatives, dJ_ref)
+    w = g.contact_matrices.wrenches
+    expected = np.einsum("ia,iajk->jk", w, dJ_ref)
+    got = g._joint_hessians.contract(np.matmul(w[:, None, :], g.stacked_contacts.joint_adjoints)[:, 0])
+    _close(got, expected)
