@@ -66,7 +66,7 @@ class GraspStiffness(Result):
     well_posed: bool
 
 
-_potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
+_potrf, _potrs, _posv = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs, scipy.linalg.lapack.dposv
 
 
 def joint_geometric_stiffness(const: ContactMatrices, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
@@ -114,6 +114,12 @@ def _cholesky(M: np.ndarray, rtol: float | None = 1e-11):
     if info != 0:
         return None
     return L if rtol is None or min(L.diagonal().tolist()) ** 2 > rtol * max(M.diagonal().tolist()) else None
+
+
+def _pivots_positive(L: np.ndarray, M: np.ndarray, info: int, rtol: float = 1e-11) -> bool:
+    """The Cholesky factorisation of M succeeded (LAPACK ``info`` 0) with every squared pivot of its factor L above
+    ``rtol`` times M's largest diagonal entry (:func:`_cholesky`'s test)."""
+    return info == 0 and min(L.diagonal().tolist()) ** 2 > rtol * max(M.diagonal().tolist())
 
 
 def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -215,37 +221,37 @@ class StiffnessTerms:
         """
         geometric = geometric and self.second_order
         B, D, n = self.B, self.D, self.n
-        if geometric:
-            L = _cholesky(K_theta + self._G, rtol=None)
+        if geometric:   # factor K_θ + G and solve for [Bᵀ, W_θx] in one LAPACK call (posv = potrf + potrs)
+            _, Z, info = _posv(K_theta + self._G, self._stacked_rhs(), lower=1)
+            if info != 0:
+                return self._solve_indefinite(K_theta, geometric)
         elif C_theta is not None:
-            L = True
+            Z = C_theta @ B.T
         else:   # the grasp's own K_θ was factored when the grasp was built (the same potrf call)
             factor = getattr(self.grasp, "joint_factor", None)
             L = factor(K_theta) if factor is not None else None
             if L is None:
                 L = _cholesky(K_theta, rtol=None)
-        if L is None:
-            return self._solve_indefinite(K_theta, geometric)
-        if L is True:
-            Z = C_theta @ B.T
-        else:
-            Z = _cho_solve(L, self._stacked_rhs() if geometric else B.T)
+                if L is None:
+                    return self._solve_indefinite(K_theta, geometric)
+            Z = _cho_solve(L, B.T)
         WiBt = Z[:, :n]
         S = B @ WiBt
         S += self.C
-        Ls = _cholesky(S)
-        if Ls is None:
-            raise SingularConfigurationError(self.locking_message())
         # 𝒦 [θ'; λ'] = −N with [x; y] = 𝒦⁻¹N: the joint motion is −x
         if geometric:
             WiN1 = Z[:, n:]
-            y = _cho_solve(Ls, B @ WiN1 + D)        # N2 = −D
+            Ls, y, info = _posv(S, B @ WiN1 + D, lower=1)          # N2 = −D
+            if not _pivots_positive(Ls, S, info):
+                raise SingularConfigurationError(self.locking_message())
             motion = WiBt @ y
             motion -= WiN1                           # −x, x = W⁻¹N1 − W⁻¹Bᵀ y
             K = self.const.W_xx + self._W_tx.T @ motion + D.T @ y
             Kc = None
         else:
-            Kc = _cho_solve(Ls, _eye(n))
+            Ls, Kc, info = _posv(S, _eye(n), lower=1)
+            if not _pivots_positive(Ls, S, info):
+                raise SingularConfigurationError(self.locking_message())
             y = Kc @ D
             motion = WiBt @ y                        # −x, x = −W⁻¹Bᵀ y
             K = D.T @ y
