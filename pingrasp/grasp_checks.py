@@ -144,12 +144,14 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
         check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)
     if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
         check_far_contacts([c.label for c in contacts], offsets, reaches)
-    labels = [c.label for c in contacts]
-    last = {label: i for i, label in enumerate(labels)}   # a label given twice: its last contact speaks for it
-    rigid = [i for i, r in enumerate(cs.rigid) if r and last[labels[i]] == i]
+    rigid = [i for i, r in enumerate(cs.rigid) if r]
     if rigid:
         conds = grasp.contact_condition_numbers(rigid)
-        check_conditioning({labels[i]: c for i, c in zip(rigid, conds)}, dict.fromkeys(labels, True))
+        if max(conds) > CONDITION_WARN:   # name them: a label given twice is its last contact's
+            labels = [c.label for c in contacts]
+            last = {label: i for i, label in enumerate(labels)}
+            check_conditioning({labels[i]: c for i, c in zip(rigid, conds) if last[labels[i]] == i},
+                               dict.fromkeys(labels, True))
     hand = grasp.hand
     values = grasp.q if hand.model.nq == hand.model.nv else hand.values_from_configuration(grasp.q)
     check_joint_limits(hand, values, hand_tables(hand).actuated_limits)
