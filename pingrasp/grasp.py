@@ -16,7 +16,6 @@ stiffness gives another grasp (:meth:`Grasp.with_joint_stiffness`), so cached qu
 from __future__ import annotations
 
 import math
-from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -28,7 +27,7 @@ from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
 from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_contacts
 from .grasp_lean import bounded, resolve_common
-from .grasp_matrices import ContactMatrices, stacked_contact_matrices
+from .grasp_matrices import ContactMatrices, cached_attribute, stacked_contact_matrices
 from .hand import Hand
 from .hand_tables import hand_tables, kinds_layout
 from .io.arguments import MAX_MAGNITUDE, check_bounded_array, is_bounded
@@ -75,8 +74,9 @@ def _pose_parts(pose, name: str = "object_pose") -> tuple:
         if math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])) and bottom == [0.0, 0.0, 0.0, 1.0] \
                 and max(abs(x), abs(y), abs(z)) <= MAX_MAGNITUDE \
                 and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0:
-            err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0), abs(c * c + f * f + i * i - 1.0),
-                      abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
+            err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0),
+                      abs(c * c + f * f + i * i - 1.0), abs(a * b + d * e + g * h), abs(a * c + d * f + g * i),
+                      abs(b * c + e * f + h * i))
             # RᵀR − I in another summation order than numpy's differs by at most an ulp of 1 (2.2e-16): below
             # 1.5e-16 numpy's error is below the 4e-16 threshold too; near it, numpy's error decides
             if err < 1.5e-16 or (err < 7e-16 and float(np.abs(pose[:3, :3].T @ pose[:3, :3] - _EYE3).max()) <= 4e-16):
@@ -239,7 +239,7 @@ class Grasp:
 
     # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
-    @cached_property
+    @cached_attribute
     def contacts(self) -> tuple:
         """The resolved contacts (:class:`ContactState`, read-only views of the grasp's stacked contact arrays)."""
         return self._contact_set.states()
@@ -253,7 +253,7 @@ class Grasp:
             cs = self.__dict__["_contact_set"] = ContactSet.from_states(self.contacts, self.planar)
         return cs
 
-    @cached_property
+    @cached_attribute
     def contact_matrices(self) -> ContactMatrices:
         """H, D = H ^P_BJ, C̃, Γ(w_i), W_xx of the contacts (:mod:`pingrasp.grasp_matrices`)."""
         cs = self.stacked_contacts
@@ -265,7 +265,7 @@ class Grasp:
         """^P_BJ_i of every contact, (n_c, 6, 6) (eq. 1.4), read-only."""
         return self.stacked_contacts.J_B
 
-    @cached_property
+    @cached_attribute
     def joint_compliance(self) -> np.ndarray:
         """C_θ = K_θ⁻¹ (eq. 3.15)."""
         return _frozen(np.linalg.inv(self.joint_stiffness))
@@ -275,19 +275,19 @@ class Grasp:
         """Pinocchio tangent indices of ``joint_names``."""
         return np.array([self.hand.idx_v(n) for n in self.joint_names], dtype=int)
 
-    @cached_property
+    @cached_attribute
     def transmitted_jacobian(self) -> np.ndarray:
         """B = H J_θ (n × m), the transmitted rows of the stacked contact Jacobians (eqs. 3.16–3.17), read-only."""
         J = self.contact_jacobians
         return _readonly(self.contact_matrices.transmitted(J.reshape(-1, J.shape[2])))
 
-    @cached_property
+    @cached_attribute
     def contact_jacobian_derivatives(self) -> np.ndarray | None:
         """∂J_θ,i/∂θ of every contact frame (n_c, 6, m, m), ``[i, :, j, k] = ∂J_i[:, j]/∂θ_k`` in F_i axes (eq. 3.2;
         through the loop closures), read-only."""
         return _readonly(self._joint_hessians.derivatives(self._contact_set.joint_adjoints))
 
-    @cached_property
+    @cached_attribute
     def geometric_terms(self) -> tuple | None:
         """(G, W_θx, [Bᵀ W_θx]): the joint-space geometric stiffness, the mixed term and the right-hand sides of
         the geometric solve (docs/exact-stiffness.md §0), read-only; None without ∂J_θ/∂θ."""
@@ -302,7 +302,7 @@ class Grasp:
             w_dJ = const.contract(dJ)
         return const.geometric_terms(self.contact_jacobians, self.transmitted_jacobian, w_dJ)
 
-    @cached_property
+    @cached_attribute
     def jacobian_condition(self) -> dict:
         """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
         grows like 1/σ_min² and its domain of validity shrinks)."""
@@ -493,7 +493,7 @@ class MatrixGrasp(Grasp):
         s["contact_jacobians"], s["contact_jacobian_derivatives"] = J, dJ
         s["joint_stiffness"] = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))
 
-    @cached_property
+    @cached_attribute
     def object_pose(self) -> pin.SE3:
         """The identity (a matrix grasp's object frame is the one its ^P_BJ_i refer to)."""
         return pin.SE3.Identity()

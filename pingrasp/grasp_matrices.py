@@ -14,15 +14,13 @@ Planar grasps keep the spatial 6-vectors internally; a planar contact's transmit
 
 from __future__ import annotations
 
-from functools import cached_property
-
 import numpy as np
 
 from .contacts import PLANAR_CONTACT_ROWS
 from .spatial import skew
 
 __all__ = ["ContactMatrices", "contact_matrices", "stacked_contact_matrices", "geometric_wrench_matrix",
-           "gamma_matrices", "block_diagonal"]
+           "gamma_matrices", "block_diagonal", "cached_attribute"]
 
 
 def geometric_wrench_matrix(w: np.ndarray) -> np.ndarray:
@@ -87,8 +85,37 @@ def gamma_matrices(wrenches: np.ndarray) -> tuple:
     return (wrenches @ _GAMMA).reshape(shape), (wrenches @ _SYM_GAMMA).reshape(shape)
 
 
+class cached_attribute:
+    """A value computed on first access and stored in the instance's ``__dict__`` (then read from there): what
+    ``functools.cached_property`` does, without its per-class lock (Python 3.11), which costs more than the small
+    computations it guards. Two threads may both compute a value on first access; both results are equal and
+    read-only, so the last one kept is as good as the first.
+
+    Examples
+    --------
+    >>> class A:
+    ...     @cached_attribute
+    ...     def x(self):
+    ...         return [1]
+    >>> a = A(); a.x is a.x
+    True
+    """
+
+    def __init__(self, func):
+        self.func, self.name, self.__doc__ = func, func.__name__, func.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, cls=None):
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.func(obj)
+        return value
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
@@ -137,30 +164,30 @@ class ContactMatrices:
         self.W = wrenches.reshape(-1)
         self.bounds = bounds
 
-    @cached_property
+    @cached_attribute
     def sizes(self) -> np.ndarray:
         return _readonly(np.diff(self.bounds))
 
-    @cached_property
+    @cached_attribute
     def H(self) -> np.ndarray:
         n, nc = self.rows.size, self.A.shape[0]
         Hs = np.zeros((n, 6 * nc))
         Hs[np.arange(n), self.rows] = self.signs
         return _readonly(Hs)
 
-    @cached_property
+    @cached_attribute
     def P(self) -> np.ndarray | None:
         return _readonly(block_diagonal([PLANAR_CONTACT_ROWS] * self.A.shape[0])) if self.planar else None
 
-    @cached_property
+    @cached_attribute
     def Gam(self) -> np.ndarray:
         return _readonly((self.wrenches @ _GAMMA).reshape(-1, 6, 6))
 
-    @cached_property
+    @cached_attribute
     def negGamA(self) -> np.ndarray:
         return _readonly(np.negative((self.Gam @ self.A).reshape(-1, 6)))
 
-    @cached_property
+    @cached_attribute
     def W_xx(self) -> np.ndarray:
         symGA = (self.wrenches @ _SYM_GAMMA).reshape(-1, 6, 6) @ self.A
         return _readonly(self.A.reshape(-1, 6).T @ symGA.reshape(-1, 6))
@@ -181,23 +208,23 @@ class ContactMatrices:
         """(G, W_θx = −Σ_i J_iᵀ Γ(w_i) A_i, [Bᵀ W_θx]) for contact Jacobians J (n_c, 6, m), B = H J and
         w_dJ = Σ_i ⟨w_i, ∂J_i/∂θ⟩ (:meth:`contract`), read-only (docs/exact-stiffness.md §0).
 
-        One product gives every Γ term: with Q_i = [J_i A_i], Σ_i Q_iᵀ Γ(w_i) Q_i = [[Σ JᵀΓJ, Σ JᵀΓA], [Σ AᵀΓJ,
-        Σ AᵀΓA]]; its last block, symmetrised, is W_xx (kept if W_xx was not computed yet)."""
+        One product gives every Γ term: with Q_i = [J_i, −A_i], Σ_i Q_iᵀ Γ(w_i) Q_i = [[Σ JᵀΓJ, −Σ JᵀΓA],
+        [−Σ AᵀΓJ, Σ AᵀΓA]]; its mixed block is W_θx, its last block, symmetrised, W_xx (kept if W_xx was not
+        computed yet)."""
         nc, _, m = J.shape
         n = B.shape[0]
-        Q = np.empty((nc, 6, m + 6))
-        Q[:, :, :m], Q[:, :, m:] = J, self.A
+        Q = np.empty((nc, 6, m + 6))   # Q_i = [J_i, −A_i]: the mixed block is then W_θx itself, the last one W_xx's
+        Q[:, :, :m] = J
+        np.negative(self.A, out=Q[:, :, m:])
         Qf = Q.reshape(6 * nc, m + 6)
         P = Qf.T @ (self.Gam @ Q).reshape(6 * nc, m + 6)
         G = w_dJ + P[:m, :m]
-        rhs = np.empty((m, n + 6))
-        rhs[:, :n] = B.T
-        np.negative(P[:m, m:], out=rhs[:, n:])
+        rhs = np.concatenate((B.T, P[:m, m:]), axis=1)
         if "W_xx" not in self.__dict__:
             Wxx = P[m:, m:] + P[m:, m:].T
             Wxx *= 0.5
             self.__dict__["W_xx"] = _readonly(Wxx)
-        rhs.flags.writeable = False
+        rhs.setflags(write=False)
         return _readonly(G), rhs[:, n:], rhs
 
     def Gbig(self) -> np.ndarray:

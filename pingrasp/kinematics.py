@@ -218,7 +218,7 @@ class Kinematics:
         J = Jq @ S
         if hessians is None:
             return J, None, None
-        T = _hessian_layout(np.array(hessians), n, nv)                                # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
+        T = _hessian_layout(np.array(hessians), n, nv)                 # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
         T = (adjoints @ T.reshape(n, 6, nv * nv)).reshape(n, 6, nv, nv)
         dJ = S.T @ (T @ S)                                             # Σ_cb T[:, :, c, b] S_cj S_bk
         if self.dS is not None:
