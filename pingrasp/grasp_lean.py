@@ -80,10 +80,14 @@ def _forces(contacts, bounds) -> np.ndarray | None | bool:
     """The concatenated forces when every contact gives a float array of its size within the bound (None: no
     contact gives one); False otherwise (the general path)."""
     forces = [c.force for c in contacts]
-    if all(f is None for f in forces):
-        return None
-    if not all(_plain(f, (bounds[i + 1] - bounds[i],)) for i, f in enumerate(forces)):
-        return False
+    missing = 0
+    for i, f in enumerate(forces):
+        if f is None:
+            missing += 1
+        elif not _plain(f, (bounds[i + 1] - bounds[i],)):
+            return False
+    if missing:   # none given: no forces; some: the general path fills the zeros
+        return None if missing == len(forces) else False
     out = np.concatenate(forces)
     return out if bounded(out) else False
 
@@ -92,15 +96,19 @@ def _compliances(contacts) -> np.ndarray | None | bool:
     """C_s,i (n_c, 6, 6) when every given one is a float 6×6 array within the bound, symmetric and positive
     semi-definite by inspection (diagonal, non-negative); None when all contacts are rigid; False otherwise (the
     general path checks them, with an eigenvalue test)."""
-    vals = [c.structural_compliance for c in contacts]
-    idx = [i for i, v in enumerate(vals) if v is not None]
-    if not idx:
+    Cs = None
+    for i, c in enumerate(contacts):
+        C = c.structural_compliance
+        if C is None:
+            continue
+        if not _plain(C, (6, 6)):
+            return False
+        if Cs is None:
+            Cs = np.zeros((len(contacts), 6, 6))
+        Cs[i] = C
+    if Cs is None:
         return None
-    if not all(_plain(vals[i], (6, 6)) for i in idx):
-        return False
-    Cs = np.zeros((len(vals), 6, 6))
-    Cs[idx] = [vals[i] for i in idx]
-    if not (bounded(Cs) and _MIN(Cs, None) >= 0.0) or np.count_nonzero(Cs * _OFF_DIAGONAL):
+    if not bounded(Cs) or np.count_nonzero(Cs * _OFF_DIAGONAL) or not _MIN(Cs.reshape(-1, 36)[:, ::7], None) >= 0.0:
         return False
     return Cs
 

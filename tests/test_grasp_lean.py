@@ -205,3 +205,25 @@ def test_joint_hessians_contract_and_gather_as_pinocchio_frames(seed):
     expected = np.einsum("ia,iajk->jk", w, dJ_ref)
     got = g._joint_hessians.contract(np.matmul(w[:, None, :], g.stacked_contacts.joint_adjoints)[:, 0])
     _close(got, expected)
+
+
+@pytest.mark.parametrize("bad", [
+    {"normal": np.array([np.nan, 0.0, 1.0])}, {"normal": np.zeros(3)}, {"normal": np.array([1e101, 0.0, 1.0])},
+    {"force": np.array([0.0, 0.0, np.inf, 0.0])}, {"force": np.zeros(3)}, {"force": np.array([0.0, 0.0, 1e101, 0.0])},
+    {"structural_compliance": np.full((6, 6), np.nan)}, {"structural_compliance": np.diag([np.inf] + [1e-3] * 5)},
+    {"structural_compliance": np.diag([-1e-3] + [1e-3] * 5)},
+    {"structural_compliance": np.diag([1e-3] * 6) + np.triu(np.full((6, 6), 1e-4), 1)},
+    {"structural_compliance": np.diag([1e101] + [1e-3] * 5)}])
+def test_bad_contact_inputs_fail_as_on_the_general_path(monkeypatch, bad):
+    g = allegro_grasp(0, kinds=("soft",) * 4)
+    hand, q, X, contacts, K = _inputs(g)
+    c = contacts[1]
+    fields = {"finger": c.finger, "kind": c.kind, "normal": c.normal, "force": c.force, **bad}
+    cts = [contacts[0], pg.Contact(**fields)] + contacts[2:]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)   # no numpy warning on the way to the error
+        with pytest.raises(InvalidGraspError) as general:
+            _general(monkeypatch, hand, q, X, cts, K)
+        with pytest.raises(InvalidGraspError) as lean:
+            pg.Grasp(hand, q, X, cts, K)
+    assert str(lean.value) == str(general.value)
