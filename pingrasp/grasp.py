@@ -313,7 +313,7 @@ class Grasp:
         cs = self.stacked_contacts
         layout = self.__dict__.get("_layout")
         gathers = layout.condition_gathers if layout is not None else None
-        return contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers, indices).tolist()
+        return contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers, indices, as_list=True)
 
     @property
     def n_joints(self) -> int:
@@ -405,11 +405,12 @@ def _check_distinct(cs) -> None:
         seen[key] = c.label
 
 
-def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None, indices=None) -> np.ndarray:
+def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None, indices=None, as_list: bool = False):
     """cond(B_i) of every contact (n_c,), or of those at ``indices``: B_i = H_i J_θ,i on the transmitted rows and the
     contact's own joints (its chain; row signs do not change it), from LAPACK's singular values (``inf`` for a
     rank-deficient B_i). ``gathers``: the flat indices of
-    :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known."""
+    :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known; ``as_list``: a list of floats instead of
+    an array."""
     if gathers is not None and indices is not None:
         gathers = [gathers[i] for i in indices]
     elif gathers is None:
@@ -424,9 +425,9 @@ def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None, indices=Non
         if 0 in shape:
             out.append(np.inf)
             continue
-        sv = _gesdd(Jf.take(idx).reshape(shape), compute_uv=0)[1]
+        sv = _gesdd(Jf.take(idx).reshape(shape), compute_uv=0)[1].tolist()
         out.append(sv[0] / sv[-1] if sv[-1] > 0 else np.inf)
-    return np.array(out)
+    return out if as_list else np.array(out)
 
 
 _gesdd = scipy.linalg.lapack.dgesdd

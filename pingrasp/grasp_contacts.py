@@ -182,7 +182,7 @@ def adjoint(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     out = np.zeros(R.shape[:-2] + (6, 6))
     out[..., :3, :3] = R
     out[..., 3:, 3:] = R
-    out[..., :3, 3:] = skew_stack(p) @ R
+    np.matmul(skew_stack(p), R, out=out[..., :3, 3:])
     return out
 
 

@@ -151,9 +151,11 @@ def resolve_common(lay, oMi, object_pose, contacts):
     n_c = len(contacts)
     R_PO = R_OP.transpose(0, 2, 1)
     rot, org = np.empty((2, n_c, 3, 3)), np.empty((2, n_c, 3, 1))
-    rot[0], rot[1] = R_PO @ R_B, R_PO @ T_j[:, :3, :3]
-    org[0, :, :, 0], org[1, :, :, 0] = p_B - points, T_j[:, :3, 3] - points
-    Ad = adjoint(rot, (R_PO @ org)[..., 0])                   # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
+    np.matmul(R_PO, R_B, out=rot[0])
+    np.matmul(R_PO, T_j[:, :3, :3], out=rot[1])
+    np.subtract(p_B, points, out=org[0, :, :, 0])
+    np.subtract(T_j[:, :3, 3], points, out=org[1, :, :, 0])
+    Ad = adjoint(rot, np.matmul(R_PO, org)[..., 0])           # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
     cs = ContactSet(lay.kinds, jids, Ad[0], Ad[1], forces, Cs, lay.chains, tuple(contacts),
                     frame_parts=(R_OP, points, pose, T_j), points=points)
     if Cs is None:
