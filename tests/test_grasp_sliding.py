@@ -225,27 +225,16 @@ def test_planar_grasp_onset():
     assert r.onset_contact == ml.contact and r.onset_load == pytest.approx(ml.magnitude * d, rel=1e-9)
 
 
-def test_a_run_is_bounded(monkeypatch):
+def test_a_run_is_bounded():
     """Whatever the input, a run ends: past its budget of state evaluations it stops with status "failed", a
-    message and a GraspWarning, the samples not reached NaN. With the collapse test of before the fix (Hadamard's
-    ratio alone, ±1 for one sliding face), Ex. 4.3 integrated a slip rate of 2e14 and never finished."""
-    from pingrasp.sliding.grasp_run import GraspRun
-
+    message and a GraspWarning, the samples not reached NaN (tests/test_grasp_sliding_numerics.py: a run that
+    used to spend it)."""
     g = _quiet(allegro_grasp, seed=1, kinds=("soft", "point", "soft", "soft"))
     path = np.outer(np.linspace(0, 0.6, 7), np.random.default_rng(3).normal(size=6))
     with pytest.warns(pg.GraspWarning, match="budget"):
         r = pg.grasp_sliding(g, path, mu=1.5, m_max=0.2, max_evaluations=300)
     assert r.status == "failed" and "300 state evaluations" in r.message
     assert np.isfinite(r.dx_b[:3]).all() and np.isnan(r.dx_b[-1]).all()
-
-    def hadamard_only(self, a, b, A, S):
-        M = a[A] @ S @ b[A].T
-        return float(np.linalg.det(-M) / max(np.prod(np.linalg.norm(M, axis=1)), 1e-300))
-    monkeypatch.setattr(GraspRun, "conditioning", hadamard_only)
-    d = np.array([1.0, 0, 0.3, 0, 0, 0.02])
-    with pytest.warns(pg.GraspWarning, match="budget"):
-        r = pg.grasp_sliding(example_4_3(), np.outer([0, 1.06], d), mu=0.7, m_max=1.4 / 3, max_evaluations=3000)
-    assert r.status == "failed" and r.events[0].kind == "slip"
 
 
 @pytest.mark.parametrize("kwargs,match", [

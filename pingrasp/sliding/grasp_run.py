@@ -230,8 +230,7 @@ class GraspRun:
             kinds.append(("collapse", None))
         scale = max(float(np.abs(self.m.L_s).max()), 1e-300)
         # absolute slip accuracy: the slip that changes a force by μ f_n through the stiffest entry, but at least
-        # tol × 1 mm. The stiffest entry alone gave 7.5e-17 m on an Allegro grasp: LSODA then took 682 steps on a
-        # smooth, non-stiff segment (156 with the floor) and the run spent its budget before the path's end.
+        # tol × 1 mm (the stiffest entry, of a rigid contact with the object held, gives 5e-17 m on an Allegro grasp)
         atol = max(self.tol * float(self.scale.max()) / scale, self.tol * _SLIP_LENGTH)
         try:
             sol = solve_ivp(rhs, (u0, 1.0), sigma, method="LSODA", rtol=self.tol, atol=atol, events=events)

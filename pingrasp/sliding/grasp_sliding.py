@@ -57,7 +57,7 @@ import numpy as np
 from ..errors import GraspWarning, InvalidGraspError, SingularConfigurationError
 from ..io.arguments import check_bounded_array, check_count, check_number
 from ..friction.slip import friction_parameters, grasp_setup
-from ..results import Result
+from ..results import Result, freeze
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import stiffness_terms
 from .grasp_run import MAX_EVALUATIONS, GraspRun
@@ -187,21 +187,82 @@ class Faces:
 STIFFNESS = ("exact", "first_order", "eq4.5")
 
 
-def _maps(grasp, second_order: bool, cols):
-    """(K, F_r, F_s, L_x, L_r, L_s, T_x, T_r, T_s, D, W_xx, W_tx) of the stiffness problem (module docstring)."""
+class _Maps(NamedTuple):
+    """The stiffness problem's pieces (module docstring): 𝒦 and N (object columns ``cols``), K_θ, W_xx, D, W_θx,
+    and the maps of the Schur form with the object held: K = W_xx + NᵀX_x (the exact K_e, or K_b), F_r, F_s
+    (f_b per θ_r, σ), L_x, L_r, L_s (λ per x, θ_r, σ) and T_x, T_r, T_s (θ per x, θ_r, σ)."""
+
+    kkt: np.ndarray
+    N: np.ndarray
+    K_theta: np.ndarray
+    W_xx: np.ndarray
+    D: np.ndarray
+    W_tx: np.ndarray
+    K: np.ndarray
+    F_r: np.ndarray
+    F_s: np.ndarray
+    L_x: np.ndarray
+    L_r: np.ndarray
+    L_s: np.ndarray
+    T_x: np.ndarray
+    T_r: np.ndarray
+    T_s: np.ndarray
+
+
+def _maps(grasp, second_order: bool, cols) -> _Maps:
+    """The stiffness problem of the module docstring, with the second-order terms or without them."""
     terms = stiffness_terms(grasp, second_order=second_order)
     K_theta = np.asarray(grasp.joint_stiffness)
     m = terms.m
+    kkt = terms.kkt_matrix(K_theta)
     try:
-        Z = np.linalg.inv(terms.kkt_matrix(K_theta))
+        Z = np.linalg.inv(kkt)
     except np.linalg.LinAlgError:
         raise SingularConfigurationError(terms.locking_message()) from None
     N = terms.N[:, cols]
     W_xx = np.asarray(terms.W_xx)[np.ix_(cols, cols)]
     X_x, X_r, X_s = -Z @ N, Z[:, :m] @ K_theta, Z[:, m:]
     K = W_xx + N.T @ X_x
-    return (0.5 * (K + K.T), N.T @ X_r, N.T @ X_s, X_x[m:], X_r[m:], X_s[m:], X_x[:m], X_r[:m], X_s[:m],
-            terms.D[:, cols], W_xx, terms.W_tx[:, cols])
+    return _Maps(kkt, N, K_theta, W_xx, terms.D[:, cols], terms.W_tx[:, cols], 0.5 * (K + K.T), N.T @ X_r,
+                 N.T @ X_s, X_x[m:], X_r[m:], X_s[m:], X_x[:m], X_r[:m], X_s[:m])
+
+
+def _bordered_states(mp: _Maps, held, fb_in, x_in, th_r, sigma):
+    """(x, f_b, θ, λ) for k states at once (rows of the (k, ·) inputs), from one solve of the stiffness problem
+    bordered by the free object components' balance (unknowns θ, λ, x_f):
+
+        [[𝒦, N_f], [N_fᵀ, W_xx,ff]] [θ; λ; x_f] = [K_θθ_r; σ; f_b,f] − [N_h; W_xx,fh] x_h
+
+    (the three stationarity conditions of L: ∂L/∂θ = 0, ∂L/∂λ = 0, ∂L/∂x_f = f_b,f). This matrix is well
+    conditioned where 𝒦 alone is not (cond 2e4 against 2e8 on an Allegro grasp with rigid contacts): slips the
+    object follows (a thumb spinning the object with it) give λ = L_x x + L_s σ as the difference of terms 10⁵
+    times larger than λ, whose rounding (10⁻⁶ N) made the sliding right-hand side rough and stalled the
+    integration (docs/grasp-sliding.md, "Numerics")."""
+    free = ~held
+    m = mp.K_theta.shape[0]
+    x = np.where(held, x_in, 0.0)
+    top = np.hstack([th_r @ mp.K_theta.T, sigma]) - x[:, held] @ mp.N[:, held].T
+    bottom = fb_in[:, free] - x[:, held] @ mp.W_xx[np.ix_(free, held)].T
+    A = np.block([[mp.kkt, mp.N[:, free]], [mp.N[:, free].T, mp.W_xx[np.ix_(free, free)]]])
+    z = np.linalg.solve(A, np.hstack([top, bottom]).T).T
+    th, lam = z[:, :m], z[:, m:m + mp.kkt.shape[0] - m]
+    x[:, free] = z[:, mp.kkt.shape[0]:]
+    fb = z[:, :mp.kkt.shape[0]] @ mp.N + x @ mp.W_xx.T              # f_b = ∂L/∂x (the held reactions)
+    fb[:, free] = fb_in[:, free]
+    return x, fb, th, lam
+
+
+def _schur_states(mp: _Maps, K_e, Kff_inv, held, fb_in, x_in, th_r, sigma):
+    """(x, f_b, θ, λ) of ``stiffness="eq4.5"``: x balances the load through the exact K_e, the forces follow
+    mp's (first-order) maps (eq. 4.5), so there is no single stiffness problem to solve."""
+    free = ~held
+    x = np.where(held, x_in, 0.0)
+    rest = fb_in - x @ K_e.T - th_r @ mp.F_r.T - sigma @ mp.F_s.T
+    x[:, free] = rest[:, free] @ Kff_inv.T
+    fb = x @ K_e.T + th_r @ mp.F_r.T + sigma @ mp.F_s.T
+    fb[:, free] = fb_in[:, free]
+    return (x, fb, x @ mp.T_x.T + th_r @ mp.T_r.T + sigma @ mp.T_s.T,
+            x @ mp.L_x.T + th_r @ mp.L_r.T + sigma @ mp.L_s.T)
 
 
 class Model:
@@ -210,17 +271,21 @@ class Model:
     ``stiffness``: "exact" (the stiffness problem with G and the W terms: K_e and the exact multipliers),
     "first_order" (without them: K_b, λ = −K_p(^P_BJ x + σ), eq. 4.5 with a balanced load), "eq4.5" (x from the
     exact K_e, the contact forces from eq. 4.5: what ``pg.slip_analysis`` and ``pg.max_load`` compute; their
-    balance misses K_J x, docs/slip.md's preload note)."""
+    balance misses K_J x, docs/slip.md's preload note).
+
+    Every state is affine in the inputs and the slips, so it is formed once: the states at zero slip at every
+    sample (straight between samples, as the inputs are) and the maps per unit slip, (x, f_b, θ, λ) =
+    base(τ) + (X_σ, F_σ, T_σ, S) σ. Evaluating the maps' sum at each σ instead would difference large terms
+    (``_bordered_states``) in every right-hand side of the integration."""
 
     def __init__(self, grasp, stiffness, held, load, motion, refs):
         cols = np.asarray(PLANAR_TWIST_ROWS) if grasp.planar else np.arange(6)
         first = _maps(grasp, False, cols)
         exact = _maps(grasp, True, cols) if stiffness != "first_order" else first
         use = exact if stiffness == "exact" else first
-        (_, self.F_r, self.F_s, self.L_x, self.L_r, self.L_s, self.T_x, self.T_r, self.T_s, self.D, self.W_xx,
-         self.W_tx) = use
-        self.K_e = exact[0]
-        self.m, self.n, self.d = self.T_x.shape[0], self.L_s.shape[0], self.K_e.shape[0]
+        self.L_s, self.D, self.W_xx, self.W_tx = use.L_s, use.D, use.W_xx, use.W_tx
+        self.K_e = exact.K
+        self.m, self.n, self.d = use.T_x.shape[0], use.L_s.shape[0], self.K_e.shape[0]
         self.held = held
         self.free = ~held
         self.load, self.motion, self.refs = load, motion, refs
@@ -231,34 +296,32 @@ class Model:
                 raise SingularConfigurationError("the grasp cannot resist loads on the free object components (K_e is "
                                                  "singular or unstable there): hold those components (held=...) or "
                                                  "prescribe the object's motion")
-        self.Kff_inv = np.linalg.inv(Kff) if self.free.any() else np.zeros((0, 0))
-
-    def inputs(self, seg, u):
-        def lin(A):
-            return A[seg] + u * (A[seg + 1] - A[seg]) if A.shape[0] > 1 else A[0]
-        return lin(self.load), lin(self.motion), lin(self.refs)
+        Kff_inv = np.linalg.inv(Kff) if self.free.any() else np.zeros((0, 0))
+        n_s = load.shape[0]
+        fb_in = np.vstack([load, np.zeros((self.n, self.d))])           # the samples, then one unit slip per row
+        x_in = np.vstack([motion, np.zeros((self.n, self.d))])
+        th_r = np.vstack([refs, np.zeros((self.n, self.m))])
+        sigma = np.vstack([np.zeros((n_s, self.n)), np.eye(self.n)])
+        if stiffness == "eq4.5":
+            out = _schur_states(use, self.K_e, Kff_inv, held, fb_in, x_in, th_r, sigma)
+        else:
+            out = _bordered_states(use, held, fb_in, x_in, th_r, sigma)
+        self.base = tuple(freeze(v[:n_s]) for v in out)                 # (x, f_b, θ, λ) at zero slip per sample
+        maps = [v[n_s:].T for v in out]
+        maps[1][self.free] = 0.0                                        # the free components carry the load
+        self.X_s, self.F_sigma, self.T_sigma, self.S = (freeze(v) for v in maps)
 
     def state(self, sigma, seg, u):
         """(x, f_b, θ, λ) for slips σ at (seg, u): free components balance the load, held ones follow the motion."""
-        fb_in, x_in, th_r = self.inputs(seg, u)
-        x = np.where(self.held, x_in, 0.0)
-        if self.free.any():
-            rhs = fb_in - self.K_e @ x - self.F_r @ th_r - self.F_s @ sigma
-            x[self.free] = self.Kff_inv @ rhs[self.free]
-        fb = self.K_e @ x + self.F_r @ th_r + self.F_s @ sigma
-        return x, fb, self.T_x @ x + self.T_r @ th_r + self.T_s @ sigma, self.L_x @ x + self.L_r @ th_r + self.L_s @ sigma
+        base = (b[seg] + u * (b[seg + 1] - b[seg]) if b.shape[0] > 1 else b[0] for b in self.base)
+        return tuple(v + M @ sigma for v, M in zip(base, (self.X_s, self.F_sigma, self.T_sigma, self.S)))
 
     def rates(self, seg):
         """(q̇, ẋ_q, S, X_s): λ̇ = q̇ + S σ̇ and ẋ = ẋ_q + X_s σ̇ along segment ``seg``."""
-        dfb, dx_in, dth = (A[seg + 1] - A[seg] if A.shape[0] > 1 else 0.0 * A[0]
-                           for A in (self.load, self.motion, self.refs))
-        dx = np.where(self.held, dx_in, 0.0)
-        Xs = np.zeros((self.d, self.n))
-        if self.free.any():
-            rhs = dfb - self.K_e @ dx - self.F_r @ dth
-            dx[self.free] = self.Kff_inv @ rhs[self.free]
-            Xs[self.free] = -self.Kff_inv @ self.F_s[self.free]
-        return self.L_x @ dx + self.L_r @ dth, dx, self.L_s + self.L_x @ Xs, Xs
+        x0, lam0 = self.base[0], self.base[3]
+        if x0.shape[0] < 2:
+            return np.zeros(self.n), np.zeros(self.d), self.S, self.X_s
+        return lam0[seg + 1] - lam0[seg], x0[seg + 1] - x0[seg], self.S, self.X_s
 
 
 def _inputs(N_ref, d, m, load, object_motion, joint_references, held, axes):
