@@ -9,6 +9,7 @@ short of the path's end."""
 from __future__ import annotations
 
 import warnings
+from decimal import Decimal, localcontext
 
 import numpy as np
 from grasps import allegro_grasp
@@ -56,7 +57,7 @@ def test_a_spinning_thumb_stays_cheap_and_converged():
 def test_the_state_is_smooth_in_the_slips():
     """The model is affine in the slips: at τ = 22 of that path (the thumb slid 0.05 rad), a slip change of 1e-14 changes the contact
     forces by S·δσ to rounding of the forces themselves (1e-14 N), not of the terms that cancel in them (the
-    old evaluation: 2e-7 N)."""
+    old evaluation: 1.4e-7 N)."""
     from pingrasp.sliding.grasp_sliding import Model
 
     g, path, _ = _spinning_thumb_path(22 / 40, 5)
@@ -72,6 +73,51 @@ def test_the_state_is_smooth_in_the_slips():
         step = 1e-14 * rng.normal(size=sigma.size)
         change = model.state(sigma + step, 3, 1.0)[3] - lam - S @ step
         assert np.abs(change).max() < 1e-13 * max(np.abs(lam).max(), 1.0)
+
+
+def _solve_decimal(A, B):
+    """A⁻¹B by Gauss–Jordan elimination with partial pivoting, in the current decimal context (lists of rows)."""
+    n = len(A)
+    M = [list(a) + list(b) for a, b in zip(A, B)]
+    for c in range(n):
+        p = max(range(c, n), key=lambda r: abs(M[r][c]))
+        M[c], M[p] = M[p], M[c]
+        for r in range(n):
+            if r != c and M[r][c] != 0:
+                f = M[r][c] / M[c][c]
+                M[r] = [a - f * b for a, b in zip(M[r], M[c])]
+    return [[v / M[i][i] for v in M[i][n:]] for i in range(n)]
+
+
+def test_slip_map_against_extended_precision():
+    """S (the contact force change per unit slip, the object re-balanced) against the Schur form of the module
+    docstring, S = L_s − L_x K_e⁻¹ F_s with the object held first, evaluated in 50-digit arithmetic from the same
+    float matrices: 1e-13 relative (measured 2.5e-15). The Schur form in floats is 3e-8 relative off."""
+    from pingrasp.sliding.grasp_sliding import Model
+    from pingrasp.stiffness import stiffness_terms
+
+    g, path, _ = _spinning_thumb_path(1 / 40, 2)
+    terms = stiffness_terms(g, second_order=True)
+    m, kkt = terms.m, terms.kkt_matrix(np.asarray(g.joint_stiffness))
+    n = kkt.shape[0] - m
+    with localcontext() as ctx:
+        ctx.prec = 50
+
+        def dec(A):
+            return [[Decimal(float(v)) for v in row] for row in np.atleast_2d(A)]
+
+        def mul(A, B):
+            return [[sum((a * b for a, b in zip(row, col)), Decimal(0)) for col in zip(*B)] for row in A]
+
+        N = dec(terms.N)
+        ZN = _solve_decimal(dec(kkt), N)                                         # 𝒦⁻¹N
+        Zs = _solve_decimal(dec(kkt), dec(np.eye(m + n)[:, m:]))                 # 𝒦⁻¹[0; I]
+        K_e = [[w - v for w, v in zip(rw, rv)] for rw, rv in zip(dec(terms.W_xx), mul(list(zip(*N)), ZN))]
+        F_s = mul(list(zip(*N)), Zs)
+        KF = _solve_decimal(K_e, F_s)
+        S_ref = np.array([[float(a + b) for a, b in zip(ra, rb)] for ra, rb in zip(Zs[m:], mul(ZN[m:], KF))])
+    model = Model(g, "exact", np.zeros(6, dtype=bool), path, np.zeros_like(path), np.zeros((2, g.n_joints)))
+    assert np.abs(model.rates(0)[2] - S_ref).max() < 1e-13 * np.abs(S_ref).max()
 
 
 def test_an_absorbed_slip_is_absorbed_exactly():
