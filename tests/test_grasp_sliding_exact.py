@@ -1,0 +1,189 @@
+"""``pg.grasp_sliding(..., stiffness="exact")`` (G and the W terms of ``pg.stiffness_terms``) against an independent
+implicit return mapping (tests/grasp_sliding_exact_oracle.py: the full stationarity system of the Lagrangian solved
+as written, backward-Euler steps of the normality rule; no code of ``pingrasp.sliding``).
+
+How the tolerances are set. The reference is first-order in its step h: the test asserts that halving h halves
+its distance to ``grasp_sliding`` (ratio 0.4–0.6, so it converges *to the library's answer*), then compares the
+library with the Richardson extrapolation 2·ref(h/2) − ref(h), whose remainder is O(h²). Each tolerance is about
+three times the remainder measured at (h, h/2) (it shrinks 3–6× more at (h/2, h/4): the extrapolation is
+asymptotic) and at most 1/5 of the raw error of ref(h/2): a model difference of a few per cent of the
+discretisation error already fails. Dropping G (or G and the W terms) from the reference fails by 10²–10⁴ times the
+tolerance (``test_the_comparison_can_fail``)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from grasp_sliding_exact_oracle import ExactOracle, richardson
+from grasps import allegro_grasp, ex32_grasp
+from test_grasp_sliding import _card
+
+import pingrasp as pg
+
+
+def _quiet(fn, *a, **k):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pg.GraspWarning)
+        return fn(*a, **k)
+
+
+def _ex32_matrix(forces, kinds=("soft", "soft")):
+    """Example 3.2's two three-joint fingers squeezing a block (r = 0.5), as matrices: J_θ, ^P_BJ and ∂J_θ/∂θ of
+    the URDF grasp (tests/fixtures/ex32), stiffer joints (10 × (3, 2, 1)), compliant soft tips and the given
+    preloads, so that G ≠ 0 and the W terms ≠ 0 (K_J = diag(0, −2, 0, 0, −1, −1.5) f_n on the URDF grasp)."""
+    u = _quiet(ex32_grasp, kind="point", f_n=1.0)
+    J, dJ, A = u.contact_jacobians, u.contact_jacobian_derivatives, u.contact_matrices.A
+    Cs = [np.diag([2e-3, 2e-3, 2e-3, 2e-2, 2e-2, 2e-2])] * 2
+    return pg.Grasp.from_matrices([J[0][:, :3], J[1][:, 3:]], list(A), list(kinds), 10 * np.diag([3, 2, 1, 3, 2, 1.]),
+                                  structural_compliance=Cs, forces=forces,
+                                  jacobian_derivatives=[dJ[0][:, :3, :3], dJ[1][:, 3:, 3:]])
+
+
+def _compare(r, coarse, fine, *, x_tol, f_tol, s_tol, tau_tol):
+    """The convergence and agreement checks of the module docstring; returns the measured numbers."""
+    sx, sf, ss = np.abs(r.dx_b).max(), np.abs(r.forces).max(), np.abs(r.slip).max()
+    e1, e2 = np.abs(coarse.dx_b - r.dx_b).max() / sx, np.abs(fine.dx_b - r.dx_b).max() / sx
+    assert 0.4 < e2 / e1 < 0.6, (e1, e2)                        # first order, converging to grasp_sliding
+    assert x_tol < 0.2 * e2                                    # the refinement matters at this tolerance
+    rx = np.abs(richardson(coarse.dx_b, fine.dx_b) - r.dx_b).max() / sx
+    rf = np.abs(richardson(coarse.forces, fine.forces) - r.forces).max() / sf
+    rs = np.abs(richardson(coarse.slip, fine.slip) - r.slip).max() / ss
+    rl = np.abs(richardson(coarse.load, fine.load) - r.load).max() / max(np.abs(r.load).max(), sf)
+    assert rx < x_tol and rf < f_tol and rs < s_tol and rl < f_tol, (rx, rf, rs, rl)
+    lib = [(e.kind, e.contact) for e in r.events]
+    assert [(k, c) for _, k, c in fine.events] == lib == [(k, c) for _, k, c in coarse.events]
+    taus = np.array([e.tau for e in r.events])
+    rt = np.abs(richardson([t for t, _, _ in coarse.events], [t for t, _, _ in fine.events]) - taus)
+    assert (rt < tau_tol).all(), rt
+    # the first onset, before any slip, is a root of a sticking stretch: exact in both (no step error)
+    assert abs(fine.events[0][0] - r.events[0].tau) < 1e-9
+    print(f"e(h) {e1:.3g} e(h/2) {e2:.3g} ratio {e2 / e1:.3f} | Richardson: x {rx:.3g} F {rf:.3g} slip {rs:.3g} "
+          f"load {rl:.3g} tau {rt.max():.3g}")
+    return e1, e2, rx, rf, rs, rt
+
+
+def _random_matrix_case(seed):
+    """The Ex. 3.2 matrix grasp with seeded preload tangential parts, μ and load direction, and max_load's limit."""
+    rng = np.random.default_rng(seed)
+    ft = rng.uniform(-0.03, 0.03, 2)
+    tz = rng.uniform(-0.003, 0.003)
+    g = _ex32_matrix([[ft[0], ft[1], 0.25, tz], [-ft[0], -ft[1], 0.25, -tz]])
+    mu = rng.uniform(0.6, 1.0)
+    d = rng.normal(size=6)
+    return g, mu, d, pg.max_load(g, d, mu=mu, m_max=0.02).magnitude
+
+
+@pytest.mark.parametrize("seed", [0, 3, 4, 5, 8])
+def test_matrix_grasp_against_the_oracle(seed):
+    """Ex. 3.2 as matrices with preloads and Jacobian derivatives (exact ≠ first order by 3–11 % of the motion),
+    a seeded random load direction, preload tangential parts and μ, the load to twice max_load's limit: one
+    contact slides. Measured over the seeds: e(h/2)/e(h) = 0.50, Richardson remainder ≤ 3.9e-7 of the motion
+    against a raw error of 1.0e-5–1.2e-4, ≤ 1.9e-5 of the slip against 1.2e-4–5e-4."""
+    g, mu, d, t = _random_matrix_case(seed)
+    path = np.outer([0, t, 2 * t], d)
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
+    assert r.status == "ok" and [e.kind for e in r.events] == ["slip"]
+    first = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, stiffness="first_order")
+    assert np.abs(first.dx_b - r.dx_b).max() > 0.01 * np.abs(r.dx_b).max()       # G and W matter here
+    o = ExactOracle(g, mu, 0.02)
+    coarse, fine = o.run(20, load=path), o.run(40, load=path)
+    _compare(r, coarse, fine, x_tol=1e-6, f_tol=1e-6, s_tol=5e-5, tau_tol=1e-7)
+
+
+def test_collapse_against_the_oracle():
+    """Seed 7 of the matrix case: contact 0 slides, then contact 1, then the grasp collapses (τ = 1.938). Half way
+    from the first slip's load to the collapse the oracle agrees (one contact sliding; Richardson remainder 9e-8
+    of the motion); 1 % past the collapse the oracle finds no consistent sliding set in any step down to 1/4096
+    of a segment: the collapse is the model's, not the integrator's. (Between the second onset and the collapse
+    the oracle's second onset sits 0.009 earlier than grasp_sliding's at every step size; not resolved, see the
+    report of branch slide-oracle.)"""
+    g, mu, d, t = _random_matrix_case(7)
+    r = pg.grasp_sliding(g, np.outer([0, t, 2 * t], d), mu=mu, m_max=0.02)
+    assert r.status == "collapsed" and [(e.kind, e.contact) for e in r.events] == [
+        ("slip", 0), ("slip", 1), ("collapse", None)]
+    tc = r.events[-1].tau
+    o = ExactOracle(g, mu, 0.02)
+    path = np.outer([0, t, (1 + 0.5 * (tc - 1)) * t], d)
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
+    assert r.status == "ok" and [e.kind for e in r.events] == ["slip"]
+    _compare(r, o.run(20, load=path), o.run(40, load=path), x_tol=3e-7, f_tol=1e-6, s_tol=5e-5, tau_tol=1e-7)
+    with pytest.raises(AssertionError, match="no consistent active set"):
+        o.run(20, load=np.outer([0, t, (1 + 1.01 * (tc - 1)) * t], d))
+
+
+def test_card_on_a_support_against_the_oracle():
+    """Two JPL fingers twirling a card on a frictionless support (held z, rx, ry; the references move; both
+    contacts start sliding): the first quarter of test_grasp_sliding's path, where the second onset lies, in four
+    segments. Measured: e = 2.5e-5 → 1.3e-5 of the motion, Richardson remainder 9.4e-7 (5.4e-7 at h/4: the second
+    contact's onset transient is short); the supports' reactions (``load`` in z, rx, ry) likewise."""
+    g, refs, _ = _card()
+    refs = np.linspace(0, 1, 5)[:, None] * refs[1]
+    r = _quiet(pg.grasp_sliding, g, joint_references=refs, held=("z", "rx", "ry"))
+    assert r.status == "ok" and [e.kind for e in r.events] == ["slip", "slip"]
+    assert np.abs(pg.stiffness_terms(g).G).max() > 0.1
+    o = ExactOracle(g, 0.6, [c.contact.m_max for c in g.contacts], held=[0, 0, 1, 1, 1, 0])
+    coarse, fine = o.run(20, refs=refs), o.run(40, refs=refs)
+    _compare(r, coarse, fine, x_tol=2e-6, f_tol=1e-6, s_tol=5e-6, tau_tol=1e-4)
+
+
+def test_allegro_load_path_against_the_oracle():
+    """The Allegro grasp of test_grasp_sliding (soft, point, soft, soft; preloaded, μ = 1.5, m_max = 0.2) under a
+    growing load, exact model: contacts 3, 2 and 0 slide in turn (the first-order model has another order).
+    Measured at h = 1/20, 1/40 per sample: e = 3.9e-3 → 1.9e-3 of the motion; Richardson remainder 8.8e-6 of the
+    motion (2.9e-6, 4.6e-7 at the next two halvings), 7.5e-5 N of the forces, 6e-5 of the onset τ (1.8e-5, 5e-6)."""
+    g = _quiet(allegro_grasp, seed=1, kinds=("soft", "point", "soft", "soft"))
+    d = np.random.default_rng(3).normal(size=6)
+    path = np.outer(np.linspace(0, 0.6, 7), d)
+    r = _quiet(pg.grasp_sliding, g, path, mu=1.5, m_max=0.2)
+    assert r.status == "ok" and [(e.kind, e.contact) for e in r.events] == [("slip", 3), ("slip", 2), ("slip", 0)]
+    o = ExactOracle(g, 1.5, 0.2)
+    coarse, fine = o.run(20, load=path), o.run(40, load=path)
+    _compare(r, coarse, fine, x_tol=3e-5, f_tol=1e-4, s_tol=3e-5, tau_tol=2e-4)
+
+
+def test_the_comparison_can_fail():
+    """The same comparison with a wrong reference fails by orders of magnitude: the oracle without G (W terms
+    kept), or without G and the W terms (the first-order model), against grasp_sliding's exact model; and
+    grasp_sliding's first-order model against the exact oracle."""
+    g, mu, d, t = _random_matrix_case(0)
+    path = np.outer([0, t, 2 * t], d)
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
+    sx = np.abs(r.dx_b).max()
+    for kw in (dict(drop_G=True), dict(second_order=False)):
+        o = ExactOracle(g, mu, 0.02, **kw)
+        wrong = richardson(o.run(20, load=path).dx_b, o.run(40, load=path).dx_b)
+        assert np.abs(wrong - r.dx_b).max() > 1e3 * 1e-6 * sx                 # the tolerance of the test above
+    o = ExactOracle(g, mu, 0.02)
+    right = richardson(o.run(20, load=path).dx_b, o.run(40, load=path).dx_b)
+    first = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, stiffness="first_order")
+    assert np.abs(right - first.dx_b).max() > 1e3 * 1e-6 * sx
+    assert np.abs(right - r.dx_b).max() < 1e-6 * sx
+
+    ga = _quiet(allegro_grasp, seed=1, kinds=("soft", "point", "soft", "soft"))
+    pa = np.outer(np.linspace(0, 0.6, 7), np.random.default_rng(3).normal(size=6))
+    ra = _quiet(pg.grasp_sliding, ga, pa, mu=1.5, m_max=0.2)
+    o = ExactOracle(ga, 1.5, 0.2, drop_G=True)
+    wrong = richardson(o.run(20, load=pa).dx_b, o.run(40, load=pa).dx_b)
+    assert np.abs(wrong - ra.dx_b).max() > 30 * 3e-5 * np.abs(ra.dx_b).max()
+
+
+@pytest.mark.xfail(strict=True, reason="grasp_sliding keeps the sliding set across a sample where the path turns: "
+                   "GraspRun.run passes the previous segment's active set to sliding_step without re-solving the "
+                   "complementarity problem, so after a load reversal the slip rates s_j are negative (slips run "
+                   "backwards, against normality) and no 'stick' event fires (its event function starts below 0)")
+def test_unloading_after_a_slip_sticks():
+    """Minimal repro: the Ex. 3.2 matrix grasp loaded to 2× max_load (contact 0 slides), then back to 1.5×.
+    Unloading is elastic: the slip stays where it was, the contact sticks at the turn (τ = 2) and its friction
+    load moves inside the surface. The oracle says so; grasp_sliding retraces the slip (it shrinks by ~half)
+    with alpha = 1 and no event."""
+    g, mu, d, t = _random_matrix_case(0)
+    path = np.outer([0, t, 2 * t, 1.5 * t], d)
+    fine = ExactOracle(g, mu, 0.02).run(40, load=path)
+    assert [(k, c) for _, k, c in fine.events] == [("slip", 0), ("stick", 0)] and fine.events[1][0] == 2.0
+    assert np.abs(fine.slip[3] - fine.slip[2]).max() == 0.0
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
+    assert [(e.kind, e.contact) for e in r.events] == [("slip", 0), ("stick", 0)]
+    assert np.abs(r.slip[3] - r.slip[2]).max() < 1e-9 * np.abs(r.slip).max()
+    assert r.alpha[3, 0] < 1 - 1e-3
