@@ -6,9 +6,9 @@ How the tolerances are set. The reference is first-order in its step h: the test
 its distance to ``grasp_sliding`` (ratio 0.4–0.6, so it converges *to the library's answer*), then compares the
 library with the Richardson extrapolation 2·ref(h/2) − ref(h), whose remainder is O(h²). Each tolerance is about
 three times the remainder measured at (h, h/2) (it shrinks 3–6× more at (h/2, h/4): the extrapolation is
-asymptotic) and at most 1/5 of the raw error of ref(h/2): a model difference of a few per cent of the
-discretisation error already fails. Dropping G (or G and the W terms) from the reference fails by 10²–10⁴ times the
-tolerance (``test_the_comparison_can_fail``)."""
+asymptotic) and at most 1/5 of the raw error of ref(h/2): a model difference of a fifth of the
+discretisation error fails. Dropping G (or G and the W terms) from the reference fails by 10³–10⁵ times the
+tolerance (``test_the_comparison_can_fail``: 4 % and 11 % of the motion on the matrix grasp, 15 % on the Allegro)."""
 
 from __future__ import annotations
 
