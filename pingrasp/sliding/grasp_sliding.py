@@ -239,15 +239,15 @@ def _bordered_states(mp: _Maps, held, fb_in, x_in, th_r, sigma):
     times larger than λ, whose rounding (10⁻⁶ N) made the sliding right-hand side rough and stalled the
     integration (docs/grasp-sliding.md, "Numerics")."""
     free = ~held
-    m = mp.K_theta.shape[0]
+    m, nk = mp.K_theta.shape[0], mp.kkt.shape[0]                     # joints; joints + transmitted components
     x = np.where(held, x_in, 0.0)
     top = np.hstack([th_r @ mp.K_theta.T, sigma]) - x[:, held] @ mp.N[:, held].T
     bottom = fb_in[:, free] - x[:, held] @ mp.W_xx[np.ix_(free, held)].T
     A = np.block([[mp.kkt, mp.N[:, free]], [mp.N[:, free].T, mp.W_xx[np.ix_(free, free)]]])
     z = np.linalg.solve(A, np.hstack([top, bottom]).T).T
-    th, lam = z[:, :m], z[:, m:m + mp.kkt.shape[0] - m]
-    x[:, free] = z[:, mp.kkt.shape[0]:]
-    fb = z[:, :mp.kkt.shape[0]] @ mp.N + x @ mp.W_xx.T              # f_b = ∂L/∂x (the held reactions)
+    th, lam = z[:, :m], z[:, m:nk]
+    x[:, free] = z[:, nk:]
+    fb = z[:, :nk] @ mp.N + x @ mp.W_xx.T                             # f_b = ∂L/∂x (the held reactions)
     fb[:, free] = fb_in[:, free]
     return x, fb, th, lam
 
@@ -275,8 +275,8 @@ class Model:
 
     Every state is affine in the inputs and the slips, so it is formed once: the states at zero slip at every
     sample (straight between samples, as the inputs are) and the maps per unit slip, (x, f_b, θ, λ) =
-    base(τ) + (X_σ, F_σ, T_σ, S) σ. Evaluating the maps' sum at each σ instead would difference large terms
-    (``_bordered_states``) in every right-hand side of the integration."""
+    base(τ) + (X_σ, F_σ, T_σ, S) σ, with S = ∂λ/∂σ the slips' effect on the forces. The Schur form evaluated
+    at each σ instead differences large terms in every right-hand side of the integration (``_bordered_states``)."""
 
     def __init__(self, grasp, stiffness, held, load, motion, refs):
         cols = np.asarray(PLANAR_TWIST_ROWS) if grasp.planar else np.arange(6)
