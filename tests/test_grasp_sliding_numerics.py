@@ -37,8 +37,8 @@ def _spinning_thumb_path(fraction: float, n: int):
 
 def test_a_spinning_thumb_stays_cheap_and_converged():
     """To τ = 24 of the 41-sample path (the thumb has slid 0.21 rad, the object turned with it): within 4000
-    evaluations (before: the 10⁵ budget ran out at τ ≈ 24), the same as tol=1e-12 to 1e-8 relative (measured
-    7e-10), the events at the same τ (5e-10) and the applied load carried exactly."""
+    evaluations (it takes 468; before: the 10⁵ budget ran out at τ ≈ 24), the same as tol=1e-12 to 1e-8
+    relative (measured 7e-10), the events at the same τ (5e-10) and the applied load carried exactly."""
     g, path, per_sample = _spinning_thumb_path(24 / 40, 5)
     r = _quiet(pg.grasp_sliding, g, path, mu=MU, m_max=M_MAX, max_evaluations=4000)
     ref = _quiet(pg.grasp_sliding, g, path, mu=MU, m_max=M_MAX, tol=1e-12, max_evaluations=20_000)
