@@ -55,9 +55,9 @@ def test_a_spinning_thumb_stays_cheap_and_converged():
 
 
 def test_the_state_is_smooth_in_the_slips():
-    """The model is affine in the slips: at τ = 22 of that path (the thumb slid 0.05 rad), a slip change of 1e-14 changes the contact
-    forces by S·δσ to rounding of the forces themselves (1e-14 N), not of the terms that cancel in them (the
-    old evaluation: 1.4e-7 N)."""
+    """The model is affine in the slips: at τ = 22 of that path (the thumb slid 0.05 rad), a slip change of
+    1e-14 changes the contact forces by S·δσ to rounding of the forces themselves (1e-14 N), not of the terms
+    that cancel in them (the old evaluation: 1.4e-7 N)."""
     from pingrasp.sliding.grasp_sliding import Model
 
     g, path, _ = _spinning_thumb_path(22 / 40, 5)
