@@ -169,21 +169,42 @@ def test_the_comparison_can_fail():
     assert np.abs(wrong - ra.dx_b).max() > 30 * 3e-5 * np.abs(ra.dx_b).max()
 
 
-@pytest.mark.xfail(strict=True, reason="grasp_sliding keeps the sliding set across a sample where the path turns: "
-                   "GraspRun.run passes the previous segment's active set to sliding_step without re-solving the "
-                   "complementarity problem, so after a load reversal the slip rates s_j are negative (slips run "
-                   "backwards, against normality) and no 'stick' event fires (its event function starts below 0)")
-def test_unloading_after_a_slip_sticks():
-    """Minimal repro: the Ex. 3.2 matrix grasp loaded to 2× max_load (contact 0 slides), then back to 1.5×.
-    Unloading is elastic: the slip stays where it was, the contact sticks at the turn (τ = 2) and its friction
-    load moves inside the surface. The oracle says so; grasp_sliding retraces the slip (it shrinks by ~half)
-    with alpha = 1 and no event."""
+@pytest.mark.parametrize("stiffness", ["exact", "first_order"])
+def test_unloading_after_a_slip_sticks(stiffness):
+    """The Ex. 3.2 matrix grasp loaded to 2× max_load (contact 0 slides), then back to 1.5×. Unloading is
+    elastic: the slip stays where it was, the contact sticks at the turn (τ = 2) and its friction load moves
+    inside the surface. Before the run re-solved the sliding set at every sample, grasp_sliding retraced the slip
+    (it shrank by ~half, against normality) with alpha = 1 and no event, in both models."""
     g, mu, d, t = _random_matrix_case(0)
     path = np.outer([0, t, 2 * t, 1.5 * t], d)
-    fine = ExactOracle(g, mu, 0.02).run(40, load=path)
-    assert [(k, c) for _, k, c in fine.events] == [("slip", 0), ("stick", 0)] and fine.events[1][0] == 2.0
-    assert np.abs(fine.slip[3] - fine.slip[2]).max() == 0.0
-    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
-    assert [(e.kind, e.contact) for e in r.events] == [("slip", 0), ("stick", 0)]
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, stiffness=stiffness)
+    assert r.status == "ok"
+    assert [(e.kind, e.contact) for e in r.events] == [("slip", 0), ("stick", 0)] and r.events[1].tau == 2.0
     assert np.abs(r.slip[3] - r.slip[2]).max() < 1e-9 * np.abs(r.slip).max()
-    assert r.alpha[3, 0] < 1 - 1e-3
+    assert r.alpha[3, 0] < 1 - 1e-3 and not r.sliding[3].any()
+    if stiffness == "exact":                            # the whole path against the oracle, the turn included
+        o = ExactOracle(g, mu, 0.02)
+        coarse, fine = o.run(20, load=path), o.run(40, load=path)
+        assert [(k, c) for _, k, c in fine.events] == [("slip", 0), ("stick", 0)] and fine.events[1][0] == 2.0
+        assert np.abs(fine.slip[3] - fine.slip[2]).max() == 0.0
+        sx = np.abs(r.dx_b).max()
+        assert np.abs(richardson(coarse.dx_b, fine.dx_b) - r.dx_b).max() < 1e-6 * sx
+
+
+def test_allegro_unloading_keeps_its_slips():
+    """The Allegro load path loaded to 0.5 (contacts 3 and 2 slide) and back to 0.3: every slip keeps its value
+    from the turn on and the object moves back elastically, as the oracle says (before the fix the slips retraced
+    to their values at load 0.3 and the motion was 75 % off the oracle)."""
+    g = _quiet(allegro_grasp, seed=1, kinds=("soft", "point", "soft", "soft"))
+    d = np.random.default_rng(3).normal(size=6)
+    path = np.outer([0, 0.25, 0.5, 0.3], d)
+    r = _quiet(pg.grasp_sliding, g, path, mu=1.5, m_max=0.2)
+    assert r.status == "ok" and {e.kind for e in r.events} == {"slip", "stick"}
+    assert np.abs(r.slip[3] - r.slip[2]).max() < 1e-9 * np.abs(r.slip).max() and not r.sliding[3].any()
+    o = ExactOracle(g, 1.5, 0.2)
+    coarse, fine = o.run(40, load=path), o.run(80, load=path)
+    assert [k for _, k, _ in fine.events] == [e.kind for e in r.events]
+    # measured: raw error 7.1e-3 → 3.6e-3 of the motion at h = 1/40, 1/80 per sample; Richardson remainder 5.8e-5
+    # at (1/20, 1/40) and 1.6e-5 at (1/40, 1/80) (second order): the tolerance is 3× the latter
+    sx = np.abs(r.dx_b).max()
+    assert np.abs(richardson(coarse.dx_b, fine.dx_b) - r.dx_b).max() < 5e-5 * sx

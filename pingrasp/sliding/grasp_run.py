@@ -287,6 +287,13 @@ class GraspRun:
         try:
             for seg in range(self.N - 1):
                 u = 0.0
+                if active and seg > 0:
+                    # The inputs' rate changes at every sample (straight between samples): which contacts slide
+                    # is decided again by the complementarity problem, so a load that turns back sticks the
+                    # sliding contacts (elastic unloading) instead of running their slips backwards.
+                    active = self.change(sigma, seg, 0.0, active)
+                    if active is None:
+                        break
                 while self.status == "ok":
                     self.n_steps += 1
                     if self.n_steps > MAX_EVENTS + self.N:       # one step per sample, plus the events
