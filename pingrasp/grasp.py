@@ -31,6 +31,7 @@ from .hand import Hand
 from .hand_tables import kinds_layout
 from .io.arguments import MAX_MAGNITUDE, check_bounded_array, is_bounded
 from .kinematics import Kinematics
+from .matrix_stiffness import MatrixTerms, matrix_layout, matrix_terms_of, quick_matrix_terms
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
 
@@ -368,10 +369,33 @@ _gesdd = scipy.linalg.lapack.dgesdd
 
 class MatrixGrasp(Grasp):
     """A grasp given by matrices (:meth:`Grasp.from_matrices`): a :class:`Grasp` with no hand (``hand`` and ``q``
-    are None), whose contact Jacobians and ^P_BJ_i are the given matrices."""
+    are None), whose contact Jacobians and ^P_BJ_i are the given matrices.
+
+    Plain float arrays without Jacobian derivatives take the quick path (:mod:`pingrasp.matrix_stiffness`): validated
+    in bulk, the grasp keeps only what K_b needs (:attr:`matrix_terms`) and builds its contacts, contact Jacobians
+    and contact matrices on first use. Anything else, and anything the quick tests cannot vouch for, goes through
+    the general validators (the same errors, the same stored values)."""
 
     def __init__(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance=None, forces=None,
                  jacobian_derivatives=None):
+        terms = None
+        if jacobian_derivatives is None:
+            terms = quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_compliance)
+        if terms is not None and forces is not None and not (type(forces) in (list, tuple)
+                                                             and len(forces) == len(terms.layout.kinds)):
+            terms = None
+        if terms is None:
+            self._build(J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives)
+            return
+        lay = terms.layout
+        self.__dict__.update(hand=None, planar=lay.planar, q=None, joint_names=_joint_names(terms.B.shape[1]),
+                             contact_jacobian_derivatives=None, joint_stiffness=terms.K,
+                             transmitted_jacobian=terms.B, matrix_terms=terms,
+                             _forces=_matrix_forces(forces, lay.kinds, lay.planar),
+                             _given_compliance=structural_compliance is not None)
+
+    def _build(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives):
+        """The general construction: every argument through the validators of :mod:`pingrasp.validation`."""
         J_theta, J_B, kinds = _matrix_lists(J_theta, J_B, kinds, structural_compliance, forces, jacobian_derivatives)
         for kind in kinds:
             selection_matrix(kind)   # validates the kind
@@ -387,6 +411,8 @@ class MatrixGrasp(Grasp):
         for size in sizes:
             offsets.append(offsets[-1] + size)
         m = offsets[-1]
+        if m == 0:
+            raise InvalidGraspError("J_theta has no columns: a grasp needs at least one joint")
         nc = len(kinds)
         J = np.zeros((nc, 6, m))
         if planar:   # contact coordinates [l, n, ω] -> spatial P rows; object [x, y, θz] -> spatial B
@@ -398,7 +424,7 @@ class MatrixGrasp(Grasp):
             emb, A = None, J_B if isinstance(J_B, np.ndarray) else np.array(J_B)
             for i, Ji in enumerate(J_theta):
                 J[i, :, offsets[i]:offsets[i + 1]] = Ji
-        names = tuple(f"theta{k + 1}" for k in range(m))
+        names = _joint_names(m)
         dJ = None
         if jacobian_derivatives is not None:
             dJ = np.zeros((nc, 6, m, m))
@@ -427,6 +453,42 @@ class MatrixGrasp(Grasp):
         s["contact_jacobians"], s["contact_jacobian_derivatives"] = J, dJ
         s["joint_stiffness"] = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))
 
+    # ---- built on first use by quick-path grasps (the general path sets them at construction) ----
+
+    @cached_property
+    def matrix_terms(self) -> MatrixTerms:
+        """B = H J_θ, D = H ^P_BJ and C̃ in the inputs' coordinates, with the index tables of the kinds: what K_b
+        needs (:class:`~pingrasp.matrix_stiffness.MatrixTerms`)."""
+        lay = matrix_layout(tuple(str(k) for k in self.stacked_contacts.kinds), self.planar)
+        return matrix_terms_of(lay, self.transmitted_jacobian, self.contact_matrices.D, self.contact_matrices.C)
+
+    @cached_property
+    def contact_jacobians(self) -> np.ndarray:
+        """J_θ,i of every contact over all joints (n_c, 6, m), in spatial contact coordinates, read-only."""
+        J = self.matrix_terms.J
+        return _readonly(PLANAR_CONTACT_ROWS.T @ J) if self.planar else J
+
+    @cached_property
+    def _contact_set(self) -> ContactSet:
+        t = self.matrix_terms
+        lay, nc = t.layout, len(t.layout.kinds)
+        A, Cs = t.A, t.compliances
+        if self.planar:   # contact coordinates [l, n, ω] -> spatial P rows; object [x, y, θz] -> spatial B
+            emb = PLANAR_CONTACT_ROWS.T
+            A = emb @ A @ _PLANAR_OBJECT
+            Cs = None if Cs is None else emb @ Cs @ emb.T
+        if Cs is None and self._given_compliance:
+            Cs = np.zeros((nc, 6, 6))
+        names, offsets = self.joint_names, np.cumsum((0,) + t.sizes).tolist()
+        frames = _IDENTITY_FRAMES[:nc] if nc <= 8 else np.broadcast_to(np.eye(4), (nc, 3, 4, 4))
+        return ContactSet(kinds_layout(lay.kinds, self.planar), (-1,) * nc, A, None, self._forces,
+                          Cs, tuple(names[offsets[i]:offsets[i + 1]] for i in range(nc)),
+                          frames=frames, points=np.zeros((nc, 3)))
+
+    @property
+    def stacked_contacts(self) -> ContactSet:
+        return self._contact_set
+
     @cached_property
     def object_pose(self) -> pin.SE3:
         """The identity (a matrix grasp's object frame is the one its ^P_BJ_i refer to)."""
@@ -442,6 +504,17 @@ class MatrixGrasp(Grasp):
 
 
 _IDENTITY_FRAMES = np.broadcast_to(np.eye(4), (8, 3, 4, 4))
+_PLANAR_OBJECT = np.eye(6)[PLANAR_TWIST_ROWS]   # spatial B twist -> [x, y, θz]
+_PLANAR_OBJECT.flags.writeable = False
+_NAMES: dict = {}
+
+
+def _joint_names(m: int) -> tuple:
+    """("theta1", ..., "theta<m>"), kept per m."""
+    names = _NAMES.get(m)
+    if names is None:
+        names = _NAMES[m] = tuple(f"theta{k + 1}" for k in range(m))
+    return names
 
 
 def _matrices(items, name: str, shape) -> list | np.ndarray:

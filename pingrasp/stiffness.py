@@ -27,9 +27,10 @@ import scipy.linalg
 
 from .contacts import component_names
 from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
-from .grasp import check_grasp
+from .grasp import MatrixGrasp, check_grasp
 from .grasp_matrices import ContactMatrices
 from .io.arguments import check_flag
+from .matrix_stiffness import matrix_stiffness_parts
 from .results import Result
 from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
@@ -361,6 +362,10 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     """
     check_grasp(grasp, "grasp_stiffness")
     check_flag(geometric, "geometric")
+    if isinstance(grasp, MatrixGrasp) and not (geometric and grasp.contact_jacobian_derivatives is not None):
+        parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)   # K_b alone,
+        if parts is not None:                          # eqs. 3.18–3.22 in one pass; None: the general route decides
+            return GraspStiffness(*parts)
     if joint_stiffness is None:
         K_theta = grasp.joint_stiffness
     else:
