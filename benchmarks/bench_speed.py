@@ -6,7 +6,8 @@ Rows (4-finger Allegro grasp with preload, ``tests/grasps.py: allegro_grasp(0, k
   term): 5.6 ms, measured in Octave on this machine class (quoted, not run here); goal 1/20 of it, 280 µs;
 * the first ``grasp_stiffness`` on a new grasp object (goal 150 µs), and the cached call on the same object;
 * a matrix grasp's K_b (``Grasp.from_matrices`` + ``grasp_stiffness(geometric=False)``, Example 3.2: 2 point contacts
-  × 3 joints), against ``SGgraspStiffness`` alone: 33 µs (quoted); goal 35 µs;
+  × 3 joints), against ``SGgraspStiffness`` alone: 33 µs (quoted); goal 35 µs; and the floor measured in the same
+  run: the formula alone in bare numpy (no validation, no K_p, no joint motion, no result object);
 * ``batch_stiffness`` on 1000 Allegro grasps (K_b, K_e, analysis) against a loop over the public API
   (``Grasp`` + ``grasp_stiffness`` + ``analyze`` per grasp), per grasp; goal ≥ 10×;
 * ``synthesize`` on the Allegro hand, 16×16 full coupling, rigid contacts (K_e affine in K_θ: an SDP), a target with
@@ -81,6 +82,15 @@ def example_32():
     return [J1, J2], [A1, A2], ["point", "point"], np.diag([3, 2, 1, 3, 2, 1.0])
 
 
+def bare_numpy_kb(Js, As, Km, rows=np.array([0, 1, 2, 6, 7, 8])):
+    """K_b of Example 3.2 in bare numpy, no validation, no K_p, no joint motion, no result object (the floor of the
+    matrix row): B = H J_θ, D = H ^P_BJ, K_b = Dᵀ (B K_θ⁻¹ Bᵀ)⁻¹ D (eqs. 3.18–3.22, rigid point contacts)."""
+    J = np.zeros((12, 6))
+    J[:6, :3], J[6:, 3:] = Js
+    B, D = J[rows], np.concatenate(As)[rows]
+    return D.T @ np.linalg.solve(B @ np.linalg.solve(Km, B.T), D)
+
+
 def single_rows(quick: bool) -> dict:
     g = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
     hand = g.hand
@@ -99,7 +109,8 @@ def single_rows(quick: bool) -> dict:
             "cached call": measure(lambda: pg.grasp_stiffness(g0), 20, rep),
             "construct only": measure(build, 10, rep),
             "matrix K_b (Ex. 3.2)": measure(lambda: pg.grasp_stiffness(pg.Grasp.from_matrices(Js, As, kinds, Km),
-                                                                       geometric=False), 50, rep)}
+                                                                       geometric=False), 50, rep),
+            "matrix K_b, bare numpy": measure(lambda: bare_numpy_kb(Js, As, Km), 50, rep)}
     return rows
 
 
@@ -218,7 +229,8 @@ def main(argv=None) -> int:
     print(head + "   reference / goal")
     refs = {"construct + first call": f"SynGrasp rebuild {SYNGRASP_REBUILD_US:.0f} µs (quoted); goal ≤ 280 µs",
             "first call (new grasp)": "goal ≤ 150 µs", "cached call": "", "construct only": "",
-            "matrix K_b (Ex. 3.2)": f"SynGrasp SGgraspStiffness {SYNGRASP_KB_US:.0f} µs (quoted); goal ≤ 35 µs"}
+            "matrix K_b (Ex. 3.2)": f"SynGrasp SGgraspStiffness {SYNGRASP_KB_US:.0f} µs (quoted); goal ≤ 35 µs",
+            "matrix K_b, bare numpy": "the formula alone, no checks (the floor)"}
     for name, d in ours.items():
         line = f"{name:34s} {_fmt(d)}"
         if base is not None:
@@ -236,6 +248,13 @@ def main(argv=None) -> int:
         ref = SYNGRASP_REBUILD_US if name.startswith("construct") else SYNGRASP_KB_US
         print(f"  {name}: SynGrasp / ours = {ref / ours[name]['wall']:.2f} (wall), {ref / ours[name]['cpu_min']:.2f} "
               "(best cpu)")
+    m, floor = ours["matrix K_b (Ex. 3.2)"], ours["matrix K_b, bare numpy"]
+    line = (f"  matrix K_b (Ex. 3.2): ours / bare numpy = {m['wall'] / floor['wall']:.2f} (wall), "
+            f"{m['cpu_min'] / floor['cpu_min']:.2f} (best cpu)")
+    if base is not None and "matrix K_b (Ex. 3.2)" in base:
+        b = base["matrix K_b (Ex. 3.2)"]
+        line += f"; baseline / ours = {b['wall'] / m['wall']:.2f} (wall), {b['cpu_min'] / m['cpu_min']:.2f} (best cpu)"
+    print(line)
     return 0
 
 

@@ -388,11 +388,16 @@ class MatrixGrasp(Grasp):
             self._build(J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives)
             return
         lay = terms.layout
-        self.__dict__.update(hand=None, planar=lay.planar, q=None, joint_names=_joint_names(terms.B.shape[1]),
-                             contact_jacobian_derivatives=None, joint_stiffness=terms.K,
-                             transmitted_jacobian=terms.B, matrix_terms=terms,
-                             _forces=_matrix_forces(forces, lay.kinds, lay.planar),
-                             _given_compliance=structural_compliance is not None)
+        s = self.__dict__   # hand, q and contact_jacobian_derivatives: None (class attributes)
+        s.update(planar=lay.planar, joint_names=_joint_names(terms.B.shape[1]), joint_stiffness=terms.K,
+                 transmitted_jacobian=terms.B, matrix_terms=terms)
+        if forces is not None:
+            s["_forces"] = _matrix_forces(forces, lay.kinds, lay.planar)
+        if structural_compliance is not None:
+            s["_given_compliance"] = True
+
+    hand = q = contact_jacobian_derivatives = None   # a quick-path grasp's; the general path sets its own
+    _forces, _given_compliance = None, False
 
     def _build(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives):
         """The general construction: every argument through the validators of :mod:`pingrasp.validation`."""

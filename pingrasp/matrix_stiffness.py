@@ -1,27 +1,32 @@
-"""K_b of a grasp given by matrices (:meth:`pingrasp.Grasp.from_matrices`) in one pass: the fast path of its
+"""K_b of a grasp given by matrices (:meth:`pingrasp.Grasp.from_matrices`) in one pass: the quick path of its
 construction and of :func:`pingrasp.grasp_stiffness` on it (thesis eqs. 3.18–3.22).
 
 A matrix grasp of a few contacts is a handful of dense matrices of size ≲ 20: every numpy or LAPACK call costs about
 a microsecond of overhead and its arithmetic almost nothing, so the cost is the number of calls. Hence:
 
-* **Validation in bulk** (:func:`quick_matrix_terms`). Shapes are compared on Python tuples; one Frobenius product per
-  stacked array tests finiteness and the ±MAX_MAGNITUDE bound (Σ x² below 0.99 MAX_MAGNITUDE² bounds every |x|, and
-  NaN or inf fail the comparison); exact symmetry is a byte comparison of the matrix and its transpose; K_θ is
-  positive definite when its Cholesky factor L exists and ‖K_θ‖_F ‖K_θ⁻¹‖_F < 1e11 (so its smallest eigenvalue
-  exceeds 1e-11 of its largest, the test of :func:`~pingrasp.validation.check_positive_definite` with a margin);
-  a structural compliance is positive semi-definite when its Cholesky factor exists (singular ones: by the
-  general eigenvalue test). Whatever these quick tests cannot vouch for (other types, near-symmetric or ill-conditioned
-  matrices, errors) returns None: the caller then runs the general validators, which accept, symmetrise or word the
-  error exactly as before. The quick path never accepts what they reject.
+* **Validation in bulk** (:func:`quick_matrix_terms`). The inputs are copied side by side into one array X (one
+  ``concatenate``, which also checks that their rows agree); one Frobenius product tests finiteness and the
+  ±MAX_MAGNITUDE bound of all of them (Σ x² below 0.99 MAX_MAGNITUDE² bounds every |x|; NaN and inf fail the
+  comparison); shapes are compared on Python tuples; exact symmetry is a byte comparison of a matrix and its
+  transpose; K_θ is positive definite when its Cholesky factor L exists and ‖K_θ‖_F ‖K_θ⁻¹‖_F < 1e11 (then its
+  smallest eigenvalue exceeds 1e-11 of its largest: the test of
+  :func:`~pingrasp.validation.check_positive_definite`, 1e-12, with a margin); a structural compliance is positive
+  semi-definite when its Cholesky factor exists (singular ones: by the general eigenvalue test). Whatever these quick
+  tests cannot vouch for (other types, near-symmetric or ill-conditioned matrices, any error) gives None: the caller
+  then runs the general validators, which accept, symmetrise or word the error exactly as before. The quick path
+  never accepts what they reject.
 * **One pass for K_b** (:func:`matrix_stiffness_parts`). With B = H J_θ, D = H ^P_BJ and C̃ = H C_s Hᵀ in the
-  inputs' own contact coordinates (planar: [l, n, ω] and [x, y, θ]; the planar H has no signs there):
+  inputs' own contact coordinates (planar: [l, n, ω] and [x, y, θ]; the planar H has no signs there), both gathered
+  from X by one ``take`` (:meth:`MatrixLayout.gather`, built once per kinds and finger sizes):
 
-      Z = K_θ⁻¹ Bᵀ,  S = B Z + C̃ = H C_f Hᵀ   (eqs. 3.18, 3.20)
-      K_c = S⁻¹,  K_p = Hᵀ K_c H              (eq. 3.21)
-      K_b = Dᵀ K_c D,  ∂θ/∂x_b = Z K_c D       (eq. 3.22)
+      Z = K_θ⁻¹ Bᵀ,  S = B Z + C̃ = H C_f Hᵀ = L_s L_sᵀ   (eqs. 3.18, 3.20)
+      K_c = S⁻¹,  K_p = Hᵀ K_c H                         (eq. 3.21)
+      K_b = Dᵀ K_c D (symmetrised),  ∂θ/∂x_b = Z K_c D    (eq. 3.22; the joint deflection)
 
-  with the factor of K_θ from the validation and one Cholesky factorisation of S, the same LAPACK calls in the same
-  order as :meth:`pingrasp.stiffness.StiffnessTerms.solve` (the same numbers), without building its terms.
+  with K_θ's factor from the validation and one Cholesky factorisation of S: the LAPACK and BLAS calls of
+  :meth:`pingrasp.stiffness.StiffnessTerms.solve` in its order, so the numbers are the general route's to the last
+  bit (ties in later comparisons break the same way). S not positive definite to that method's tolerance
+  (kinematic locking) gives None, and the general route raises its error.
 """
 
 from __future__ import annotations
@@ -33,22 +38,25 @@ from .contacts import CONTACT_KINDS, transmitted_rows
 from .io.arguments import MAX_MAGNITUDE
 from .spatial import PLANAR_TWIST_ROWS
 
-__all__ = ["MatrixLayout", "MatrixTerms", "matrix_layout", "quick_matrix_terms", "matrix_terms_of", "positive_definite_factor",
-           "matrix_stiffness_parts"]
+__all__ = ["MatrixLayout", "MatrixTerms", "matrix_layout", "quick_matrix_terms", "matrix_terms_of",
+           "positive_definite_factor", "matrix_stiffness_parts"]
 
 _F64 = np.dtype(np.float64)
 #: Σ x² of an array below this bounds every |x| below MAX_MAGNITUDE (with room for the rounding of the sum)
 _BOUND2 = 0.99 * MAX_MAGNITUDE ** 2
-#: ‖K‖_F² ‖K⁻¹‖_F² below this: cond₂(K) < 1e11, well inside check_positive_definite's 1e12
+#: ‖K‖_F² ‖K⁻¹‖_F² below this: cond₂(K) < 1e11, inside check_positive_definite's 1e12
 _COND2 = 1e22
 _potrf, _potrs, _potri = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs, scipy.linalg.lapack.dpotri
-_vdot = np.vdot
-_dot = np.dot
+_dot, _vdot, _concatenate = np.dot, np.vdot, np.concatenate
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.flags.writeable = False
     return a
+
+
+#: one zero column per coordinate count, appended to X: the gather of B reads its zeros there
+_ZERO_COLUMN = {3: _readonly(np.zeros((3, 1))), 6: _readonly(np.zeros((6, 1)))}
 
 
 class MatrixLayout:
@@ -63,10 +71,12 @@ class MatrixLayout:
         Coordinates per contact (6, planar 3).
     n : int
         Transmitted components in all.
+    local : tuple of tuples of int
+        Each contact's transmitted rows among its d coordinates (eq. 3.6).
     bounds : tuple of int
         Contact i owns the transmitted rows ``bounds[i]:bounds[i + 1]``.
     rows : (n,) int array
-        The transmitted rows of the stacked (d n_c) contact vector (eq. 3.6).
+        The transmitted rows of the stacked (d n_c) contact vector.
     scatter : (n²,) int array
         ``K_p.flat[scatter] = K_c.flat`` embeds K_c (n × n) in the (d n_c)² contact space (Hᵀ K_c H, eq. 3.21).
     c_source, c_target : int arrays
@@ -74,11 +84,12 @@ class MatrixLayout:
         (n_c, d, d).
     """
 
-    __slots__ = ("kinds", "planar", "d", "n", "bounds", "rows", "scatter", "c_source", "c_target")
+    __slots__ = ("kinds", "planar", "d", "n", "local", "bounds", "rows", "scatter", "c_source", "c_target",
+                 "_gathers")
 
     def __init__(self, kinds: tuple, planar: bool):
         d = 3 if planar else 6
-        local = [transmitted_rows(k, planar) for k in kinds]
+        local = tuple(tuple(transmitted_rows(k, planar)) for k in kinds)
         bounds = [0]
         for rows_i in local:
             bounds.append(bounds[-1] + len(rows_i))
@@ -87,10 +98,42 @@ class MatrixLayout:
         src = [d * d * i + d * a + b for i, rows_i in enumerate(local) for a in rows_i for b in rows_i]
         dst = [(bounds[i] + a) * n + bounds[i] + b for i, rows_i in enumerate(local)
                for a in range(len(rows_i)) for b in range(len(rows_i))]
-        self.kinds, self.planar, self.d, self.n, self.bounds = kinds, planar, d, n, tuple(bounds)
+        self.kinds, self.planar, self.d, self.n, self.local, self.bounds = kinds, planar, d, n, local, tuple(bounds)
         self.rows = _readonly(rows)
         self.scatter = _readonly((rows[:, None] * (d * nc) + rows[None, :]).ravel())
         self.c_source, self.c_target = _readonly(np.array(src, dtype=int)), _readonly(np.array(dst, dtype=int))
+        self._gathers: dict = {}
+
+    def gather(self, sizes: tuple) -> np.ndarray:
+        """Flat indices into X = [J_θ,1 … J_θ,nc ^P_BJ_1 … ^P_BJ_nc 0] (d × (m + n_c d + 1)) of fingers with
+        ``sizes`` joints such that ``X.flat[gather]`` is B = H J_θ (n × m, row by row; its off-finger entries read
+        the zero column) followed by D = H ^P_BJ (n × 6, spatial object coordinates: a planar D has its [x, y, θz]
+        in columns 0, 1, 5 and zeros elsewhere, as the general route's). Kept per sizes.
+
+        Examples
+        --------
+        >>> matrix_layout(["frictionless"], False).gather((2,)).tolist()   # row 2 of [J (6×2) | A (6×6) | 0]
+        [18, 19, 20, 21, 22, 23, 24, 25]
+        >>> matrix_layout(["frictionless"], True).gather((1,)).tolist()    # row 1 of [J (3×1) | A (3×3) | 0]
+        [5, 6, 7, 9, 9, 9, 8]
+        """
+        out = self._gathers.get(sizes)
+        if out is None:
+            d, nc, m = self.d, len(self.kinds), sum(sizes)
+            width, offsets = m + nc * d + 1, np.cumsum((0,) + tuple(sizes)).tolist()
+            b_idx, d_idx = [], []
+            for i, rows_i in enumerate(self.local):
+                for r in rows_i:
+                    zero = r * width + width - 1
+                    b_idx += [r * width + c if offsets[i] <= c < offsets[i + 1] else zero for c in range(m)]
+                    first = r * width + m + d * i
+                    d_idx += [first, first + 1, zero, zero, zero, first + 2] if self.planar else \
+                        range(first, first + d)
+            out = _readonly(np.array(b_idx + d_idx, dtype=int))
+            if len(self._gathers) > 64:
+                self._gathers.clear()
+            self._gathers[sizes] = out
+        return out
 
 
 _LAYOUTS: dict = {}
@@ -122,46 +165,54 @@ def matrix_layout(kinds, planar: bool) -> MatrixLayout | None:
 
 
 class MatrixTerms:
-    """What K_b of a matrix grasp needs, validated and read-only (:func:`quick_matrix_terms`).
+    """What K_b of a matrix grasp needs, validated (:func:`quick_matrix_terms`). Treat as read-only (``B`` is the
+    grasp's ``transmitted_jacobian`` and ``K`` its ``joint_stiffness``: those are read-only arrays).
 
     Attributes
     ----------
     layout : MatrixLayout
-    sizes : tuple of int
+    sizes : tuple of int or None
         Joints per contact m_i (m = Σ m_i).
-    J : (n_c, d, m) array
-        The contact Jacobians J_θ,i in their columns (eqs. 3.15–3.16), input coordinates.
-    A : (n_c, d, d) array
-        ^P_BJ_i (eq. 1.4), input coordinates.
+    X : (d, m + n_c d + 1) array or None
+        The inputs side by side, [J_θ,1 … J_θ,nc ^P_BJ_1 … ^P_BJ_nc 0] (input coordinates).
     compliances : (n_c, d, d) array or None
         C_s,i (zero for the rigid contacts), None when none was given.
-    B, D : (n, m), (n, d) arrays
-        H J_θ and H ^P_BJ (eqs. 3.16–3.17, 3.12).
+    B, D : (n, m), (n, 6) arrays
+        H J_θ and H ^P_BJ (eqs. 3.16–3.17, 3.12); D in spatial object coordinates (planar: [x, y, θz] in columns
+        0, 1, 5, zeros elsewhere).
     C : (n, n) array or None
         C̃ = H C_s Hᵀ (eq. 3.20); None when every contact is rigid.
     K, L : (m, m) arrays or None
-        The validated K_θ (the grasp's, a copy) and its lower Cholesky factor, if known.
+        The validated K_θ and its lower Cholesky factor, if known.
     """
 
-    __slots__ = ("layout", "sizes", "J", "A", "compliances", "B", "D", "C", "K", "L")
+    __slots__ = ("layout", "sizes", "X", "compliances", "B", "D", "C", "K", "L")
 
-    def __init__(self, layout, sizes, J, A, compliances, B, D, C, K, L):
-        self.layout, self.sizes, self.J, self.A, self.compliances = layout, sizes, J, A, compliances
+    def __init__(self, layout, sizes, X, compliances, B, D, C, K, L):
+        self.layout, self.sizes, self.X, self.compliances = layout, sizes, X, compliances
         self.B, self.D, self.C, self.K, self.L = B, D, C, K, L
 
+    @property
+    def J(self) -> np.ndarray:
+        """The contact Jacobians J_θ,i in their columns (n_c, d, m) (eqs. 3.15–3.16), a new read-only array."""
+        d, nc, m = self.layout.d, len(self.layout.kinds), self.B.shape[1]
+        J = np.zeros((nc, d, m))
+        c = 0
+        for i, m_i in enumerate(self.sizes):
+            J[i, :, c:c + m_i] = self.X[:, c:c + m_i]
+            c += m_i
+        return _readonly(J)
 
-def _plain(x) -> bool:
-    return type(x) is np.ndarray and x.dtype is _F64
-
-
-def _symmetric(x: np.ndarray) -> bool:
-    """Exactly symmetric (byte-wise: a −0.0 against a 0.0 counts as asymmetric and goes the general way)."""
-    return x.tobytes() == x.T.tobytes()
+    @property
+    def A(self) -> np.ndarray:
+        """^P_BJ_i (n_c, d, d) (eq. 1.4), a new read-only array."""
+        d, nc, m = self.layout.d, len(self.layout.kinds), self.B.shape[1]
+        return _readonly(self.X[:, m:m + nc * d].reshape(d, nc, d).transpose(1, 0, 2).copy())
 
 
 def positive_definite_factor(K, m: int):
-    """(a copy of K, its lower Cholesky factor) when K is a plain float (m × m) matrix, exactly symmetric, finite and
-    positive definite with cond₂ < 1e11 (module docstring); None when the quick test cannot tell (then
+    """(a read-only copy of K, its lower Cholesky factor) when K is a float64 (m × m) array, exactly symmetric, finite
+    and positive definite with cond₂ < 1e11 (module docstring); None when the quick test cannot tell (then
     :func:`~pingrasp.validation.check_positive_definite` decides).
 
     Examples
@@ -170,24 +221,27 @@ def positive_definite_factor(K, m: int):
     >>> L.diagonal().tolist(), positive_definite_factor(np.diag([1.0, 1e-13]), 2)
     ([2.0, 1.0], None)
     """
-    if not (_plain(K) and K.shape == (m, m) and _symmetric(K)):
+    if not (type(K) is np.ndarray and K.dtype is _F64 and K.shape == (m, m)):
         return None
-    kk = _vdot(K, K)
+    data = K.tobytes()
+    if data != K.T.tobytes():   # byte-wise symmetry: a −0.0 against a 0.0 also goes the general way
+        return None
+    kk = _vdot(K, K)   # vdot: no floating-point warning on overflow (inf fails the test below)
     if not 0.0 < kk < 1e300:   # NaN, inf, overflow or zero: the general test
         return None
-    L, info = _potrf(K, lower=1, clean=1)
+    L, info = _potrf(K, 1, 1)
     if info:
         return None
-    inv_lower, info = _potri(L, lower=1)   # the lower triangle of K⁻¹: ‖K⁻¹‖_F² ≤ 2 Σ (its entries)²
+    inv_lower, info = _potri(L, 1)   # the lower triangle of K⁻¹: ‖K⁻¹‖_F² ≤ 2 Σ (its entries)²
     if info or not 2.0 * kk * _vdot(inv_lower, inv_lower) < _COND2:
         return None
-    return _readonly(K.copy()), _readonly(L)
+    return np.frombuffer(data).reshape(m, m), L   # a copy that no one can make writeable (its base is bytes)
 
 
 def _psd(C: np.ndarray) -> bool:
     """Positive semi-definite: a Cholesky factor exists, else the eigenvalue test of
     :func:`~pingrasp.validation.check_positive_semidefinite` (singular compliances: rigid directions)."""
-    if not _potrf(C, lower=1)[1]:
+    if not _potrf(C, 1)[1]:
         return True
     ev = np.linalg.eigvalsh(C)
     return not ev[0] < -1e-10 * max(abs(ev[-1]), abs(ev[0]), 1e-300)
@@ -203,10 +257,11 @@ def _compliances(given, nc: int, d: int, lay: MatrixLayout):
     for i, Ci in enumerate(given):
         if Ci is None:
             continue
-        if not (_plain(Ci) and Ci.shape == (d, d) and _symmetric(Ci)):
+        if not (type(Ci) is np.ndarray and Ci.dtype is _F64 and Ci.shape == (d, d) and Ci.tobytes() == Ci.T.tobytes()):
             return None
         Cs[i] = Ci
         rigid = False
+    Cs.flags.writeable = False
     if rigid:
         return Cs, None
     if not _vdot(Cs, Cs) <= _BOUND2 or not all(_psd(Ci) for Ci in Cs if Ci.any()):
@@ -218,9 +273,9 @@ def _compliances(given, nc: int, d: int, lay: MatrixLayout):
 
 def quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_compliance=None) -> MatrixTerms | None:
     """The :class:`MatrixTerms` of :meth:`~pingrasp.Grasp.from_matrices`'s arguments when the quick tests of the
-    module docstring pass (lists or tuples of plain float arrays of the right shapes, finite and bounded, exactly
-    symmetric K_θ and C_s,i, K_θ well inside positive definite); None otherwise: the general construction then
-    validates, symmetrises or words the error.
+    module docstring pass (lists or tuples of real arrays of the right shapes, finite and bounded, an exactly
+    symmetric float64 K_θ well inside positive definite, exactly symmetric float64 C_s,i); None otherwise: the
+    general construction then validates, symmetrises or words the error.
 
     Examples
     --------
@@ -231,29 +286,18 @@ def quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_complian
     if not (type(J_theta) in (list, tuple) and type(J_B) in (list, tuple) and type(kinds) in (list, tuple)):
         return None
     nc = len(kinds)
-    if nc == 0 or len(J_theta) != nc or len(J_B) != nc or not _plain(J_theta[0]) or J_theta[0].ndim != 2:
+    try:
+        sizes = tuple([Ji.shape[1] for Ji in J_theta])
+        shapes = [Ai.shape for Ai in J_B]
+        d = shapes[0][0]
+        X = _concatenate((*J_theta, *J_B, _ZERO_COLUMN[d]), axis=1)   # also: all have d rows
+    except (AttributeError, IndexError, KeyError, TypeError, ValueError):
         return None
-    d = J_theta[0].shape[0]
-    lay = matrix_layout(kinds, d == 3) if d in (3, 6) else None
-    if lay is None:
+    if type(X) is not np.ndarray or X.dtype is not _F64 or len(sizes) != nc or shapes != [(d, d)] * nc \
+            or 0 in sizes or X.ndim != 2:   # float64 after the copy: integer or boolean inputs are fine
         return None
-    sizes = []
-    for Ji in J_theta:
-        if not (_plain(Ji) and Ji.ndim == 2 and Ji.shape[0] == d and Ji.shape[1]):
-            return None
-        sizes.append(Ji.shape[1])
-    shape = (d, d)
-    for Ai in J_B:
-        if not (_plain(Ai) and Ai.shape == shape):
-            return None
-    m = sum(sizes)
-    J = np.zeros((nc, d, m))
-    c = 0
-    for i, Ji in enumerate(J_theta):
-        J[i, :, c:c + sizes[i]] = Ji
-        c += sizes[i]
-    A = np.concatenate(J_B)
-    if not (_vdot(J, J) <= _BOUND2 and _vdot(A, A) <= _BOUND2):
+    lay = matrix_layout(kinds, d == 3)
+    if lay is None or not _vdot(X, X) <= _BOUND2:
         return None
     Cs = C = None
     if structural_compliance is not None:
@@ -261,30 +305,30 @@ def quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_complian
         if out is None:
             return None
         Cs, C = out
-        Cs = _readonly(Cs)
+    m = sum(sizes)
     factor = positive_definite_factor(joint_stiffness, m)
     if factor is None:
         return None
-    B = _readonly(J.reshape(nc * d, m).take(lay.rows, axis=0))
-    D = _readonly(A.take(lay.rows, axis=0))
-    return MatrixTerms(lay, tuple(sizes), _readonly(J), _readonly(A.reshape(nc, d, d)), Cs, B, D, C, *factor)
+    X.setflags(write=False)
+    BD = X.take(lay.gather(sizes))                 # H J_θ and H ^P_BJ (eqs. 3.16, 3.12), one buffer
+    BD.setflags(write=False)                       # before the views: they inherit it
+    nm = lay.n * m
+    return MatrixTerms(lay, sizes, X, Cs, BD[:nm].reshape(lay.n, m), BD[nm:].reshape(lay.n, 6), C, *factor)
 
 
 def matrix_terms_of(layout: MatrixLayout, B: np.ndarray, D6: np.ndarray, C: np.ndarray) -> MatrixTerms:
     """:class:`MatrixTerms` for :func:`matrix_stiffness_parts` from a grasp's general terms: B = H J_θ, D = H ^P_BJ in
     spatial object coordinates (n × 6) and C̃ (grasps whose inputs went the general way)."""
-    D = D6[:, PLANAR_TWIST_ROWS] if layout.planar else D6
-    return MatrixTerms(layout, None, None, None, None, B, _readonly(np.ascontiguousarray(D)), C if C.any() else None,
-                       None, None)
+    return MatrixTerms(layout, None, None, None, B, D6, C if C.any() else None, None, None)
 
 
 def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffness=None):
     """(K_p, K_b, K_J, K_e, ∂θ/∂x_b, True) of a matrix grasp with the validated joint stiffness ``K_theta``
-    (eqs. 3.18–3.22, module docstring), in the grasp's output coordinates (planar: [x, y, θ] and [l, n, ω] per contact);
-    K_J = 0 (no Jacobian derivatives) and K_e = K_b. ``joint_stiffness``: another K_θ, used if the quick test of
-    :func:`positive_definite_factor` vouches for it. None when the general route must decide (another K_θ that the
-    quick test cannot vouch for; S = H C_f Hᵀ not positive definite: kinematic locking, whose error message that
-    route words).
+    (eqs. 3.18–3.22, module docstring): the fields of :class:`~pingrasp.stiffness.GraspStiffness`, in the grasp's
+    output coordinates (planar: [x, y, θ] and [l, n, ω] per contact); K_J = 0 (no Jacobian derivatives) and
+    K_e = K_b. ``joint_stiffness``: another K_θ, used if the quick test of :func:`positive_definite_factor` vouches
+    for it. None when the general route must decide (another K_θ that the quick test cannot vouch for; S = H C_f Hᵀ
+    not positive definite: kinematic locking, whose error that route words).
 
     Examples
     --------
@@ -301,29 +345,31 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
     elif terms.K is K_theta:
         L = terms.L
     else:   # a grasp from with_joint_stiffness, or built the general way
-        L, info = _potrf(K_theta, lower=1, clean=1)
+        L, info = _potrf(K_theta, 1, 1)
         if info:
             return None
-    Z = _potrs(L, B.T, lower=1)[0]                  # K_θ⁻¹ Bᵀ
-    S = _dot(B, Z)                                  # B C_θ Bᵀ (+ C̃): H C_f Hᵀ, eqs. 3.18, 3.20
+    Z = _potrs(L, B.T, 1)[0]                        # K_θ⁻¹ Bᵀ
+    S = _dot(B, Z)                                  # B C_θ Bᵀ (+ C̃) = H C_f Hᵀ, eqs. 3.18, 3.20
     if terms.C is not None:
         S += terms.C
-    Ls, info = _potrf(S, lower=1, clean=1)
+    Ls, info = _potrf(S, 1, 1)
     if info or not min(Ls.diagonal().tolist()) ** 2 > 1e-11 * max(S.diagonal().tolist()):
-        return None
-    n = lay.n
-    Kc = _potrs(Ls, _eye(n), lower=1)[0]            # (H C_f Hᵀ)⁻¹
+        return None                                 # StiffnessTerms.solve's tolerance: locking
+    Kc = _potrs(Ls, _eye(lay.n), 1)[0]              # (H C_f Hᵀ)⁻¹
     y = _dot(Kc, D)
     motion = _dot(Z, y)
-    K = _dot(D.T, y)                                # eq. 3.22
+    K = _dot(D.T, y)                                # Dᵀ K_c D (eq. 3.22)
     K += K.T
     K *= 0.5
+    if lay.planar:                                  # the [x, y, θz] block
+        K, motion = K[_PLANAR_BLOCK], motion[:, PLANAR_TWIST_ROWS]
     nd = lay.d * len(lay.kinds)
-    Kp = np.zeros((nd, nd))                         # eq. 3.21
+    Kp = np.zeros((nd, nd))                         # Hᵀ K_c H (eq. 3.21)
     Kp.put(lay.scatter, Kc)
-    return Kp, K, np.zeros(K.shape), K, motion, True
+    return Kp, K, _zeros(K.shape[0]), K, motion, True
 
 
+_PLANAR_BLOCK = np.ix_(PLANAR_TWIST_ROWS, PLANAR_TWIST_ROWS)
 _EYES: dict = {}
 
 
@@ -333,3 +379,12 @@ def _eye(n: int) -> np.ndarray:
     if I is None:
         I = _EYES[n] = _readonly(np.eye(n))
     return I
+
+
+_ZERO_BASES = {d: _readonly(np.zeros((d, d))) for d in (3, 6)}
+_ZEROS = {d: z[:] for d, z in _ZERO_BASES.items()}   # views of read-only bases: they cannot be made writeable
+
+
+def _zeros(d: int) -> np.ndarray:
+    """K_J = 0 (d × d), shared: a read-only view that no one can make writeable."""
+    return _ZEROS[d]

@@ -100,6 +100,13 @@ def _equal(a: Any, b: Any) -> bool:
 _FIELD_NAMES: dict = {}   # dataclass field names per Result class (dataclasses.fields costs µs per call)
 
 
+def _field_names(cls) -> tuple:
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in dataclasses.fields(cls))
+    return names
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Result:
     """Base of pingrasp's result records (see the module docstring).
@@ -121,15 +128,37 @@ class Result:
     _private_fields = ()
 
     def __post_init__(self) -> None:
-        names = _FIELD_NAMES.get(type(self))
-        if names is None:
-            names = _FIELD_NAMES[type(self)] = tuple(f.name for f in dataclasses.fields(self))
-        for name in names:
+        for name in _field_names(type(self)):
             a = getattr(self, name)
             if type(a) is np.ndarray:
                 a.setflags(write=False)
             else:
                 freeze(a)
+
+    @classmethod
+    def from_values(cls, *values):
+        """The result with these field values, in the fields' order: what ``cls(*values)`` gives (arrays made
+        read-only), without the dataclass ``__init__`` (the constructor of the hot paths).
+
+        Examples
+        --------
+        >>> @dataclasses.dataclass(frozen=True, eq=False)
+        ... class R(Result):
+        ...     K: np.ndarray
+        ...     ok: bool
+        >>> r = R.from_values(np.eye(2), True)
+        >>> r == R(np.eye(2), True), r.K.flags.writeable
+        (True, False)
+        """
+        names = _field_names(cls)
+        if len(values) != len(names):
+            raise TypeError(f"{cls.__name__}.from_values takes {len(names)} values, got {len(values)}")
+        for a in values:
+            if isinstance(a, np.ndarray):
+                a.setflags(write=False)
+        self = object.__new__(cls)
+        self.__dict__.update(zip(names, values))
+        return self
 
     def as_dict(self) -> dict:
         """The fields as JSON-ready data (arrays as nested lists)."""

@@ -360,12 +360,13 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     >>> pg.grasp_stiffness(g).K_b.round(6).diagonal().tolist()      # eq. 3.39: 2(kb+kc), 2kc, 2ka, 0, 2r²ka, 2r²kc
     [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
     """
+    if type(grasp) is MatrixGrasp and (geometric is False or geometric is True and   # K_b alone (eqs. 3.18–3.22)
+                                       grasp.contact_jacobian_derivatives is None):   # in one pass (None: the
+        parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)   # general
+        if parts is not None:                                                                        # route)
+            return GraspStiffness.from_values(*parts)
     check_grasp(grasp, "grasp_stiffness")
     check_flag(geometric, "geometric")
-    if isinstance(grasp, MatrixGrasp) and not (geometric and grasp.contact_jacobian_derivatives is not None):
-        parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)   # K_b alone,
-        if parts is not None:                          # eqs. 3.18–3.22 in one pass; None: the general route decides
-            return GraspStiffness(*parts)
     if joint_stiffness is None:
         K_theta = grasp.joint_stiffness
     else:

@@ -87,9 +87,8 @@ def test_quick_path_against_general_route_and_textbook(seed, planar, compliance)
     if planar:
         motion = motion[:, [0, 1, 5]]
     assert ok and s.well_posed
-    _close(s.K_b, K)
-    _close(s.K_p, t.K_p(Kc))
-    _close(s.joint_motion, motion)
+    # the same LAPACK and BLAS calls in the same order: the same bits
+    assert np.array_equal(s.K_b, K) and np.array_equal(s.K_p, t.K_p(Kc)) and np.array_equal(s.joint_motion, motion)
     # the textbook formula
     Kp, Kb, dtheta = textbook(args, planar)
     _close(s.K_b, Kb, 1e-10)    # dense inverses of the textbook: a few digits of conditioning looser
