@@ -47,7 +47,7 @@ _BOUND2 = 0.99 * MAX_MAGNITUDE ** 2
 #: ‖K‖_F² ‖K⁻¹‖_F² below this: cond₂(K) < 1e11, inside check_positive_definite's 1e12
 _COND2 = 1e22
 _potrf, _potrs, _potri = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs, scipy.linalg.lapack.dpotri
-_dot, _vdot, _concatenate = np.dot, np.vdot, np.concatenate
+_dot, _vdot, _add, _concatenate = np.dot, np.vdot, np.add, np.concatenate
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -359,7 +359,7 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
     y = _dot(Kc, D)
     motion = _dot(Z, y)
     K = _dot(D.T, y)                                # Dᵀ K_c D (eq. 3.22)
-    K += K.T
+    K = _add(K, K.T)                                # = K += K.T bit for bit, without the overlap's buffering
     K *= 0.5
     if lay.planar:                                  # the [x, y, θz] block
         K, motion = K[_PLANAR_BLOCK], motion[:, PLANAR_TWIST_ROWS]
