@@ -360,10 +360,10 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     >>> pg.grasp_stiffness(g).K_b.round(6).diagonal().tolist()      # eq. 3.39: 2(kb+kc), 2kc, 2ka, 0, 2r²ka, 2r²kc
     [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
     """
-    if type(grasp) is MatrixGrasp and (geometric is False or geometric is True and   # K_b alone (eqs. 3.18–3.22)
-                                       grasp.contact_jacobian_derivatives is None):   # in one pass (None: the
-        parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)   # general
-        if parts is not None:                                                                        # route)
+    if type(grasp) is MatrixGrasp and (geometric is False or (geometric is True and
+                                                              grasp.contact_jacobian_derivatives is None)):
+        parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)  # K_b in one pass
+        if parts is not None:   # None: the general route below decides (another K_θ's checks, locking errors)
             return GraspStiffness.from_values(*parts)
     check_grasp(grasp, "grasp_stiffness")
     check_flag(geometric, "geometric")

@@ -94,7 +94,7 @@ def test_quick_path_against_general_route_and_textbook(seed, planar, compliance)
     _close(s.K_b, Kb, 1e-10)    # dense inverses of the textbook: a few digits of conditioning looser
     _close(s.K_p, Kp, 1e-10)
     _close(s.joint_motion, dtheta, 1e-10)
-    assert s.K_e is s.K_b and not s.K_J.any() and s.K_b.shape == (3, 3) if planar else (6, 6)
+    assert s.K_e is s.K_b and not s.K_J.any() and s.K_b.shape == ((3, 3) if planar else (6, 6))
     assert np.array_equal(s.K_b, s.K_b.T)
 
 
