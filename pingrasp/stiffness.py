@@ -27,9 +27,10 @@ import scipy.linalg
 
 from .contacts import component_names
 from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
-from .grasp import check_grasp
+from .grasp import MatrixGrasp, check_grasp
 from .grasp_matrices import ContactMatrices
 from .io.arguments import check_flag
+from .matrix_stiffness import matrix_stiffness_parts
 from .results import Result
 from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
@@ -359,6 +360,11 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     >>> pg.grasp_stiffness(g).K_b.round(6).diagonal().tolist()      # eq. 3.39: 2(kb+kc), 2kc, 2ka, 0, 2r²ka, 2r²kc
     [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
     """
+    if type(grasp) is MatrixGrasp and (geometric is False or (geometric is True and
+                                                              grasp.contact_jacobian_derivatives is None)):
+        parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)  # K_b in one pass
+        if parts is not None:   # None: the general route below decides (another K_θ's checks, locking errors)
+            return GraspStiffness.from_values(*parts)
     check_grasp(grasp, "grasp_stiffness")
     check_flag(geometric, "geometric")
     if joint_stiffness is None:
