@@ -61,13 +61,17 @@ from ..io.arguments import check_count, check_joint_stiffness, check_number
 from ..validation import check_array, check_positive_definite, check_vector
 from .inputs import positive
 from .single import SlideEvent
-from .surface_flow import FlowRun, Geometry, outside_friction_note
+from .finger_paths import (DenseFlowRun, FingerBatch, batch_gap_normal, fill_samples, joint_loads,
+                           merged_vertices, sample_position, slip_rates)
+from .surface_flow import Geometry, outside_friction_note
 from .surfaces import Circle
 
 __all__ = ["slide_finger", "FingerSlide", "FingerKinematics", "finger_inverse_kinematics"]
 
-#: Default budget of :func:`slide_finger`: evaluations of the finger's kinematics, Hessians and stiffness (about
-#: 0.3 ms each: some 15 s), the slide_on_surface default being for a much cheaper law.
+#: Default budget of :func:`slide_finger`: evaluations of the finger's kinematics, Hessians and stiffness by the
+#: simulation (about 0.3 ms each: some 15 s), the slide_on_surface default being for a much cheaper law. Straight
+#: runs of samples count as one segment (``finger_paths``); the per-sample report after the run is vectorised and
+#: not counted.
 FINGER_EVALUATIONS = 50_000
 
 
@@ -239,6 +243,10 @@ class JointLaw(_FingerLaw):
         d = self.dref[seg] if len(self.dref) else 0.0
         return self.K @ (self.ref[seg] + u * d - th)
 
+    def merged(self, kept):
+        """The law on the kept samples only (``finger_paths.merged_vertices``)."""
+        return JointLaw(self.kin, self.geo, self.K, self.ref[kept])
+
 
 class CartesianLaw(_FingerLaw):
     """Cartesian stiffness control: f = K_c (x_e − x(θ)), x_e straight between the samples' fingertip points."""
@@ -260,6 +268,9 @@ class CartesianLaw(_FingerLaw):
     def torque(self, th, seg, u):
         x, J, _ = self.kin(th)
         return J.T @ self.at(th, seg, u, False)[1]
+
+    def merged(self, kept):
+        return CartesianLaw(self.kin, self.geo, self.K, self.ref[kept])
 
 
 def _settle(law, geo: Geometry, theta_guess):
@@ -333,14 +344,19 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     if muk > mus * (1 + 1e-12):
         raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
     muk = min(muk, mus)
-    law = _build_law(kin, geo, K_theta, refs, control, cartesian_stiffness, preload)
-    th0 = _settle(law, geo, law_guess(law, refs)) if start is None else law.project(check_vector(start, "start", m))
-    fn0 = float(geo.normal(law.at(th0, 0, 0.0, False)[0]) @ law.at(th0, 0, 0.0, False)[1])
+    batch = FingerBatch(kin)
+    law = _build_law(kin, batch, geo, K_theta, refs, control, cartesian_stiffness, preload)
+    # straight runs of samples are one segment of the simulation when the joints hold still while sticking
+    kept, u = (merged_vertices(law.ref) if law.fixed_when_stuck
+               else (np.arange(refs.shape[0]), np.r_[np.zeros(refs.shape[0] - 1), 1.0][-refs.shape[0]:]))
+    sim = law.merged(kept) if len(kept) < refs.shape[0] else law
+    th0 = _settle(sim, geo, law_guess(law, refs)) if start is None else sim.project(check_vector(start, "start", m))
+    fn0 = float(geo.normal(sim.at(th0, 0, 0.0, False)[0]) @ sim.at(th0, 0, 0.0, False)[1])
     if fn0 <= 0:
         raise InvalidGraspError(f"the first references do not press the fingertip onto the surface (normal force "
                                 f"{fn0:.4g} N at the start): push them into the surface or give preload=")
-    run = FlowRun(law, geo, Circle(), mus, muk, refs.shape[0], tol, max_evaluations).run(th0)
-    return _result(run, law, kin, geo, K_theta, control, mus, muk)
+    run = DenseFlowRun(sim, geo, Circle(), mus, muk, len(kept), tol, max_evaluations).run(th0)
+    return _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk)
 
 
 def law_guess(law, refs):
@@ -348,7 +364,7 @@ def law_guess(law, refs):
         law.kin, law.geo.project(law.ref[0]), refs[0])
 
 
-def _build_law(kin, geo, K_theta, refs, control, K_c, preload):
+def _build_law(kin, batch, geo, K_theta, refs, control, K_c, preload):
     """The law, with the references shifted for ``preload``."""
     th_c = None
     if preload is not None:
@@ -359,7 +375,7 @@ def _build_law(kin, geo, K_theta, refs, control, K_c, preload):
             x, J, _ = kin(th_c)
             refs = refs + (th_c + np.linalg.solve(K_theta, J.T @ (P * geo.normal(x))) - refs[0])
         return JointLaw(kin, geo, K_theta, refs)
-    frames = np.array([kin(t)[0] for t in refs])
+    frames = batch(refs)[0]
     if K_c is None:
         K_c = _tip_stiffness(kin, K_theta, refs[(len(refs) - 1) // 2])
         K_c = 0.5 * (K_c + K_c.T)
@@ -373,28 +389,70 @@ def _build_law(kin, geo, K_theta, refs, control, K_c, preload):
     return law
 
 
-def _result(run, law, kin, geo, K_theta, control, mus, muk) -> FingerSlide:
-    N = law.ref.shape[0]
-    m = kin.m
-    th = np.full((N, m), np.nan)
-    S, E, T = np.zeros(N, dtype=bool), np.full(N, np.nan), np.full((N, 3), np.nan)
-    for i, (y, sl, tw, err) in enumerate(run.rows):
-        th[i], S[i], T[i], E[i] = y, sl, tw, err
+def _loads(law, batch, geo, th, idx, second_order=False):
+    """x, J, ∂J/∂θ, the normal, the force and the servo torque at joint states ``th`` (M, m) of samples ``idx``,
+    the references at the samples (``law.at(θ, i, 0)``), vectorised."""
+    x, J, dJ = batch(th, second_order)
+    n = batch_gap_normal(geo, x)[1]
+    if isinstance(law, JointLaw):
+        f, tq = joint_loads(J, law.K, law.ref[idx], th)
+    else:
+        f = (law.ref[idx] - x) @ law.K.T
+        tq = (J.swapaxes(-1, -2) @ f[..., None])[..., 0]
+    return x, J, dJ, n, f, tq
+
+
+def _restore_samples(law, batch, geo, muk, idx, th):
+    """Interpolated sliding states (three joints) back onto the surface and onto Φ_k = 0 (``FlowRun.restore``:
+    least-change steps to the surface, a step along the slip direction ν̄ by Φ_k/den), and their twists
+    dx/dτ = s ν̄ at the end of the segment arriving at each sample (eq. (2) of ``surface_flow``)."""
+    K_x = law.K if isinstance(law, JointLaw) else law.K
+    joint = isinstance(law, JointLaw)
+
+    def to_surface(t):
+        for _ in range(4):
+            x, J, _ = batch(t)
+            gap, n = batch_gap_normal(geo, x)
+            t = t + np.linalg.solve(J, (gap[:, None] * n)[..., None])[..., 0]
+        return t
+
+    for _ in range(2):
+        th = to_surface(th)
+        x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
+        phi, nu, _, den = slip_rates(f, n, J, dJ, np.zeros_like(f), K_x, geo.kappa, muk)
+        th = th + (np.where(den > 0, phi / np.where(den > 0, den, 1.0), 0.0)[:, None]
+                   * np.linalg.solve(J, nu[..., None])[..., 0])
+    th = to_surface(th)
+    x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
+    prev = np.maximum(idx - 1, 0)
+    if joint:
+        dw_e = np.linalg.solve(J.swapaxes(-1, -2), ((law.ref[idx] - law.ref[prev]) @ law.K.T)[..., None])[..., 0]
+    else:
+        dw_e = (law.ref[idx] - law.ref[prev]) @ law.K.T
+    _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, K_x, geo.kappa, muk)
+    s = np.where(den > 0, np.maximum(num, 0.0) / np.where(den > 0, den, 1.0), 0.0)
+    return th, s[:, None] * nu
+
+
+def _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk) -> FingerSlide:
+    """The per-sample result (every sample, ``finger_paths.fill_samples``), loads and stiffness vectorised."""
+    N, m = law.ref.shape[0], batch.kin.m
+    th, S, T, E = fill_samples(run, kept, u, lambda idx, t: _restore_samples(law, batch, geo, muk, idx, t), N)
     X, F, nrm, tq = np.full((N, 3), np.nan), np.full((N, 3), np.nan), np.full((N, 3), np.nan), np.full((N, m), np.nan)
     Kp = np.full((N, 3, 3), np.nan)
-    for i in range(len(run.rows)):
-        seg, u = (i, 0.0) if i < N - 1 else (max(N - 2, 0), 1.0 if N > 1 else 0.0)
-        X[i], F[i] = law.at(th[i], seg, u, False)[:2]
-        nrm[i] = geo.normal(X[i])
-        tq[i] = law.torque(th[i], seg, u)
-        Kp[i] = _tip_stiffness(kin, K_theta, th[i]) if control == "joint" else law.K
+    ok = np.flatnonzero(np.isfinite(th).all(axis=1))
+    if ok.size:
+        X[ok], J, _, nrm[ok], F[ok], tq[ok] = _loads(law, batch, geo, th[ok], ok)
+        Kp[ok] = (np.linalg.inv(J @ np.linalg.solve(K_theta, J.swapaxes(-1, -2))) if control == "joint"
+                  else law.K)
     fn = np.einsum("ij,ij->i", F, nrm)
     ft = np.linalg.norm(F - fn[:, None] * nrm, axis=1)
-    frames = np.array([kin(t)[0] for t in law.ref]) if control == "joint" else law.ref
+    frames = batch(law.ref)[0] if control == "joint" else law.ref
     refs = law.ref if control == "joint" else law.joint_refs
     dframes = np.diff(frames, axis=0)
-    ev = [SlideEvent(e.index, e.kind, freeze(e.x.copy()),
-                     freeze(frames[e.index] + e.u * (dframes[e.index] if len(dframes) else 0.0))) for e in run.events]
+    where = [sample_position(kept, u, e.index, e.u) for e in run.events]       # on the samples, not the merged path
+    ev = [SlideEvent(i, e.kind, freeze(e.x.copy()), freeze(frames[i] + w * (dframes[i] if len(dframes) else 0.0)))
+          for e, (i, w) in zip(run.events, where)]
     n_slip = sum(e.kind == "slip" for e in run.events)
     msg = (f"{N} samples, {control} stiffness control on a {geo.kind}, {len(run.events)} events ({n_slip} slip); "
            f"{run.n_integrated} stretches integrated (largest error estimate {run.max_error:.3g} m)")
@@ -408,7 +466,7 @@ def _result(run, law, kin, geo, K_theta, control, mus, muk) -> FingerSlide:
     return FingerSlide(
         theta=th, x=X, frame=frames, force=F, f_n=fn, friction=ft, normal=nrm, torque=tq, K_p=Kp, sliding=S,
         twist=T, alpha=ft / (mus * fn), error=E, events=ev,
-        event_tau=np.array([e.index + e.u for e in run.events], dtype=float),
+        event_tau=np.array([i + w for i, w in where], dtype=float),
         event_force=np.array([e.w[:3] for e in run.events], dtype=float).reshape(-1, 3), joint_references=refs,
-        joint_names=kin.joint_names, control=control, surface=geo.kind, mu=mus, mu_k=muk, status=status,
+        joint_names=batch.kin.joint_names, control=control, surface=geo.kind, mu=mus, mu_k=muk, status=status,
         message=msg)
