@@ -196,3 +196,74 @@ def test_bad_input(jpl, kwargs, match):
 def test_planar_hand_is_refused():
     with pytest.raises(pg.InvalidGraspError, match="planar"):
         pg.slide_finger(pg.Hand.load("five_bar"), "left", np.zeros((2, 2)), PLANE[0], 0.5, joint_stiffness=[1, 1])
+
+
+def _dense(vertices, per):
+    """The path through ``vertices`` with each segment cut into ``per`` equal steps (the vertices are samples)."""
+    t = np.linspace(0.0, 1.0, per + 1)[1:]
+    return np.vstack([vertices[:1]] + [a + np.outer(t, b - a) for a, b in zip(vertices[:-1], vertices[1:])])
+
+
+@pytest.mark.parametrize("surface,preload", [(PLANE, 1.0), (SPHERE, 3.0)])
+def test_dense_path_matches_the_per_sample_path(jpl, monkeypatch, surface, preload):
+    """JPL_REFS cut into 3 × 30 samples: merged into its 3 straight segments (finger_paths) it gives the
+    per-sample simulation's states, loads, twists and events (every sample a segment, MERGE_STRAIGHT_RUNS off):
+    contact points to 5e-9 m, joints to 5e-8 rad, f_n to 1e-6 N, twists to 1e-4 of their largest, event τ to 1e-5
+    samples (the two integrations' tolerance: on 3 × 300 samples they differ by 1.8e-9 m, 2.3e-8 rad, 3.5e-7 N,
+    3e-6 samples); the interpolated sliding samples are on the surface (1e-12 m) and on the kinetic cone (1e-8)."""
+    from pingrasp.sliding import finger
+    surf = surface[0]
+    refs = _dense(JPL_REFS, 30)
+    args = dict(mu_k=0.4, joint_stiffness=JPL_K, preload=preload)
+    fast = pg.slide_finger(jpl, "f1", refs, surf, 0.5, **args)
+    monkeypatch.setattr(finger, "MERGE_STRAIGHT_RUNS", False)
+    slow = pg.slide_finger(jpl, "f1", refs, surf, 0.5, **args)
+    assert fast.status == slow.status == "ok"
+    assert "over 3 segments" in fast.message and "over 90 segments" in slow.message
+    assert [(e.index, e.kind) for e in fast.events] == [(e.index, e.kind) for e in slow.events]
+    assert np.allclose(fast.event_tau, slow.event_tau, atol=1e-5)
+    assert np.array_equal(fast.sliding, slow.sliding)
+    assert np.abs(fast.x - slow.x).max() < 5e-9 and np.abs(fast.theta - slow.theta).max() < 5e-8
+    assert np.abs(fast.f_n - slow.f_n).max() < 1e-6
+    assert np.abs(fast.twist - slow.twist).max() < 1e-4 * np.abs(slow.twist).max()
+    geo = pg.sliding.surface_flow.Geometry(surf)
+    assert max(abs(geo.gap(x)) for x in fast.x) < 1e-12
+    assert np.allclose(fast.alpha[fast.sliding], 0.4 / 0.5, rtol=1e-8)
+
+
+def test_long_dense_path_within_the_default_budget(jpl):
+    """JPL_REFS cut into 3 × 10⁴ samples ends "ok" within the default budget (it spent it after ~1000 samples
+    before the straight runs were merged) with the coarse path's events and states at the vertices: event τ / 10⁴
+    to 1e-9, contact points to 1e-10 m, and every sample on the surface and inside the friction cone."""
+    per = 10_000
+    coarse = pg.slide_finger(jpl, "f1", JPL_REFS, PLANE[0], 0.5, mu_k=0.4, joint_stiffness=JPL_K, preload=1.0)
+    dense = pg.slide_finger(jpl, "f1", _dense(JPL_REFS, per), PLANE[0], 0.5, mu_k=0.4, joint_stiffness=JPL_K,
+                            preload=1.0)
+    assert dense.status == "ok" and dense.x.shape == (3 * per + 1, 3)
+    used = int(dense.message.split(" evaluations")[0].rsplit(" ", 1)[1])
+    assert used < pg.sliding.finger.FINGER_EVALUATIONS / 10
+    assert [e.kind for e in dense.events] == [e.kind for e in coarse.events]
+    assert np.allclose(dense.event_tau / per, coarse.event_tau, atol=1e-9)
+    assert np.abs(dense.x[::per] - coarse.x).max() < 1e-10
+    assert np.allclose(np.array([e.r for e in dense.events]), np.array([e.r for e in coarse.events]), atol=1e-10)
+    assert np.abs(dense.x[:, 2] - 0.115).max() < 1e-12 and (dense.alpha <= 1 + 1e-9).all()
+    assert np.allclose(dense.alpha[dense.sliding], 0.8, rtol=1e-8)
+    assert np.isfinite(dense.K_p).all() and np.isfinite(dense.twist).all()
+
+
+def test_merged_vertices():
+    from pingrasp.sliding.finger_paths import merged_vertices, sample_position
+    rng = np.random.default_rng(7)
+    line = np.outer(np.sort(rng.uniform(0, 1, 50)), [1.0, 2.0, -1.0])          # uneven steps along one line
+    P = np.vstack([line, line[-1:], line[-1] + np.outer(np.linspace(0.01, 1, 20), [0, 1.0, 0])])
+    keep, u = merged_vertices(P)
+    assert keep.tolist() == [0, 49, 50, 70]
+    assert np.allclose(P[1:49], P[0] + u[1:49, None] * (P[49] - P[0]), atol=1e-14)
+    assert sample_position(keep, u, 0, u[10] + 0.25 * (u[11] - u[10])) == (10, pytest.approx(0.25))
+    arc = np.stack([np.cos(np.linspace(0, 1e-3, 200)), np.sin(np.linspace(0, 1e-3, 200)), np.zeros(200)], 1)
+    keep, _ = merged_vertices(arc)                  # a slow turn (5e-6 rad per step) is not a straight run
+    off = [np.abs(np.cross(arc[b] - arc[a], arc[a:b] - arc[a])).max() / np.linalg.norm(arc[b] - arc[a]) ** 2
+           for a, b in zip(keep[:-1], keep[1:])]
+    assert max(off) <= 1e-10 and len(keep) > 2
+    back = np.array([[0.0], [1.0], [0.5], [2.0]])                                  # reversal: a turn
+    assert merged_vertices(back)[0].tolist() == [0, 1, 2, 3]

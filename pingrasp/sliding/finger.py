@@ -74,6 +74,10 @@ __all__ = ["slide_finger", "FingerSlide", "FingerKinematics", "finger_inverse_ki
 #: not counted.
 FINGER_EVALUATIONS = 50_000
 
+#: Merge straight runs of reference samples into one segment of the simulation (``finger_paths``). False: every
+#: sample is a segment (the slower path it replaces, kept as the reference the tests compare with).
+MERGE_STRAIGHT_RUNS = True
+
 
 @dataclass(frozen=True, eq=False)
 class FingerSlide(Result):
@@ -347,7 +351,7 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     batch = FingerBatch(kin)
     law = _build_law(kin, batch, geo, K_theta, refs, control, cartesian_stiffness, preload)
     # straight runs of samples are one segment of the simulation when the joints hold still while sticking
-    kept, u = (merged_vertices(law.ref) if law.fixed_when_stuck
+    kept, u = (merged_vertices(law.ref) if law.fixed_when_stuck and MERGE_STRAIGHT_RUNS
                else (np.arange(refs.shape[0]), np.r_[np.zeros(refs.shape[0] - 1), 1.0][-refs.shape[0]:]))
     sim = law.merged(kept) if len(kept) < refs.shape[0] else law
     th0 = _settle(sim, geo, law_guess(law, refs)) if start is None else sim.project(check_vector(start, "start", m))
@@ -402,34 +406,40 @@ def _loads(law, batch, geo, th, idx, second_order=False):
     return x, J, dJ, n, f, tq
 
 
-def _restore_samples(law, batch, geo, muk, idx, th):
-    """Interpolated sliding states (three joints) back onto the surface and onto Φ_k = 0 (``FlowRun.restore``:
-    least-change steps to the surface, a step along the slip direction ν̄ by Φ_k/den), and their twists
-    dx/dτ = s ν̄ at the end of the segment arriving at each sample (eq. (2) of ``surface_flow``)."""
-    K_x = law.K if isinstance(law, JointLaw) else law.K
+def _restore_samples(law, batch, geo, muk, idx, th, max_steps: int = 6):
+    """Interpolated sliding states (three joints) back onto the surface and onto Φ_k = 0, and their twists.
+
+    The corrections of ``FlowRun.restore`` in one step per round, Δx = gap n + (Φ_k/den) ν̄ through J⁻¹ (the least
+    joint change to the surface; a step along the slip direction ν̄), den of eq. (2) of ``surface_flow`` with the
+    load term G at the interpolated state (the states move by ~1e-9: the fixed point is exact, the rate nearly
+    quadratic), repeated on the samples not yet within 1e-15 m of the surface and 1e-12 μ_k f_n of the cone. The
+    twist dx/dτ = s ν̄ is eq. (2) at the end of the segment arriving at each sample."""
     joint = isinstance(law, JointLaw)
-
-    def to_surface(t):
-        for _ in range(4):
-            x, J, _ = batch(t)
-            gap, n = batch_gap_normal(geo, x)
-            t = t + np.linalg.solve(J, (gap[:, None] * n)[..., None])[..., 0]
-        return t
-
-    for _ in range(2):
-        th = to_surface(th)
-        x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
-        phi, nu, _, den = slip_rates(f, n, J, dJ, np.zeros_like(f), K_x, geo.kappa, muk)
-        th = th + (np.where(den > 0, phi / np.where(den > 0, den, 1.0), 0.0)[:, None]
-                   * np.linalg.solve(J, nu[..., None])[..., 0])
-    th = to_surface(th)
+    th = np.array(th, dtype=float)
+    x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
+    den = slip_rates(f, n, J, dJ, np.zeros_like(f), law.K, geo.kappa, muk)[3]
+    inv_den = np.where(den > 0, 1.0 / np.where(den > 0, den, 1.0), 0.0)
+    active = np.arange(th.shape[0])
+    for step in range(max_steps):
+        t, i = th[active], idx[active]
+        if step:
+            x, J, _, n, f, _ = _loads(law, batch, geo, t, i)
+        gap = batch_gap_normal(geo, x)[0]
+        phi, nu = slip_rates(f, n, J, None, np.zeros_like(f), law.K, geo.kappa, muk)[:2]
+        fn = np.einsum("ij,ij->i", f, n)
+        done = (np.abs(gap) <= 1e-15) & (np.abs(phi) <= 1e-12 * muk * np.abs(fn))
+        dx = gap[:, None] * n + (phi * inv_den[active])[:, None] * nu
+        th[active] = t + np.where(done[:, None], 0.0, np.linalg.solve(J, dx[..., None])[..., 0])
+        active = active[~done]
+        if not active.size:
+            break
     x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
     prev = np.maximum(idx - 1, 0)
     if joint:
         dw_e = np.linalg.solve(J.swapaxes(-1, -2), ((law.ref[idx] - law.ref[prev]) @ law.K.T)[..., None])[..., 0]
     else:
         dw_e = (law.ref[idx] - law.ref[prev]) @ law.K.T
-    _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, K_x, geo.kappa, muk)
+    _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, law.K, geo.kappa, muk)
     s = np.where(den > 0, np.maximum(num, 0.0) / np.where(den > 0, den, 1.0), 0.0)
     return th, s[:, None] * nu
 
@@ -455,7 +465,8 @@ def _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk) -> Finger
           for e, (i, w) in zip(run.events, where)]
     n_slip = sum(e.kind == "slip" for e in run.events)
     msg = (f"{N} samples, {control} stiffness control on a {geo.kind}, {len(run.events)} events ({n_slip} slip); "
-           f"{run.n_integrated} stretches integrated (largest error estimate {run.max_error:.3g} m)")
+           f"{run.n_integrated} stretches integrated over {len(kept) - 1} segments, {run.law.used} evaluations "
+           f"(largest error estimate {run.max_error:.3g} m)")
     if run.notes:
         msg += "; " + "; ".join(run.notes)
     status, outside = run.status, outside_friction_note(ft / (mus * fn))
