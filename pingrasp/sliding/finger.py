@@ -397,7 +397,7 @@ def _loads(law, batch, geo, th, idx, second_order=False):
     """x, J, ∂J/∂θ, the normal, the force and the servo torque at joint states ``th`` (M, m) of samples ``idx``,
     the references at the samples (``law.at(θ, i, 0)``), vectorised."""
     x, J, dJ = batch(th, second_order)
-    n = batch_gap_normal(geo, x)[1]
+    n = np.array(batch_gap_normal(geo, x)[1])
     if isinstance(law, JointLaw):
         f, tq = joint_loads(J, law.K, law.ref[idx], th)
     else:
@@ -409,37 +409,41 @@ def _loads(law, batch, geo, th, idx, second_order=False):
 def _restore_samples(law, batch, geo, muk, idx, th, max_steps: int = 6):
     """Interpolated sliding states (three joints) back onto the surface and onto Φ_k = 0, and their twists.
 
-    The corrections of ``FlowRun.restore`` in one step per round, Δx = gap n + (Φ_k/den) ν̄ through J⁻¹ (the least
-    joint change to the surface; a step along the slip direction ν̄), den of eq. (2) of ``surface_flow`` with the
-    load term G at the interpolated state (the states move by ~1e-9: the fixed point is exact, the rate nearly
-    quadratic), repeated on the samples not yet within 1e-15 m of the surface and 1e-12 μ_k f_n of the cone. The
-    twist dx/dτ = s ν̄ is eq. (2) at the end of the segment arriving at each sample."""
+    The two corrections of ``FlowRun.restore`` (the least joint change to the surface; a step along the slip
+    direction ν̄ to Φ_k = 0) as one Newton step per round through J⁻¹: Δx = gap n + β ν̄ with
+    β = (Φ_k − gap c·K_x n)/den (the normal step changes the load by −K_x n gap), K_x and den of eq. (2) of
+    ``surface_flow`` (with the load term G) at the interpolated state: the states move by ~1e-9, the fixed point
+    is exact and the rate quadratic. Rounds repeat on the samples not yet within 1e-15 m of the surface and
+    1e-12 μ_k f_n of the cone. The twist dx/dτ = s ν̄ is eq. (2) at the end of the segment arriving at each sample
+    (∂J/∂θ from the interpolated state, 1e-9 away)."""
     joint = isinstance(law, JointLaw)
     th = np.array(th, dtype=float)
     x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
-    den = slip_rates(f, n, J, dJ, np.zeros_like(f), law.K, geo.kappa, muk)[3]
+    _, _, _, den, c, K_x = slip_rates(f, n, J, dJ, np.zeros_like(f), law.K, geo.kappa, muk)
+    cKn = np.einsum("ni,nij,nj->n", c, K_x, n)
     inv_den = np.where(den > 0, 1.0 / np.where(den > 0, den, 1.0), 0.0)
     active = np.arange(th.shape[0])
-    for step in range(max_steps):
-        t, i = th[active], idx[active]
+    for step in range(max_steps + 1):
         if step:
-            x, J, _, n, f, _ = _loads(law, batch, geo, t, i)
-        gap = batch_gap_normal(geo, x)[0]
-        phi, nu = slip_rates(f, n, J, None, np.zeros_like(f), law.K, geo.kappa, muk)[:2]
-        fn = np.einsum("ij,ij->i", f, n)
+            t, i = th[active], idx[active]
+            x[active], J[active], _, n[active], f[active], _ = _loads(law, batch, geo, t, i)
+        xa, na, fa = x[active], n[active], f[active]
+        gap = batch_gap_normal(geo, xa)[0]
+        phi, nu = slip_rates(fa, na, J[active], None, np.zeros_like(fa), law.K, geo.kappa, muk)[:2]
+        fn = np.einsum("ij,ij->i", fa, na)
         done = (np.abs(gap) <= 1e-15) & (np.abs(phi) <= 1e-12 * muk * np.abs(fn))
-        dx = gap[:, None] * n + (phi * inv_den[active])[:, None] * nu
-        th[active] = t + np.where(done[:, None], 0.0, np.linalg.solve(J, dx[..., None])[..., 0])
         active = active[~done]
-        if not active.size:
+        if not active.size or step == max_steps:
             break
-    x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
+        gap, phi, nu = gap[~done], phi[~done], nu[~done]
+        dx = gap[:, None] * n[active] + ((phi - gap * cKn[active]) * inv_den[active])[:, None] * nu
+        th[active] += np.linalg.solve(J[active], dx[..., None])[..., 0]
     prev = np.maximum(idx - 1, 0)
     if joint:
         dw_e = np.linalg.solve(J.swapaxes(-1, -2), ((law.ref[idx] - law.ref[prev]) @ law.K.T)[..., None])[..., 0]
     else:
         dw_e = (law.ref[idx] - law.ref[prev]) @ law.K.T
-    _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, law.K, geo.kappa, muk)
+    _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, law.K, geo.kappa, muk)[:4]
     s = np.where(den > 0, np.maximum(num, 0.0) / np.where(den > 0, den, 1.0), 0.0)
     return th, s[:, None] * nu
 

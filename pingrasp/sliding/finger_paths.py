@@ -69,6 +69,7 @@ class FingerBatch:
         self.offset = np.array(kin.placement.translation, dtype=float)
         # tangent columns of the chain as functions of the finger's joints: 1 (actuated) or the multiplier (mimic)
         self.S = np.array(hand.actuation_matrix)[ck.v_index][:, kin.cols]
+        self.identity = self.S.shape[0] == self.S.shape[1] and np.array_equal(self.S, np.eye(self.S.shape[0]))
         values = hand.default_values()
         values[hand.actuated_v] = kin.base
         self.values0, self.finger_v = values, np.asarray(hand.actuated_v)[kin.cols]
@@ -105,7 +106,7 @@ class FingerBatch:
         dJ = None
         if second_order:                         # ∂²x/∂θ_j∂θ_k = Sᵀ (∂²x/∂q∂q) S (the mimic map is linear)
             H = ck.point_hessians(Jq, ck.precedes)
-            dJ = np.einsum("bj,nabc,ck->najk", self.S, H, self.S)
+            dJ = H if self.identity else self.S.T @ H @ self.S
         return x, J, dJ
 
 
@@ -234,7 +235,8 @@ def joint_loads(J, K, refs, theta):
 
 
 def slip_rates(f, n, J, dJ, dw_e, K_c, kappa, mu):
-    """(Φ, slip direction ν̄ (N, 3), num, den) of eq. (2) of ``surface_flow`` for a point contact on the circle,
+    """(Φ, slip direction ν̄ (N, 3), num, den, c = ∂Φ/∂f, K_x) of eq. (2) of ``surface_flow`` for a point contact
+    on the circle,
     three joints: K_x = J⁻ᵀ (K_θ + G) J⁻¹ with G = Σ_a f_a ∂²x_a/∂θ² (joint control, ``K_c`` the (m, m) K_θ and
     ``dJ`` given) or the constant ``K_c`` (Cartesian control, ``dJ`` None)."""
     f_n = np.einsum("ij,ij->i", f, n)
@@ -250,7 +252,7 @@ def slip_rates(f, n, J, dJ, dw_e, K_c, kappa, mu):
         Kx = Jinv.swapaxes(-1, -2) @ (K_c + 0.5 * (G + G.swapaxes(-1, -2))) @ Jinv
     num = np.einsum("ij,ij->i", c, dw_e)
     den = np.einsum("ni,nij,nj->n", c, Kx, nu) - kappa * (f_n + mu * np.einsum("ij,ij->i", f_t, nu))
-    return ft - mu * f_n, nu, num, den
+    return ft - mu * f_n, nu, num, den, c, Kx
 
 
 def fill_samples(run, kept, u, interior, N):
