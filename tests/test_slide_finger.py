@@ -267,3 +267,46 @@ def test_merged_vertices():
     assert max(off) <= 1e-10 and len(keep) > 2
     back = np.array([[0.0], [1.0], [0.5], [2.0]])                                  # reversal: a turn
     assert merged_vertices(back)[0].tolist() == [0, 1, 2, 3]
+
+
+def test_example_5_3_densely_sampled_under_cartesian_control():
+    """Ex. 5.3 on the TriFinger (test_example_5_3_on_a_urdf_finger) with the frame's two legs cut into 200 steps
+    each (joint references by inverse kinematics of every point): the Cartesian frames are merged back into the
+    two legs and the run gives pg.slide's path at every sample (1e-9 m) and the thesis-notes event positions."""
+    hand = pg.Hand.load("finger_edu")
+    kin = FingerKinematics(hand, "finger")
+    th = np.array([0.0, 0.6, -1.2])
+    x0 = kin(th)[0]
+    k, kn, fn = 85.0, 1000.0, 2.5
+    o = np.array([x0[0] - 0.025, x0[1] - 0.02, x0[2] - fn / kn])
+    V = _dense(np.array([[0, 0.040], [0, 0], [0.05, 0]]), 200)
+    refs = []
+    for v in V:
+        th = finger_inverse_kinematics(kin, o + [v[0], v[1], 0], th)
+        refs.append(th)
+    tr = pg.slide_finger(hand, "finger", np.array(refs), pg.sliding.Plane([0, 0, x0[2]], [0, 0, -1]), 0.45,
+                         mu_k=0.367, joint_stiffness=[1, 1, 1], control="cartesian",
+                         cartesian_stiffness=np.diag([k, k, kn]))
+    assert tr.status == "ok" and "over 2 segments" in tr.message
+    assert [e.kind for e in tr.events] == ["slip", "stick", "slip"]
+    assert round(1e3 * (tr.events[0].r_e[1] - o[1]), 3) == 26.765
+    assert round(1e3 * (tr.events[2].r_e[0] - o[0]), 3) == 7.659
+    ref = pg.slide(k * np.eye(2), V, fn, 0.45, mu_k=0.367)
+    assert np.abs(tr.x[:, :2] - o[:2] - ref.r).max() < 1e-9
+    assert np.allclose(tr.event_tau, ref.event_tau, atol=1e-7) and np.array_equal(tr.sliding, ref.sliding)
+
+
+def test_finger_batch_against_pinocchio(jpl):
+    """FingerBatch (vectorised chain kinematics and point Hessians) against FingerKinematics (Pinocchio) at random
+    configurations, and its loop fallback."""
+    from pingrasp.sliding.finger_paths import FingerBatch
+    kin = FingerKinematics(jpl, "f2")
+    th = np.random.default_rng(11).uniform(-0.5, 1.2, (6, 3))
+    fb = FingerBatch(kin)
+    assert fb.vectorised
+    x, J, dJ = fb(th, second_order=True)
+    for i, t in enumerate(th):
+        xr, Jr, dJr = kin(t, second_order=True)
+        assert np.abs(x[i] - xr).max() < 1e-14 and np.abs(J[i] - Jr).max() < 1e-13 and np.abs(dJ[i] - dJr).max() < 1e-12
+    fb.ck = None                                                   # the per-configuration loop
+    assert np.allclose(fb(th, second_order=True)[2], dJ, atol=1e-12, rtol=0)

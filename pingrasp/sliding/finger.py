@@ -24,7 +24,11 @@ into the surface gives (``preload`` shifts the references so that the finger pre
 start). The fingertip is a point: no rolling of a round fingertip (SPEC §2). The simulation is
 :class:`pingrasp.sliding.surface_flow.FlowRun`: sticking onsets located by Brent's method inside their
 segment, sliding integrated (LSODA) with the stick, separation and instability events, the state projected
-back onto the surface after each stretch, an error estimate from a second, looser integration. The tests check
+back onto the surface after each stretch, an error estimate from a second, looser integration. Straight runs of
+reference samples (joint references under joint control, the frames under Cartesian control) are one segment of
+the simulation, the samples inside them filled from the stretches' dense output and restored in bulk
+(:mod:`pingrasp.sliding.finger_paths`): a path cut into 10⁵ samples costs what its vertices cost (redundant
+fingers, which move while sticking, are still simulated sample by sample). The tests check
 it against an independent integrator of the full nonlinear system (forward kinematics only, finite-difference
 derivatives) and against :func:`pingrasp.slide` where the two models coincide.
 
@@ -47,6 +51,7 @@ The JPL hand's first finger pressed (1 N) against a plane and dragged by its fir
 
 from __future__ import annotations
 
+import re
 import warnings
 from dataclasses import dataclass
 
@@ -359,8 +364,25 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     if fn0 <= 0:
         raise InvalidGraspError(f"the first references do not press the fingertip onto the surface (normal force "
                                 f"{fn0:.4g} N at the start): push them into the surface or give preload=")
-    run = DenseFlowRun(sim, geo, Circle(), mus, muk, len(kept), tol, max_evaluations).run(th0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run = DenseFlowRun(sim, geo, Circle(), mus, muk, len(kept), tol, max_evaluations).run(th0)
+    for w in caught:                      # the run's τ is on the merged path: said again on the samples
+        warnings.warn(_on_samples(str(w.message), kept, u), w.category, stacklevel=2)
     return _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk)
+
+
+_TAU = re.compile(r"tau = ([-+0-9.eE]+)")
+
+
+def _on_samples(text: str, kept, u) -> str:
+    """A run's message with its "tau = …" (on the merged path) given on the reference samples."""
+    def on_samples(match):
+        t = float(match.group(1))
+        seg = min(max(int(t), 0), max(len(kept) - 2, 0))
+        i, w = sample_position(kept, u, seg, t - seg)
+        return f"tau = {i + w:.6g}"
+    return _TAU.sub(on_samples, text)
 
 
 def law_guess(law, refs):
@@ -472,7 +494,7 @@ def _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk) -> Finger
            f"{run.n_integrated} stretches integrated over {len(kept) - 1} segments, {run.law.used} evaluations "
            f"(largest error estimate {run.max_error:.3g} m)")
     if run.notes:
-        msg += "; " + "; ".join(run.notes)
+        msg += "; " + "; ".join(_on_samples(note, kept, u) for note in run.notes)
     status, outside = run.status, outside_friction_note(ft / (mus * fn))
     if outside is not None and status == "ok":
         status, msg = "failed", msg + "; " + outside
