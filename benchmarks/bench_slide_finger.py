@@ -10,7 +10,8 @@ cut into equal steps to ``--samples`` samples in all (a servo trajectory recorde
 
 Rows (wall time of one call, best of ``--repeat``; the evaluations of the finger's kinematics the run spent):
 
-* ours on ``--samples`` samples with the default budget (``FINGER_EVALUATIONS``);
+* ours on ``--samples`` samples with the default budget (``FINGER_EVALUATIONS``), and for scale ``pg.slide`` on
+  Ex. 5.3 at as many frame positions (``bench_slide.py``: a 2-D spring, no kinematics);
 * with ``--baseline``: the other checkout's pingrasp in a subprocess on the same samples and the default budget
   (before the straight runs were merged it spends the budget and ends "failed"), and on ``--baseline-samples``
   samples with an unlimited budget, against ours on those samples: the time ratio on a path both finish, and the
@@ -124,6 +125,16 @@ def main(argv=None) -> int:
     print(row("this checkout, default budget", ours))
     print(f"    {ours['message']}")
     ok = ours["status"] == "ok"
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_slide import F_N, K_SPRING, MU_K, MU_S, ex53_reference
+    ref = ex53_reference(args.samples, 0.05)
+    t_slide = math.inf
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        pg.slide(K_SPRING * np.eye(2), ref, F_N, MU_S, mu_k=MU_K)
+        t_slide = min(t_slide, time.perf_counter() - t0)
+    print(f"  pg.slide, Ex. 5.3 at {args.samples} positions {t_slide:9.3f} s  (slide_finger / slide: "
+          f"{ours['seconds'] / t_slide:.0f}x)")
     if args.baseline:
         base = in_subprocess(args.baseline, args.samples, None, 1)
         print(row(f"{args.baseline}, default budget", base))

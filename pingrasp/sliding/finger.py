@@ -66,7 +66,7 @@ from ..io.arguments import check_count, check_joint_stiffness, check_number
 from ..validation import check_array, check_positive_definite, check_vector
 from .inputs import positive
 from .single import SlideEvent
-from .finger_paths import (DenseFlowRun, FingerBatch, batch_gap_normal, fill_samples, joint_loads,
+from .finger_paths import (DenseFlowRun, FingerBatch, batch_gap_normal, fill_samples, inv3, joint_loads,
                            merged_vertices, sample_position, slip_rates)
 from .surface_flow import Geometry, outside_friction_note
 from .surfaces import Circle
@@ -459,10 +459,10 @@ def _restore_samples(law, batch, geo, muk, idx, th, max_steps: int = 6):
             break
         gap, phi, nu = gap[~done], phi[~done], nu[~done]
         dx = gap[:, None] * n[active] + ((phi - gap * cKn[active]) * inv_den[active])[:, None] * nu
-        th[active] += np.linalg.solve(J[active], dx[..., None])[..., 0]
+        th[active] += np.einsum("nij,nj->ni", inv3(J[active]), dx)
     prev = np.maximum(idx - 1, 0)
     if joint:
-        dw_e = np.linalg.solve(J.swapaxes(-1, -2), ((law.ref[idx] - law.ref[prev]) @ law.K.T)[..., None])[..., 0]
+        dw_e = np.einsum("nji,nj->ni", inv3(J), (law.ref[idx] - law.ref[prev]) @ law.K.T)     # J⁻ᵀ K_θ dθ_r
     else:
         dw_e = (law.ref[idx] - law.ref[prev]) @ law.K.T
     _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, law.K, geo.kappa, muk)[:4]
@@ -479,8 +479,8 @@ def _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk) -> Finger
     ok = np.flatnonzero(np.isfinite(th).all(axis=1))
     if ok.size:
         X[ok], J, _, nrm[ok], F[ok], tq[ok] = _loads(law, batch, geo, th[ok], ok)
-        Kp[ok] = (np.linalg.inv(J @ np.linalg.solve(K_theta, J.swapaxes(-1, -2))) if control == "joint"
-                  else law.K)
+        JCJ = J @ np.linalg.inv(K_theta) @ J.swapaxes(-1, -2)                                   # eq. 3.21
+        Kp[ok] = (inv3(JCJ) if control == "joint" else law.K)
     fn = np.einsum("ij,ij->i", F, nrm)
     ft = np.linalg.norm(F - fn[:, None] * nrm, axis=1)
     frames = batch(law.ref)[0] if control == "joint" else law.ref
