@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import URDFError
+from ..errors import SingularConfigurationError, URDFError
 from ..hand.chain_kinematics import ChainKinematics
 from .surface_flow import FlowRun
 
@@ -79,7 +79,7 @@ class FingerBatch:
         probe = kin.base[kin.cols] + 0.1 * np.arange(1, kin.m + 1)
         try:
             ref = kin(probe, second_order=True)
-        except Exception:                       # a singular probe: keep the loop, which is always right
+        except SingularConfigurationError:      # a singular probe: keep the loop, which is always right
             self.ck = None
             return
         x, J, dJ = (a[0] for a in self(probe[None], second_order=True))
