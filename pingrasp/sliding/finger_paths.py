@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import SingularConfigurationError, URDFError
 from ..hand.chain_kinematics import ChainKinematics
+from ..spatial import skew
 from .surface_flow import FlowRun
 
 __all__ = ["FingerBatch", "merged_vertices", "DenseFlowRun", "fill_samples", "batch_gap_normal",
@@ -132,7 +133,8 @@ class FingerBatch:
             q = V[:, c]
             if ck.revolute[c]:
                 s_, c1 = np.sin(q), 1.0 - np.cos(q)
-                M1, M2 = ck._RK[j], ck._RK2[j]
+                M1 = R0 @ skew(a)                   # R0 Rot(a, q) = R0 + sin q R0 â + (1 − cos q) R0 â²
+                M2 = M1 @ skew(a)
                 B = [[R0[i, k] + s_ * M1[i, k] + c1 * M2[i, k] for k in range(3)] for i in range(3)]
                 t = [t0[0] + zero, t0[1] + zero, t0[2] + zero]
             else:
