@@ -251,29 +251,12 @@ class DenseFlowRun(FlowRun):
         super().__init__(*args, **kwargs)
         self.stretches, self._fine = [], None
 
-    def integrate(self, y, seg, u0, u1, mu_of, moving, rtol):
-        """``FlowRun.integrate`` with the dense output of the fine moving integration (same steps: LSODA's
-        interpolant only reads its Nordsieck history)."""
-        from scipy.integrate import solve_ivp
+    def wants_dense_output(self, moving: bool, rtol: float) -> bool:
+        """The fine moving integration keeps its dense output (the coarse error estimate does not)."""
+        return moving and rtol == self.tol
 
-        def ev_stick(t, yy):
-            return self.slip_terms(yy, seg, t, mu_of(t)[0], moving)[0]
-
-        def ev_sep(t, yy):
-            return self.slip_terms(yy, seg, t, mu_of(t)[0], moving)[5]
-
-        def ev_unstable(t, yy):
-            return self.slip_terms(yy, seg, t, mu_of(t)[0], moving)[1]
-
-        events = [ev_sep, ev_unstable] + ([ev_stick] if moving else [])
-        for ev in events:
-            ev.terminal, ev.direction = True, -1.0
-        keep = moving and rtol == self.tol
-        sol = solve_ivp(self.rhs_slide(seg, mu_of, moving), (u0, u1), y, method="LSODA", rtol=rtol,
-                        atol=rtol * self.law.state_scale, events=events, dense_output=keep)
-        if keep:
-            self._fine = sol
-        return sol
+    def keep_dense_output(self, sol) -> None:
+        self._fine = sol
 
     def slide_until(self, y, seg, u0, mu_of=None, moving=True):
         self._fine = None

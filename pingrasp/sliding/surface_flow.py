@@ -347,8 +347,20 @@ class FlowRun:
         events = [ev_sep, ev_unstable] + ([ev_stick] if moving else [])
         for ev in events:
             ev.terminal, ev.direction = True, -1.0
-        return solve_ivp(self.rhs_slide(seg, mu_of, moving), (u0, u1), y, method="LSODA", rtol=rtol,
-                         atol=rtol * self.law.state_scale, events=events)
+        dense = self.wants_dense_output(moving, rtol)
+        sol = solve_ivp(self.rhs_slide(seg, mu_of, moving), (u0, u1), y, method="LSODA", rtol=rtol,
+                        atol=rtol * self.law.state_scale, events=events, dense_output=dense)
+        if dense:
+            self.keep_dense_output(sol)
+        return sol
+
+    def wants_dense_output(self, moving: bool, rtol: float) -> bool:
+        """Whether an integration keeps its interpolant (a subclass that fills samples from it says so; the
+        steps are the same either way: LSODA's interpolant only reads its Nordsieck history)."""
+        return False
+
+    def keep_dense_output(self, sol) -> None:
+        """Receives an integration's result when :meth:`wants_dense_output` said so."""
 
     def slide_until(self, y, seg, u0, mu_of=None, moving=True):
         """Slide from (seg, u0) to the segment's end or the first event: (u, kind, y, error)."""
