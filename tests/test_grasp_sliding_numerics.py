@@ -142,3 +142,24 @@ def test_an_absorbed_slip_is_absorbed_exactly():
         GraspRun.conditioning = original
     assert r.status == "collapsed" and [e.kind for e in r.events] == ["slip", "collapse"]
     assert abs(r.onset_load @ d / (d @ d) - ml.magnitude) < 1e-9 * ml.magnitude
+
+
+def test_a_pause_while_sliding_is_a_stick_and_changes_nothing():
+    """A repeated load sample (a pause) while a contact slides: the contact sticks for the pause and slips again
+    when the load resumes, and every sample after it equals the same path without the pause. Before, the sliding
+    contact sat on its surface with zero rate through the pause, the sticking search nudged by 1e-9 per step and
+    the run spent its 10⁵ evaluations (status "failed", NaN after the pause)."""
+    from test_grasp_sliding_exact import _random_matrix_case
+    g, mu, d, t = _random_matrix_case(0)
+    for stiffness in ("exact", "first_order"):
+        plain = pg.grasp_sliding(g, np.outer([0, t, 1.5 * t, 2 * t], d), mu=mu, m_max=0.02, stiffness=stiffness)
+        paused = pg.grasp_sliding(g, np.outer([0, t, 1.5 * t, 1.5 * t, 2 * t], d), mu=mu, m_max=0.02,
+                                  stiffness=stiffness)
+        assert paused.status == plain.status == "ok"
+        assert [(e.kind, e.contact, e.tau) for e in paused.events] == [("slip", 0, plain.events[0].tau),
+                                                                       ("stick", 0, 2.0), ("slip", 0, 3.0)]
+        keep = [0, 1, 2, 4]
+        for name in ("dx_b", "forces", "slip"):
+            a, b = getattr(paused, name)[keep], getattr(plain, name)
+            assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max(), name
+        assert not paused.sliding[3].any() and paused.sliding[4, 0]

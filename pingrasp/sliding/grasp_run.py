@@ -176,7 +176,10 @@ class GraspRun:
             if end[5][j] <= 0:
                 continue
             lo = u0
-            if phi(j, u0) > -1e-9:                    # on the surface (it stopped there): look past its dip
+            on_surface = phi(j, u0) > -1e-9
+            if on_surface and end[5][j] <= 1e-9 * self.face_scale[j]:
+                continue                              # stays on its surface, not pushed out (a pause): it sticks
+            if on_surface:                            # on the surface (it stopped there): look past its dip
                 m = minimize_scalar(lambda v: phi(j, v), bounds=(u0, 1.0), method="bounded", options={"xatol": 1e-14})
                 if m.fun > -1e-9:
                     return u0, "slip", j
