@@ -267,6 +267,10 @@ def test_merged_vertices():
     assert max(off) <= 1e-10 and len(keep) > 2
     back = np.array([[0.0], [1.0], [0.5], [2.0]])                                  # reversal: a turn
     assert merged_vertices(back)[0].tolist() == [0, 1, 2, 3]
+    # a straight line cut into 1e5 steps of 1.2e-8 rad: the rounding of the samples (~1e-16 |θ| / step ≈ 1e-8
+    # in the step directions) is no turn (found in review: 91,725 of 1e5 samples were kept before)
+    fine = np.linspace([0.1, 0.6, -1.2], [0.1012, 0.6012, -1.2012], 100000)
+    assert merged_vertices(fine)[0].tolist() == [0, 99999]
 
 
 def test_example_5_3_densely_sampled_under_cartesian_control():

@@ -198,7 +198,11 @@ def merged_vertices(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     e = d / np.where(pause, 1.0, L)[:, None]
     keep = np.zeros(N, dtype=bool)
     keep[[0, -1]] = True
-    keep[1:-1] = pause[1:] | pause[:-1] | (np.linalg.norm(e[1:] - e[:-1], axis=1) > _TURN)
+    # a turn smaller than the samples' own rounding is none: a step of length L between samples of size |P| has
+    # its direction rounded by ~eps|P|/L (finely sampled straight lines would otherwise keep every sample)
+    Lmin = np.maximum(np.minimum(L[1:], L[:-1]), 1e-300)
+    turn_tol = _TURN + 16 * np.finfo(float).eps * np.abs(P).max() / Lmin
+    keep[1:-1] = pause[1:] | pause[:-1] | (np.linalg.norm(e[1:] - e[:-1], axis=1) > turn_tol)
     kept = _split_bent_runs(P, np.flatnonzero(keep))
     return kept, _fractions(P, kept)
 
