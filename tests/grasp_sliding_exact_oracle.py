@@ -30,10 +30,13 @@ contact), solved by MINPACK (``scipy.optimize.root``). The active set starts fro
 trial state (σ_k at the new inputs), drops those with s < 0, adds those pushed outside; if that cycles, every
 set is tried, fewest contacts first. First-order accurate in the step.
 
-Events: a contact's slip onset is the first step where it joins the active set; its τ is the root, inside that
-step, of Φ_i along the step (inputs and the other contacts' slips interpolated linearly, its own slip frozen),
-found by brentq. A stop is the first step where a sliding contact leaves the set; its τ is where the slip rate
-of its last two sliding steps extrapolates linearly to zero (clipped to the step). Both first-order in the step.
+Events: a contact's slip onset is the first step where it joins the active set; its τ is the root t, inside
+that step, of Φ_i at the end of the implicit step from the step's start to t with the previous step's sliding
+set (i not sliding yet), found by brentq, and the step is split there. (Not Φ_i along the step with the step's
+own increment of the other slips: once i slides those may slide with it far more than before, and that root
+then falls at the start of the step, whatever h.) A stop is the first step where a sliding contact leaves the
+set; its τ is where the slip rate of its last two sliding steps extrapolates linearly to zero (clipped to the
+step). Both first-order in the step.
 """
 
 from __future__ import annotations
@@ -77,9 +80,10 @@ class _Track:
 
 
 class ExactOracle:
-    """The linear model of the module docstring for one grasp and held mask (spatial grasps, ellipse surface)."""
+    """The linear model of the module docstring for one grasp and held mask (spatial grasps, ellipse surface).
+    ``frozen_onsets=True`` brings back the first onset estimate (``_onset_frozen``), to show that it leaks."""
 
-    def __init__(self, grasp, mu, m_max, held=None, *, second_order=True, drop_G=False):
+    def __init__(self, grasp, mu, m_max, held=None, *, second_order=True, drop_G=False, frozen_onsets=False):
         if grasp.planar:
             raise ValueError("the oracle covers spatial grasps")
         terms = pg.stiffness_terms(grasp, second_order=second_order)
@@ -112,6 +116,7 @@ class ExactOracle:
         # each friction contact's slip directions in σ: the transmitted rows of its friction components
         self.slip_rows = {i: self.E[i][_FRICTION_ROWS[kinds[i]]] for i in self.friction}      # (k_i, n)
         self.scale = float(np.max(mu * self.f0[:, 2]))
+        self.frozen_onsets = frozen_onsets
 
     # ---- the model -----------------------------------------------------------------------------------------
 
@@ -249,7 +254,7 @@ class ExactOracle:
             return self._advance(self._advance(sigma, t0, mid, inputs, track, depth + 1), mid, t1, inputs, track,
                                  depth + 1)
         new, active = got
-        starts = {i: self._onset(sigma, new, i, inputs, t0, t1) for i in active if i not in track.active}
+        starts = {i: self._onset(sigma, new, i, inputs, t0, t1, track.active) for i in active if i not in track.active}
         stops = {i: self._stop(track.rates[i], t0, t1) for i in track.active if i not in active}
         for i, t in stops.items():        # an abrupt stop (the inputs turn at a sample): still stuck before t
             if t > t0 and i not in (self.step(sigma, inputs(t)) or (None, ()))[1]:
@@ -269,8 +274,32 @@ class ExactOracle:
         track.active = active
         return new
 
-    def _onset(self, sigma, new, i, inputs, t0, t1):
-        """τ where Φ_i crosses 0 in the step: the other slips and the inputs linear in the step, σ_i frozen."""
+    def _onset(self, sigma, new, i, inputs, t0, t1, before):
+        """τ where contact i reaches its surface inside the step: the root in t of Φ_i at the end of the implicit
+        step from t0 to t with the sliding set ``before`` of the previous step (i not in it), i.e. the step that
+        ends on i's surface. (The step's own increment of the other slips is no predictor: once i slides they
+        may slide with it, 4000 times further on seed 7 of the matrix case, and Φ_i with only σ_i frozen then
+        crosses 0 right after t0, so the onset fell on the start of its step at every h.)"""
+        if self.frozen_onsets:
+            return self._onset_frozen(sigma, new, i, inputs, t0, t1)
+        before = [j for j in before if j != i]
+
+        def f(t):
+            got = self.solve_active(sigma, inputs(t), before) if before else (sigma,)
+            if got is None:
+                raise ArithmeticError
+            return self.phi(self.state(got[0], *inputs(t))[4], i)[0]
+        try:
+            a, b = f(t0), f(t1)
+            if a < 0 < b:
+                return brentq(f, t0, t1, xtol=1e-14)
+        except ArithmeticError:                 # the previous set has no step to some t: the old estimate
+            return self._onset_frozen(sigma, new, i, inputs, t0, t1)
+        return t0 if a >= 0 else t1
+
+    def _onset_frozen(self, sigma, new, i, inputs, t0, t1):
+        """The first estimate (``frozen_onsets=True``): Φ_i's root along the step with the other slips and the
+        inputs linear in it and σ_i frozen."""
         frozen = self._without(new - sigma, i)
 
         def f(t):

@@ -12,6 +12,7 @@ tolerance (``test_the_comparison_can_fail``: 4 % and 11 % of the motion on the m
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -80,7 +81,8 @@ def test_matrix_grasp_against_the_oracle(seed):
     """Ex. 3.2 as matrices with preloads and Jacobian derivatives (exact ≠ first order by 3–11 % of the motion),
     a seeded random load direction, preload tangential parts and μ, the load to twice max_load's limit: one
     contact slides. Measured over the seeds: e(h/2)/e(h) = 0.50, Richardson remainder ≤ 3.9e-7 of the motion
-    against a raw error of 1.0e-5–1.2e-4, ≤ 1.9e-5 of the slip against 1.2e-4–5e-4."""
+    against a raw error of 1.0e-5–1.2e-4, ≤ 1.9e-5 of the slip against 1.2e-4–5e-4. The other seeds below 9 are
+    tested below: 1 (both contacts slide), 2 and 6 (collapse at the second onset), 7 (collapse after it)."""
     g, mu, d, t = _random_matrix_case(seed)
     path = np.outer([0, t, 2 * t], d)
     r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
@@ -92,25 +94,106 @@ def test_matrix_grasp_against_the_oracle(seed):
     _compare(r, coarse, fine, x_tol=1e-6, f_tol=1e-6, s_tol=5e-5, tau_tol=1e-7)
 
 
+def test_matrix_grasp_with_two_sliding_contacts_against_the_oracle():
+    """Seed 1 of the matrix case: contact 1 slides, then contact 0 (τ = 1.7637), to twice max_load's limit; the
+    two spin the block about the normal in opposite senses (torsion slips ±3.0 rad at the end: far past the
+    small-motion range of the model, but a sound test of the equations). Measured: e = 3.1e-2 → 1.5e-2 of the
+    motion at h = 1/20, 1/40; Richardson remainder 4.0e-4 of the motion and of the slip (5.5e-5 at
+    (1/40, 1/80)), the second onset to 2e-10 (the library at tol 1e-11; 1e-9 at its default tol)."""
+    g, mu, d, t = _random_matrix_case(1)
+    path = np.outer([0, t, 2 * t], d)
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, tol=1e-11)
+    assert r.status == "ok" and [(e.kind, e.contact) for e in r.events] == [("slip", 1), ("slip", 0)]
+    assert np.abs(r.slip[-1, :, 5]).min() > 2.9
+    o = ExactOracle(g, mu, 0.02)
+    _compare(r, o.run(20, load=path), o.run(40, load=path), x_tol=1.2e-3, f_tol=1e-3, s_tol=1.2e-3, tau_tol=1e-9)
+
+
+def _failure_tau(o, path):
+    """Where the oracle's return mapping finds no consistent sliding set (in steps down to 1/4096 of a segment)."""
+    with pytest.raises(AssertionError, match="no consistent active set") as info:
+        o.run(20, load=path)
+    return float(re.search(r"tau = (\S+)", str(info.value)).group(1))
+
+
+@pytest.mark.parametrize("seed, order", [(2, (1, 0)), (6, (1, 0))])
+def test_collapse_at_the_second_onset_against_the_oracle(seed, order):
+    """Seeds 2 and 6 of the matrix case: one contact slides, and when the other reaches its surface no set of
+    sliding contacts is consistent (the surfaces scale with f_n: the complementarity problem of the two has no
+    solution), so grasp_sliding ends there, "collapsed", the second onset and the collapse at the same τ. The
+    oracle agrees up to 0.99 of the way from max_load's limit to that τ (one contact sliding; Richardson
+    remainder ≤ 1e-7 of the motion), and past it finds no consistent set in any step down to 1/4096 of a
+    segment, within 1e-5 of the collapse."""
+    g, mu, d, t = _random_matrix_case(seed)
+    r = pg.grasp_sliding(g, np.outer([0, t, 2 * t], d), mu=mu, m_max=0.02)
+    assert r.status == "collapsed" and [(e.kind, e.contact) for e in r.events] == [
+        ("slip", order[0]), ("slip", order[1]), ("collapse", None)]
+    tc = r.events[-1].tau
+    assert r.events[1].tau == tc
+    o = ExactOracle(g, mu, 0.02)
+    path = np.outer([0, t, (1 + 0.99 * (tc - 1)) * t], d)
+    before = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
+    assert before.status == "ok" and [e.kind for e in before.events] == ["slip"]
+    _compare(before, o.run(20, load=path), o.run(40, load=path), x_tol=3e-7, f_tol=1e-6, s_tol=5e-5, tau_tol=1e-7)
+    end = 1 + 1.01 * (tc - 1)
+    assert abs(1 + (_failure_tau(o, np.outer([0, t, end * t], d)) - 1) * (end - 1) - tc) < 1e-5
+
+
 def test_collapse_against_the_oracle():
-    """Seed 7 of the matrix case: contact 0 slides, then contact 1, then the grasp collapses (τ = 1.938). Half way
-    from the first slip's load to the collapse the oracle agrees (one contact sliding; Richardson remainder 9e-8
-    of the motion); 1 % past the collapse the oracle finds no consistent sliding set in any step down to 1/4096
-    of a segment: the collapse is the model's, not the integrator's. (Between the second onset and the collapse
-    the oracle's second onset sits 0.009 earlier than grasp_sliding's at every step size; not resolved, see the
-    report of branch slide-oracle.)"""
+    """Seed 7 of the matrix case: contact 0 slides, then contact 1 (τ = 1.5691), then the grasp collapses
+    (τ = 1.9384: the slip rates grow without bound, 6.7 rad of torsion slip at 0.984 of the way). The oracle
+    agrees on the whole path to 0.984 of the way from max_load's limit to the collapse, sampled at 0, 1/2, 3/4,
+    7/8, ... of the way (each segment half the last: the steps shrink as the rates grow): e = 1.6e-2 → 8.1e-3
+    of the motion at h = 1/20, 1/40 per segment, Richardson remainder ≤ 3.0e-4 of the motion and slip, 7.6e-5
+    of the force scale, the second onset to 1e-10 (9.8e-5, 2.4e-5 at (1/40, 1/80); the remainder grows towards
+    the collapse and is not cleanly second order: the split step at the onset is an O(h²) term that is not
+    smooth in h). 1 % past the collapse the oracle finds no consistent sliding set in any step down to 1/4096
+    of a segment: the collapse is the model's, not the integrator's. (Before the oracle's onset estimate was
+    fixed, its second onset fell on the start of the step containing it, τ = 1.8000 for grasp_sliding's 1.8086
+    on the path to 3/4 of the way: ``test_the_oracle_onset_is_not_the_start_of_its_step``.)"""
     g, mu, d, t = _random_matrix_case(7)
     r = pg.grasp_sliding(g, np.outer([0, t, 2 * t], d), mu=mu, m_max=0.02)
     assert r.status == "collapsed" and [(e.kind, e.contact) for e in r.events] == [
         ("slip", 0), ("slip", 1), ("collapse", None)]
     tc = r.events[-1].tau
     o = ExactOracle(g, mu, 0.02)
-    path = np.outer([0, t, (1 + 0.5 * (tc - 1)) * t], d)
-    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02)
-    assert r.status == "ok" and [e.kind for e in r.events] == ["slip"]
-    _compare(r, o.run(20, load=path), o.run(40, load=path), x_tol=3e-7, f_tol=1e-6, s_tol=5e-5, tau_tol=1e-7)
-    with pytest.raises(AssertionError, match="no consistent active set"):
-        o.run(20, load=np.outer([0, t, (1 + 1.01 * (tc - 1)) * t], d))
+    path = np.outer([0] + [1 + f * (tc - 1) for f in (0, 0.5, 0.75, 0.875, 0.9375, 0.96875, 0.984375)], d) * t
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, tol=1e-11)
+    assert r.status == "ok" and [(e.kind, e.contact) for e in r.events] == [("slip", 0), ("slip", 1)]
+    assert np.abs(r.slip).max() > 6
+    _compare(r, o.run(20, load=path), o.run(40, load=path), x_tol=9e-4, f_tol=2.5e-4, s_tol=9e-4, tau_tol=1e-9)
+    _failure_tau(o, np.outer([0, t, (1 + 1.01 * (tc - 1)) * t], d))
+
+
+def test_the_oracle_onset_is_not_the_start_of_its_step():
+    """The oracle's first onset estimate (``frozen_onsets=True``: Φ_i along the step with the step's own increment
+    of the other slips, σ_i frozen) put seed 7's second onset at the start of the step containing it, τ = 1.8000
+    at h = 1/20, 1/40, 1/80 (1.80625 at 1/160), on the path to 3/4 of the way to the collapse, where grasp_sliding
+    has 1.80859. Contact 1 is inside its surface there in both codes (Φ_1 = √(f_l² + f_m² + (a m_n)²) − μ f_n
+    = −1.36e-3 N at τ = 1.8, evaluated here from their forces): once contact 1 slides, contact 0 slides with it
+    4000 times further per step (0.30 against 7.4e-5 at h = 1/20), so Φ_1 with that increment crosses 0 right
+    after the step's start. The fixed estimate (Φ_1 at the end of the step with the previous sliding set) is
+    first order to grasp_sliding's 1.8085876 (1.2e-8 at h = 1/20)."""
+    g, mu, d, t = _random_matrix_case(7)
+    tc = pg.grasp_sliding(g, np.outer([0, t, 2 * t], d), mu=mu, m_max=0.02).events[-1].tau
+    end = 1 + 0.75 * (tc - 1)
+    path = np.outer([0, t, end * t], d)
+    r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, tol=1e-11)
+    assert abs(r.events[1].tau - 1.8085876) < 1e-7
+    old, new = ExactOracle(g, mu, 0.02, frozen_onsets=True), ExactOracle(g, mu, 0.02)
+    for n in (20, 40, 80):
+        assert abs(old.run(n, load=path).events[1][0] - 1.8) < 1e-5
+    e = [new.run(n, load=path).events[1][0] - r.events[1].tau for n in (20, 40)]
+    assert 0 < e[0] < 2e-8 and 0.4 < e[1] / e[0] < 0.6
+
+    f0, a = np.array([c.wrench for c in g.contacts]), mu * 0.25 / 0.02
+
+    def phi_1(F):
+        return np.hypot(np.hypot(F[1, 0], F[1, 1]), a * F[1, 5]) - mu * F[1, 2]
+    at = np.outer([0, t, (1 + 0.8 * (end - 1)) * t], d)            # τ = 1.8 of the path above
+    lib = pg.grasp_sliding(g, at, mu=mu, m_max=0.02).forces[-1]
+    orc = new.run(40, load=at).forces[-1]
+    assert abs(f0[1, 2] - 0.25) < 1e-15 and -1.4e-3 < phi_1(lib) < -1.3e-3 and abs(phi_1(orc) - phi_1(lib)) < 1e-6
 
 
 def test_card_on_a_support_against_the_oracle():
