@@ -139,44 +139,61 @@ def test_collapse_at_the_second_onset_against_the_oracle(seed, order):
     assert abs(1 + (_failure_tau(o, np.outer([0, t, end * t], d)) - 1) * (end - 1) - tc) < 1e-5
 
 
+def _failure_load(o, loads, d, t, n):
+    """The load (max_load's units) where the oracle at n steps per segment finds no consistent sliding set."""
+    with pytest.raises(AssertionError, match="no consistent active set") as info:
+        o.run(n, load=np.outer(loads, d) * t)
+    tau = float(re.search(r"tau = (\S+)", str(info.value)).group(1))
+    k = int(np.floor(tau))
+    return loads[k] + (tau - k) * (loads[k + 1] - loads[k])
+
+
 def test_collapse_against_the_oracle():
-    """Seed 7 of the matrix case: contact 0 slides, then contact 1 (τ = 1.5691), then the grasp collapses
-    (τ = 1.9384: the slip rates grow without bound, 6.7 rad of torsion slip at 0.984 of the way). The oracle
+    """Seed 7 of the matrix case: contact 0 slides, then contact 1 (τ = 1.5691), then the grasp collapses at a fold
+    (τ = 1.94145: the slip rates grow like 1/√(τ* − τ), 6.9 rad of torsion slip at 0.984 of the way). The oracle
     agrees on the whole path to 0.984 of the way from max_load's limit to the collapse, sampled at 0, 1/2, 3/4,
-    7/8, ... of the way (each segment half the last: the steps shrink as the rates grow): e = 1.6e-2 → 8.1e-3
-    of the motion at h = 1/20, 1/40 per segment, Richardson remainder ≤ 3.0e-4 of the motion and slip, 7.6e-5
-    of the force scale, the second onset to 1e-10 (9.8e-5, 2.4e-5 at (1/40, 1/80); the remainder grows towards
-    the collapse and is not cleanly second order: the split step at the onset is an O(h²) term that is not
-    smooth in h). 1 % past the collapse the oracle finds no consistent sliding set in any step down to 1/4096
-    of a segment: the collapse is the model's, not the integrator's. (Before the oracle's onset estimate was
-    fixed, its second onset fell on the start of the step containing it, τ = 1.8000 for grasp_sliding's 1.8086
-    on the path to 3/4 of the way: ``test_the_oracle_onset_is_not_the_start_of_its_step``.)"""
+    7/8, ... of the way (each segment half the last: the steps shrink as the rates grow): e = 1.8e-2 → 9.0e-3
+    of the motion at h = 1/20, 1/40 per segment, Richardson remainder 4.9e-4 of the motion and slip (1.2e-4 at
+    (1/40, 1/80)), 1.2e-4 of the force scale, the second onset to 1.3e-10.
+
+    Where the quasistatic path ends: past the collapse the oracle finds no consistent sliding set in any step down
+    to 1/4096 of a segment, at loads 1.93896, 1.94012, 1.94074 at h = 1/20, 1/40, 1/80 (Richardson 1.94129,
+    1.94135), and grasp_sliding's own slip rates, 1/|σ̇|² linear in the load near a fold, extrapolate to 4e-5 of
+    its τ. (Before the collapse threshold was taken relative to the set's det(−M) when it started sliding, 1e-4
+    here, grasp_sliding stopped at τ = 1.93836, 3e-3 short of the fold. And before the oracle's onset estimate
+    was fixed, its second onset fell on the start of the step containing it:
+    ``test_the_oracle_onset_is_not_the_start_of_its_step``.)"""
     g, mu, d, t = _random_matrix_case(7)
     r = pg.grasp_sliding(g, np.outer([0, t, 2 * t], d), mu=mu, m_max=0.02)
     assert r.status == "collapsed" and [(e.kind, e.contact) for e in r.events] == [
         ("slip", 0), ("slip", 1), ("collapse", None)]
     tc = r.events[-1].tau
     o = ExactOracle(g, mu, 0.02)
-    path = np.outer([0] + [1 + f * (tc - 1) for f in (0, 0.5, 0.75, 0.875, 0.9375, 0.96875, 0.984375)], d) * t
+    loads = np.array([0] + [1 + f * (tc - 1) for f in (0, 0.5, 0.75, 0.875, 0.9375, 0.96875, 0.984375, 1.01)])
+    path = np.outer(loads[:-1], d) * t
     r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, tol=1e-11)
     assert r.status == "ok" and [(e.kind, e.contact) for e in r.events] == [("slip", 0), ("slip", 1)]
     assert np.abs(r.slip).max() > 6
-    _compare(r, o.run(20, load=path), o.run(40, load=path), x_tol=9e-4, f_tol=2.5e-4, s_tol=9e-4, tau_tol=1e-9)
-    _failure_tau(o, np.outer([0, t, (1 + 1.01 * (tc - 1)) * t], d))
+    _compare(r, o.run(20, load=path), o.run(40, load=path), x_tol=1.5e-3, f_tol=4e-4, s_tol=1.5e-3, tau_tol=1e-9)
+    ends = [_failure_load(o, loads, d, t, n) for n in (20, 40)]
+    assert ends[0] < ends[1] < tc and abs(richardson(*ends) - tc) < 5e-4             # measured 1.65e-4
+    near = tc - np.array([0.004, 0.002])
+    q = [(l - 1) ** 2 / np.abs(pg.grasp_sliding(g, np.outer([0, t, l * t], d), mu=mu, m_max=0.02).slip_rate[-1]).max()
+         ** 2 for l in near]                                                         # 1/|dσ/d load|²
+    assert abs(near[1] + q[1] * (near[1] - near[0]) / (q[0] - q[1]) - tc) < 1e-4
 
 
 def test_the_oracle_onset_is_not_the_start_of_its_step():
     """The oracle's first onset estimate (``frozen_onsets=True``: Φ_i along the step with the step's own increment
     of the other slips, σ_i frozen) put seed 7's second onset at the start of the step containing it, τ = 1.8000
-    at h = 1/20, 1/40, 1/80 (1.80625 at 1/160), on the path to 3/4 of the way to the collapse, where grasp_sliding
-    has 1.80859. Contact 1 is inside its surface there in both codes (Φ_1 = √(f_l² + f_m² + (a m_n)²) − μ f_n
+    at h = 1/20, 1/40, 1/80 (1.80625 at 1/160), on the issue's path (to 3/4 of the way to the collapse as
+    grasp_sliding then placed it, 1.93836), where grasp_sliding has 1.80859. Contact 1 is inside its surface there in both codes (Φ_1 = √(f_l² + f_m² + (a m_n)²) − μ f_n
     = −1.36e-3 N at τ = 1.8, evaluated here from their forces): once contact 1 slides, contact 0 slides with it
     4000 times further per step (0.30 against 7.4e-5 at h = 1/20), so Φ_1 with that increment crosses 0 right
     after the step's start. The fixed estimate (Φ_1 at the end of the step with the previous sliding set) is
     first order to grasp_sliding's 1.8085876 (1.2e-8 at h = 1/20)."""
     g, mu, d, t = _random_matrix_case(7)
-    tc = pg.grasp_sliding(g, np.outer([0, t, 2 * t], d), mu=mu, m_max=0.02).events[-1].tau
-    end = 1 + 0.75 * (tc - 1)
+    end = 1 + 0.75 * (1.938361788550265 - 1)        # the issue's path: 3/4 of the way to the then collapse
     path = np.outer([0, t, end * t], d)
     r = pg.grasp_sliding(g, path, mu=mu, m_max=0.02, tol=1e-11)
     assert abs(r.events[1].tau - 1.8085876) < 1e-7

@@ -19,8 +19,11 @@ from .surface_flow import budget_note
 
 __all__ = ["GraspRun", "subsets"]
 
-#: the normalised det(−M) at which a load-controlled grasp is taken to collapse (the slip rates grow like its
-#: inverse; at a fold of the load path, det ∝ √(t* − t): within about its square, relative, of the limit load)
+#: the normalised det(−M) below which a set of sliding faces is singular (rounding noise: a fold at the onset, an
+#: absorbed slip), and the fraction of its value when the set started sliding at which a load-controlled grasp is
+#: taken to collapse (the slip rates grow like its inverse; at a fold of the load path det ∝ √(t* − t), so the run
+#: stops within 1e-10 of the sliding stretch of the fold, whatever the set's conditioning: two contacts whose
+#: slips nearly cancel start at 1e-4, and an absolute 1e-5 stopped seed 7 of the matrix case 0.003 short of it)
 _COLLAPSE = 1e-5
 #: default cap on the right-hand-side evaluations of all the sliding stretches of one run (each is a handful of
 #: small dense solves; 10⁵ is a few seconds): past it the run ends with status "failed" rather than running on
@@ -54,6 +57,7 @@ class GraspRun:
         self.events, self.rows = [], []
         self.status, self.notes, self.collapse_twist = "ok", [], None
         self.memo, self.rate_cache = {}, {}
+        self.floor = {}                 # the active set -> its collapse threshold (_COLLAPSE × det when it started)
         self.n_integrated = 0
 
     # ---- evaluation ---------------------------------------------------------------------------
@@ -122,7 +126,7 @@ class GraspRun:
         for A in subsets(cand):
             A = list(A)
             if A:
-                if self.conditioning(a, b, A, S) <= _COLLAPSE:
+                if self.conditioning(a, b, A, S) <= self.floor.get(tuple(A), _COLLAPSE):
                     singular = singular or bool((r[A] > 0).any())
                     continue
                 s = np.linalg.solve(a[A] @ S @ b[A].T, -r[A])
@@ -224,7 +228,8 @@ class GraspRun:
 
             def ev_collapse(t, y):
                 *_, a, b = self.evaluate(y, seg, t)
-                return self.conditioning(a, b, A, S) - _COLLAPSE
+                return self.conditioning(a, b, A, S) - threshold
+            threshold = self.floor.get(tuple(A), _COLLAPSE)
             ev_collapse.terminal, ev_collapse.direction = True, -1.0
             events.append(ev_collapse)
             kinds.append(("collapse", None))
@@ -330,6 +335,9 @@ class GraspRun:
             self.notes.append(f"at tau = {seg + u:.6g}: no consistent set of sliding contacts")
             return None
         self.contact_changes(active, new, seg, u)
+        if new != tuple(active):
+            *_, a, b = self.evaluate(sigma, seg, u)
+            self.floor = {new: _COLLAPSE * min(1.0, self.conditioning(a, b, list(new), self.rates(seg)[2]))} if new else {}
         return new
 
     def sticking_step(self, sigma, seg, u):
