@@ -15,7 +15,7 @@ stiffness gives another grasp (:meth:`Grasp.with_joint_stiffness`), so cached qu
 
 from __future__ import annotations
 
-import math
+from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -26,12 +26,14 @@ from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_m
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
 from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_contacts
-from .grasp_lean import bounded, resolve_common
+from .grasp_lean import as_se3, resolve_common
+from .grasp_lean import configuration as _configuration, pose_parts as _pose_parts
 from .grasp_matrices import ContactMatrices, cached_attribute, stacked_contact_matrices
 from .hand import Hand
 from .hand_tables import hand_tables, kinds_layout
-from .io.arguments import MAX_MAGNITUDE, check_bounded_array, is_bounded
+from .io.arguments import check_bounded_array, is_bounded
 from .kinematics import Kinematics
+from .matrix_stiffness import MatrixTerms, matrix_layout, matrix_terms_of, quick_matrix_terms
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import (check_array, check_positive_definite, check_positive_semidefinite, check_vector,
                          positive_definite_factor)
@@ -48,83 +50,6 @@ def _frozen(a) -> np.ndarray:
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
-
-
-def as_se3(pose, name: str = "object_pose") -> pin.SE3:
-    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated (a new object).
-
-    Rotations that are orthonormal to round-off are kept; others (printed, rounded) are re-orthonormalised by an
-    SVD.
-
-    Examples
-    --------
-    >>> as_se3(np.eye(4)).translation.tolist()
-    [0.0, 0.0, 0.0]
-    """
-    return _pose_parts(pose, name)[0]
-
-
-def _pose_parts(pose, name: str = "object_pose") -> tuple:
-    """(:func:`as_se3`, its rotation, its translation): a float 4×4 array that is a rigid transform to round-off is
-    read in Python floats (one conversion; the rotation and translation returned are views of it, for immediate
-    use); anything else, or a rotation whose orthonormality error is near the re-orthonormalisation threshold, takes
-    :func:`_as_se3` (which words the errors)."""
-    if type(pose) is np.ndarray and pose.dtype.char == "d" and pose.shape == (4, 4):
-        (a, b, c, x), (d, e, f, y), (g, h, i, z), bottom = rows = pose.tolist()
-        if math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])) and bottom == [0.0, 0.0, 0.0, 1.0] \
-                and max(abs(x), abs(y), abs(z)) <= MAX_MAGNITUDE \
-                and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0:
-            err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0),
-                      abs(c * c + f * f + i * i - 1.0), abs(a * b + d * e + g * h), abs(a * c + d * f + g * i),
-                      abs(b * c + e * f + h * i))
-            # RᵀR − I in another summation order than numpy's differs by at most an ulp of 1 (2.2e-16): below
-            # 1.5e-16 numpy's error is below the 4e-16 threshold too; near it, numpy's error decides
-            if err < 1.5e-16 or (err < 7e-16 and float(np.abs(pose[:3, :3].T @ pose[:3, :3] - _EYE3).max()) <= 4e-16):
-                R, t = pose[:3, :3], pose[:3, 3]
-                return pin.SE3(R, t), R, t
-    M = _as_se3(pose, name)
-    return M, M.rotation, M.translation
-
-
-def _as_se3(pose, name: str) -> pin.SE3:
-    """:func:`as_se3` (the general path)."""
-    if pose is None:
-        return pin.SE3.Identity()
-    M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
-    R = M[:3, :3]
-    err = float(np.abs(R.T @ R - _EYE3).max())
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    bottom = M[3].tolist()
-    if err > 1e-6 or det < 0 or max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > 1e-9:
-        raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
-    t = M[:3, 3].tolist()
-    if max(abs(t[0]), abs(t[1]), abs(t[2])) > MAX_MAGNITUDE:   # lengths² in K_J would overflow to inf, then NaN
-        raise InvalidGraspError(f"{name}'s translation {t} is too large: numbers are limited to ±{MAX_MAGNITUDE:g} "
-                                "(SI units)")
-    if err > 4e-16:   # re-orthonormalise printed rotations
-        U, _, Vt = np.linalg.svd(R)
-        R = U @ Vt
-    return pin.SE3(R, M[:3, 3])
-
-
-_EYE3 = np.eye(3)
-_EYE3.flags.writeable = False
-
-
-def _configuration(hand: Hand, q) -> np.ndarray:
-    """``hand.configuration(q)`` (a new array); for a hand whose configuration is its actuated joint values (no
-    loops, no mimic joints, nq = nv, every joint actuated), a float array over the actuated joints within the
-    magnitude bound is that configuration, permuted to the tangent order (one bound test instead of the general
-    path's passes)."""
-    simple = hand_tables(hand).memo("grasp.configuration_is_values", lambda: bool(
-        not hand.loops and not hand.mimic and hand.model.nq == hand.model.nv and hand.model.nv > 0
-        and sorted(hand.actuated_v.tolist()) == list(range(hand.model.nv))))
-    if simple and type(q) is np.ndarray and q.dtype.char == "d" and q.shape == (hand.model.nv,) and bounded(q):
-        out = np.empty(q.shape)
-        out[hand.actuated_v] = q
-        return out
-    return hand.configuration(q)
 
 
 def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
@@ -435,10 +360,38 @@ _gesdd = scipy.linalg.lapack.dgesdd
 
 class MatrixGrasp(Grasp):
     """A grasp given by matrices (:meth:`Grasp.from_matrices`): a :class:`Grasp` with no hand (``hand`` and ``q``
-    are None), whose contact Jacobians and ^P_BJ_i are the given matrices."""
+    are None), whose contact Jacobians and ^P_BJ_i are the given matrices.
+
+    Plain float arrays without Jacobian derivatives take the quick path (:mod:`pingrasp.matrix_stiffness`): validated
+    in bulk, the grasp keeps only what K_b needs (:attr:`matrix_terms`) and builds its contacts, contact Jacobians
+    and contact matrices on first use. Anything else, and anything the quick tests cannot vouch for, goes through
+    the general validators (the same errors, the same stored values)."""
 
     def __init__(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance=None, forces=None,
                  jacobian_derivatives=None):
+        terms = None
+        if jacobian_derivatives is None:
+            terms = quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_compliance)
+        if terms is not None and forces is not None and not (type(forces) in (list, tuple)
+                                                             and len(forces) == len(terms.layout.kinds)):
+            terms = None
+        if terms is None:
+            self._build(J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives)
+            return
+        lay = terms.layout
+        s = self.__dict__   # hand, q and contact_jacobian_derivatives: None (class attributes)
+        s.update(planar=lay.planar, joint_names=_joint_names(terms.B.shape[1]), joint_stiffness=terms.K,
+                 transmitted_jacobian=terms.B, matrix_terms=terms)
+        if forces is not None:
+            s["_forces"] = _matrix_forces(forces, lay.kinds, lay.planar)
+        if structural_compliance is not None:
+            s["_given_compliance"] = True
+
+    hand = q = contact_jacobian_derivatives = None   # a quick-path grasp's; the general path sets its own
+    _forces, _given_compliance = None, False
+
+    def _build(self, J_theta, J_B, kinds, joint_stiffness, structural_compliance, forces, jacobian_derivatives):
+        """The general construction: every argument through the validators of :mod:`pingrasp.validation`."""
         J_theta, J_B, kinds = _matrix_lists(J_theta, J_B, kinds, structural_compliance, forces, jacobian_derivatives)
         for kind in kinds:
             selection_matrix(kind)   # validates the kind
@@ -454,6 +407,8 @@ class MatrixGrasp(Grasp):
         for size in sizes:
             offsets.append(offsets[-1] + size)
         m = offsets[-1]
+        if m == 0:
+            raise InvalidGraspError("J_theta has no columns: a grasp needs at least one joint")
         nc = len(kinds)
         J = np.zeros((nc, 6, m))
         if planar:   # contact coordinates [l, n, ω] -> spatial P rows; object [x, y, θz] -> spatial B
@@ -465,7 +420,7 @@ class MatrixGrasp(Grasp):
             emb, A = None, J_B if isinstance(J_B, np.ndarray) else np.array(J_B)
             for i, Ji in enumerate(J_theta):
                 J[i, :, offsets[i]:offsets[i + 1]] = Ji
-        names = tuple(f"theta{k + 1}" for k in range(m))
+        names = _joint_names(m)
         dJ = None
         if jacobian_derivatives is not None:
             dJ = np.zeros((nc, 6, m, m))
@@ -494,7 +449,43 @@ class MatrixGrasp(Grasp):
         s["contact_jacobians"], s["contact_jacobian_derivatives"] = J, dJ
         s["joint_stiffness"] = _frozen(check_positive_definite(joint_stiffness, "joint_stiffness", m))
 
-    @cached_attribute
+    # ---- built on first use by quick-path grasps (the general path sets them at construction) ----
+
+    @cached_property
+    def matrix_terms(self) -> MatrixTerms:
+        """B = H J_θ, D = H ^P_BJ and C̃ in the inputs' coordinates, with the index tables of the kinds: what K_b
+        needs (:class:`~pingrasp.matrix_stiffness.MatrixTerms`)."""
+        lay = matrix_layout(tuple(str(k) for k in self.stacked_contacts.kinds), self.planar)
+        return matrix_terms_of(lay, self.transmitted_jacobian, self.contact_matrices.D, self.contact_matrices.C)
+
+    @cached_property
+    def contact_jacobians(self) -> np.ndarray:
+        """J_θ,i of every contact over all joints (n_c, 6, m), in spatial contact coordinates, read-only."""
+        J = self.matrix_terms.J
+        return _readonly(PLANAR_CONTACT_ROWS.T @ J) if self.planar else J
+
+    @cached_property
+    def _contact_set(self) -> ContactSet:
+        t = self.matrix_terms
+        lay, nc = t.layout, len(t.layout.kinds)
+        A, Cs = t.A, t.compliances
+        if self.planar:   # contact coordinates [l, n, ω] -> spatial P rows; object [x, y, θz] -> spatial B
+            emb = PLANAR_CONTACT_ROWS.T
+            A = emb @ A @ _PLANAR_OBJECT
+            Cs = None if Cs is None else emb @ Cs @ emb.T
+        if Cs is None and self._given_compliance:
+            Cs = np.zeros((nc, 6, 6))
+        names, offsets = self.joint_names, np.cumsum((0,) + t.sizes).tolist()
+        frames = _IDENTITY_FRAMES[:nc] if nc <= 8 else np.broadcast_to(np.eye(4), (nc, 3, 4, 4))
+        return ContactSet(kinds_layout(lay.kinds, self.planar), (-1,) * nc, A, None, self._forces,
+                          Cs, tuple(names[offsets[i]:offsets[i + 1]] for i in range(nc)),
+                          frames=frames, points=np.zeros((nc, 3)))
+
+    @property
+    def stacked_contacts(self) -> ContactSet:
+        return self._contact_set
+
+    @cached_property
     def object_pose(self) -> pin.SE3:
         """The identity (a matrix grasp's object frame is the one its ^P_BJ_i refer to)."""
         return pin.SE3.Identity()
@@ -509,6 +500,17 @@ class MatrixGrasp(Grasp):
 
 
 _IDENTITY_FRAMES = np.broadcast_to(np.eye(4), (8, 3, 4, 4))
+_PLANAR_OBJECT = np.eye(6)[PLANAR_TWIST_ROWS]   # spatial B twist -> [x, y, θz]
+_PLANAR_OBJECT.flags.writeable = False
+_NAMES: dict = {}
+
+
+def _joint_names(m: int) -> tuple:
+    """("theta1", ..., "theta<m>"), kept per m."""
+    names = _NAMES.get(m)
+    if names is None:
+        names = _NAMES[m] = tuple(f"theta{k + 1}" for k in range(m))
+    return names
 
 
 def _matrices(items, name: str, shape) -> list | np.ndarray:

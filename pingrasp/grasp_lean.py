@@ -16,11 +16,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 
+from .errors import InvalidGraspError
 from .grasp_contacts import ContactSet, adjoint
+from .hand_tables import hand_tables
 from .io.arguments import MAX_MAGNITUDE
+from .validation import check_array
 
-__all__ = ["resolve_common", "contact_axes_list", "bounded"]
+__all__ = ["resolve_common", "contact_axes_list", "bounded", "as_se3", "pose_parts", "configuration"]
 
 _OFF_DIAGONAL = 1.0 - np.eye(6)
 _OFF_DIAGONAL.flags.writeable = False
@@ -164,3 +168,80 @@ def resolve_common(lay, oMi, object_pose, contacts):
         d, b = cs.C.diagonal().tolist(), lay.kinds.bounds_list
         cs.given_rigid = tuple(not any(d[b[i]:b[i + 1]]) for i in range(n_c))
     return cs
+
+
+def as_se3(pose, name: str = "object_pose") -> pin.SE3:
+    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated (a new object).
+
+    Rotations that are orthonormal to round-off are kept; others (printed, rounded) are re-orthonormalised by an
+    SVD.
+
+    Examples
+    --------
+    >>> as_se3(np.eye(4)).translation.tolist()
+    [0.0, 0.0, 0.0]
+    """
+    return pose_parts(pose, name)[0]
+
+
+def pose_parts(pose, name: str = "object_pose") -> tuple:
+    """(:func:`as_se3`, its rotation, its translation): a float 4×4 array that is a rigid transform to round-off is
+    read in Python floats (one conversion; the rotation and translation returned are views of it, for immediate
+    use); anything else, or a rotation whose orthonormality error is near the re-orthonormalisation threshold, takes
+    :func:`_as_se3` (which words the errors)."""
+    if type(pose) is np.ndarray and pose.dtype.char == "d" and pose.shape == (4, 4):
+        (a, b, c, x), (d, e, f, y), (g, h, i, z), bottom = rows = pose.tolist()
+        if math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])) and bottom == [0.0, 0.0, 0.0, 1.0] \
+                and max(abs(x), abs(y), abs(z)) <= MAX_MAGNITUDE \
+                and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) >= 0:
+            err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0),
+                      abs(c * c + f * f + i * i - 1.0), abs(a * b + d * e + g * h), abs(a * c + d * f + g * i),
+                      abs(b * c + e * f + h * i))
+            # RᵀR − I in another summation order than numpy's differs by at most an ulp of 1 (2.2e-16): below
+            # 1.5e-16 numpy's error is below the 4e-16 threshold too; near it, numpy's error decides
+            if err < 1.5e-16 or (err < 7e-16 and float(np.abs(pose[:3, :3].T @ pose[:3, :3] - _EYE3).max()) <= 4e-16):
+                R, t = pose[:3, :3], pose[:3, 3]
+                return pin.SE3(R, t), R, t
+    M = _as_se3(pose, name)
+    return M, M.rotation, M.translation
+
+
+def _as_se3(pose, name: str) -> pin.SE3:
+    """:func:`as_se3` (the general path)."""
+    if pose is None:
+        return pin.SE3.Identity()
+    M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
+    R = M[:3, :3]
+    err = float(np.abs(R.T @ R - _EYE3).max())
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    bottom = M[3].tolist()
+    if err > 1e-6 or det < 0 or max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > 1e-9:
+        raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
+    t = M[:3, 3].tolist()
+    if max(abs(t[0]), abs(t[1]), abs(t[2])) > MAX_MAGNITUDE:   # lengths² in K_J would overflow to inf, then NaN
+        raise InvalidGraspError(f"{name}'s translation {t} is too large: numbers are limited to ±{MAX_MAGNITUDE:g} "
+                                "(SI units)")
+    if err > 4e-16:   # re-orthonormalise printed rotations
+        U, _, Vt = np.linalg.svd(R)
+        R = U @ Vt
+    return pin.SE3(R, M[:3, 3])
+
+
+_EYE3 = np.eye(3)
+_EYE3.flags.writeable = False
+
+
+def configuration(hand, q) -> np.ndarray:
+    """``hand.configuration(q)`` (a new array); for a hand whose configuration is its actuated joint values (no
+    loops, no mimic joints, nq = nv, every joint actuated), a float array over the actuated joints within the
+    magnitude bound is that configuration, permuted to the tangent order (one bound test instead of the general
+    path's passes)."""
+    simple = hand_tables(hand).memo("grasp.configuration_is_values", lambda: bool(
+        not hand.loops and not hand.mimic and hand.model.nq == hand.model.nv and hand.model.nv > 0
+        and sorted(hand.actuated_v.tolist()) == list(range(hand.model.nv))))
+    if simple and type(q) is np.ndarray and q.dtype.char == "d" and q.shape == (hand.model.nv,) and bounded(q):
+        out = np.empty(q.shape)
+        out[hand.actuated_v] = q
+        return out
+    return hand.configuration(q)

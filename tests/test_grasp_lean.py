@@ -13,6 +13,7 @@ from scipy.linalg import lapack
 
 import pingrasp as pg
 import pingrasp.grasp as grasp_module
+import pingrasp.grasp_lean as grasp_lean
 from pingrasp.errors import InvalidGraspError
 from pingrasp.grasp_lean import contact_axes_list, resolve_common
 from pingrasp.hand_tables import hand_tables
@@ -51,7 +52,7 @@ def test_lean_path_matches_the_general_path(monkeypatch, seed, kinds):
     lay = hand_tables(args[0]).contact_layout(args[3], False)
     with args[0].scratch_data() as data:
         pg.kinematics.Kinematics(args[0], lean.q, data=data)
-        assert resolve_common(lay, data.oMi, grasp_module._pose_parts(args[2]), args[3]) is not None   # taken
+        assert resolve_common(lay, data.oMi, grasp_lean.pose_parts(args[2]), args[3]) is not None   # taken
     a, b = lean.stacked_contacts, general.stacked_contacts
     for name in ("J_B", "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "points", "frames"):
         _close(getattr(a, name), getattr(b, name))
@@ -169,14 +170,14 @@ def test_pose_fast_path_matches_the_general_path():
             X[:3, :3] += rng.normal(scale=3e-16, size=(3, 3))   # near the re-orthonormalisation threshold
         elif k % 3 == 2:
             X[:3, :3] = np.round(X[:3, :3], 9)                    # printed: re-orthonormalised
-        M, R, t = grasp_module._pose_parts(X)
-        ref = grasp_module._as_se3(X.copy(), "object_pose")
+        M, R, t = grasp_lean.pose_parts(X)
+        ref = grasp_lean._as_se3(X.copy(), "object_pose")
         np.testing.assert_array_equal(M.homogeneous, ref.homogeneous)
         np.testing.assert_array_equal(R, ref.rotation)
         np.testing.assert_array_equal(t, ref.translation)
     for bad in (np.diag([1.0, 1.0, -1.0, 1.0]), np.full((4, 4), np.nan), np.eye(4) * 2):
         with pytest.raises(InvalidGraspError, match="object_pose"):
-            grasp_module.as_se3(bad)
+            grasp_lean.as_se3(bad)
 
 
 def test_contact_axes_list_matches_contact_frames():

@@ -24,7 +24,11 @@ into the surface gives (``preload`` shifts the references so that the finger pre
 start). The fingertip is a point: no rolling of a round fingertip (SPEC §2). The simulation is
 :class:`pingrasp.sliding.surface_flow.FlowRun`: sticking onsets located by Brent's method inside their
 segment, sliding integrated (LSODA) with the stick, separation and instability events, the state projected
-back onto the surface after each stretch, an error estimate from a second, looser integration. The tests check
+back onto the surface after each stretch, an error estimate from a second, looser integration. Straight runs of
+reference samples (joint references under joint control, the frames under Cartesian control) are one segment of
+the simulation, the samples inside them filled from the stretches' dense output and restored in bulk
+(:mod:`pingrasp.sliding.finger_paths`): a path cut into 10⁵ samples costs what its vertices cost (redundant
+fingers, which move while sticking, are still simulated sample by sample). The tests check
 it against an independent integrator of the full nonlinear system (forward kinematics only, finite-difference
 derivatives) and against :func:`pingrasp.slide` where the two models coincide.
 
@@ -47,6 +51,7 @@ The JPL hand's first finger pressed (1 N) against a plane and dragged by its fir
 
 from __future__ import annotations
 
+import re
 import warnings
 from dataclasses import dataclass
 
@@ -61,14 +66,22 @@ from ..io.arguments import check_count, check_joint_stiffness, check_number
 from ..validation import check_array, check_positive_definite, check_vector
 from .inputs import positive
 from .single import SlideEvent
-from .surface_flow import FlowRun, Geometry, outside_friction_note
+from .finger_paths import (DenseFlowRun, FingerBatch, batch_gap_normal, fill_samples, inv3, joint_loads,
+                           merged_vertices, sample_position, slip_rates)
+from .surface_flow import Geometry, outside_friction_note
 from .surfaces import Circle
 
 __all__ = ["slide_finger", "FingerSlide", "FingerKinematics", "finger_inverse_kinematics"]
 
-#: Default budget of :func:`slide_finger`: evaluations of the finger's kinematics, Hessians and stiffness (about
-#: 0.3 ms each: some 15 s), the slide_on_surface default being for a much cheaper law.
+#: Default budget of :func:`slide_finger`: evaluations of the finger's kinematics, Hessians and stiffness by the
+#: simulation (about 0.3 ms each: some 15 s), the slide_on_surface default being for a much cheaper law. Straight
+#: runs of samples count as one segment (``finger_paths``); the per-sample report after the run is vectorised and
+#: not counted.
 FINGER_EVALUATIONS = 50_000
+
+#: Merge straight runs of reference samples into one segment of the simulation (``finger_paths``). False: every
+#: sample is a segment (the slower path it replaces, kept as the reference the tests compare with).
+MERGE_STRAIGHT_RUNS = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,6 +252,10 @@ class JointLaw(_FingerLaw):
         d = self.dref[seg] if len(self.dref) else 0.0
         return self.K @ (self.ref[seg] + u * d - th)
 
+    def merged(self, kept):
+        """The law on the kept samples only (``finger_paths.merged_vertices``)."""
+        return JointLaw(self.kin, self.geo, self.K, self.ref[kept])
+
 
 class CartesianLaw(_FingerLaw):
     """Cartesian stiffness control: f = K_c (x_e − x(θ)), x_e straight between the samples' fingertip points."""
@@ -260,6 +277,9 @@ class CartesianLaw(_FingerLaw):
     def torque(self, th, seg, u):
         x, J, _ = self.kin(th)
         return J.T @ self.at(th, seg, u, False)[1]
+
+    def merged(self, kept):
+        return CartesianLaw(self.kin, self.geo, self.K, self.ref[kept])
 
 
 def _settle(law, geo: Geometry, theta_guess):
@@ -333,14 +353,36 @@ def slide_finger(hand, finger, joint_references, surface, mu, mu_k=None, *, join
     if muk > mus * (1 + 1e-12):
         raise InvalidGraspError(f"mu_k (kinetic, {muk:g}) must not exceed mu (static, {mus:g})")
     muk = min(muk, mus)
-    law = _build_law(kin, geo, K_theta, refs, control, cartesian_stiffness, preload)
-    th0 = _settle(law, geo, law_guess(law, refs)) if start is None else law.project(check_vector(start, "start", m))
-    fn0 = float(geo.normal(law.at(th0, 0, 0.0, False)[0]) @ law.at(th0, 0, 0.0, False)[1])
+    batch = FingerBatch(kin)
+    law = _build_law(kin, batch, geo, K_theta, refs, control, cartesian_stiffness, preload)
+    # straight runs of samples are one segment of the simulation when the joints hold still while sticking
+    kept, u = (merged_vertices(law.ref) if law.fixed_when_stuck and MERGE_STRAIGHT_RUNS
+               else (np.arange(refs.shape[0]), np.r_[np.zeros(refs.shape[0] - 1), 1.0][-refs.shape[0]:]))
+    sim = law.merged(kept) if len(kept) < refs.shape[0] else law
+    th0 = _settle(sim, geo, law_guess(law, refs)) if start is None else sim.project(check_vector(start, "start", m))
+    fn0 = float(geo.normal(sim.at(th0, 0, 0.0, False)[0]) @ sim.at(th0, 0, 0.0, False)[1])
     if fn0 <= 0:
         raise InvalidGraspError(f"the first references do not press the fingertip onto the surface (normal force "
                                 f"{fn0:.4g} N at the start): push them into the surface or give preload=")
-    run = FlowRun(law, geo, Circle(), mus, muk, refs.shape[0], tol, max_evaluations).run(th0)
-    return _result(run, law, kin, geo, K_theta, control, mus, muk)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run = DenseFlowRun(sim, geo, Circle(), mus, muk, len(kept), tol, max_evaluations).run(th0)
+    for w in caught:                      # the run's τ is on the merged path: said again on the samples
+        warnings.warn(_on_samples(str(w.message), kept, u), w.category, stacklevel=2)
+    return _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk)
+
+
+_TAU = re.compile(r"tau = ([-+0-9.eE]+)")
+
+
+def _on_samples(text: str, kept, u) -> str:
+    """A run's message with its "tau = …" (on the merged path) given on the reference samples."""
+    def on_samples(match):
+        t = float(match.group(1))
+        seg = min(max(int(t), 0), max(len(kept) - 2, 0))
+        i, w = sample_position(kept, u, seg, t - seg)
+        return f"tau = {i + w:.6g}"
+    return _TAU.sub(on_samples, text)
 
 
 def law_guess(law, refs):
@@ -348,7 +390,7 @@ def law_guess(law, refs):
         law.kin, law.geo.project(law.ref[0]), refs[0])
 
 
-def _build_law(kin, geo, K_theta, refs, control, K_c, preload):
+def _build_law(kin, batch, geo, K_theta, refs, control, K_c, preload):
     """The law, with the references shifted for ``preload``."""
     th_c = None
     if preload is not None:
@@ -359,7 +401,7 @@ def _build_law(kin, geo, K_theta, refs, control, K_c, preload):
             x, J, _ = kin(th_c)
             refs = refs + (th_c + np.linalg.solve(K_theta, J.T @ (P * geo.normal(x))) - refs[0])
         return JointLaw(kin, geo, K_theta, refs)
-    frames = np.array([kin(t)[0] for t in refs])
+    frames = batch(refs)[0]
     if K_c is None:
         K_c = _tip_stiffness(kin, K_theta, refs[(len(refs) - 1) // 2])
         K_c = 0.5 * (K_c + K_c.T)
@@ -373,33 +415,86 @@ def _build_law(kin, geo, K_theta, refs, control, K_c, preload):
     return law
 
 
-def _result(run, law, kin, geo, K_theta, control, mus, muk) -> FingerSlide:
-    N = law.ref.shape[0]
-    m = kin.m
-    th = np.full((N, m), np.nan)
-    S, E, T = np.zeros(N, dtype=bool), np.full(N, np.nan), np.full((N, 3), np.nan)
-    for i, (y, sl, tw, err) in enumerate(run.rows):
-        th[i], S[i], T[i], E[i] = y, sl, tw, err
+def _loads(law, batch, geo, th, idx, second_order=False):
+    """x, J, ∂J/∂θ, the normal, the force and the servo torque at joint states ``th`` (M, m) of samples ``idx``,
+    the references at the samples (``law.at(θ, i, 0)``), vectorised."""
+    x, J, dJ = batch(th, second_order)
+    n = np.array(batch_gap_normal(geo, x)[1])
+    if isinstance(law, JointLaw):
+        f, tq = joint_loads(J, law.K, law.ref[idx], th)
+    else:
+        f = (law.ref[idx] - x) @ law.K.T
+        tq = (J.swapaxes(-1, -2) @ f[..., None])[..., 0]
+    return x, J, dJ, n, f, tq
+
+
+def _restore_samples(law, batch, geo, muk, idx, th, max_steps: int = 6):
+    """Interpolated sliding states (three joints) back onto the surface and onto Φ_k = 0, and their twists.
+
+    The two corrections of ``FlowRun.restore`` (the least joint change to the surface; a step along the slip
+    direction ν̄ to Φ_k = 0) as one Newton step per round through J⁻¹: Δx = gap n + β ν̄ with
+    β = (Φ_k − gap c·K_x n)/den (the normal step changes the load by −K_x n gap), K_x and den of eq. (2) of
+    ``surface_flow`` (with the load term G) at the interpolated state: the states move by ~1e-9, the fixed point
+    is exact and the rate quadratic. Rounds repeat on the samples not yet within 1e-15 m of the surface and
+    1e-12 μ_k f_n of the cone. The twist dx/dτ = s ν̄ is eq. (2) at the end of the segment arriving at each sample
+    (∂J/∂θ from the interpolated state, 1e-9 away)."""
+    joint = isinstance(law, JointLaw)
+    th = np.array(th, dtype=float)
+    x, J, dJ, n, f, _ = _loads(law, batch, geo, th, idx, joint)
+    _, _, _, den, c, K_x = slip_rates(f, n, J, dJ, np.zeros_like(f), law.K, geo.kappa, muk)
+    cKn = np.einsum("ni,nij,nj->n", c, K_x, n)
+    inv_den = np.where(den > 0, 1.0 / np.where(den > 0, den, 1.0), 0.0)
+    active = np.arange(th.shape[0])
+    for step in range(max_steps + 1):
+        if step:
+            t, i = th[active], idx[active]
+            x[active], J[active], _, n[active], f[active], _ = _loads(law, batch, geo, t, i)
+        xa, na, fa = x[active], n[active], f[active]
+        gap = batch_gap_normal(geo, xa)[0]
+        phi, nu = slip_rates(fa, na, J[active], None, np.zeros_like(fa), law.K, geo.kappa, muk)[:2]
+        fn = np.einsum("ij,ij->i", fa, na)
+        done = (np.abs(gap) <= 1e-15) & (np.abs(phi) <= 1e-12 * muk * np.abs(fn))
+        active = active[~done]
+        if not active.size or step == max_steps:
+            break
+        gap, phi, nu = gap[~done], phi[~done], nu[~done]
+        dx = gap[:, None] * n[active] + ((phi - gap * cKn[active]) * inv_den[active])[:, None] * nu
+        th[active] += np.einsum("nij,nj->ni", inv3(J[active]), dx)
+    prev = np.maximum(idx - 1, 0)
+    if joint:
+        dw_e = np.einsum("nji,nj->ni", inv3(J), (law.ref[idx] - law.ref[prev]) @ law.K.T)     # J⁻ᵀ K_θ dθ_r
+    else:
+        dw_e = (law.ref[idx] - law.ref[prev]) @ law.K.T
+    _, nu, num, den = slip_rates(f, n, J, dJ, dw_e, law.K, geo.kappa, muk)[:4]
+    s = np.where(den > 0, np.maximum(num, 0.0) / np.where(den > 0, den, 1.0), 0.0)
+    return th, s[:, None] * nu
+
+
+def _result(run, kept, u, law, batch, geo, K_theta, control, mus, muk) -> FingerSlide:
+    """The per-sample result (every sample, ``finger_paths.fill_samples``), loads and stiffness vectorised."""
+    N, m = law.ref.shape[0], batch.kin.m
+    th, S, T, E = fill_samples(run, kept, u, lambda idx, t: _restore_samples(law, batch, geo, muk, idx, t), N)
     X, F, nrm, tq = np.full((N, 3), np.nan), np.full((N, 3), np.nan), np.full((N, 3), np.nan), np.full((N, m), np.nan)
     Kp = np.full((N, 3, 3), np.nan)
-    for i in range(len(run.rows)):
-        seg, u = (i, 0.0) if i < N - 1 else (max(N - 2, 0), 1.0 if N > 1 else 0.0)
-        X[i], F[i] = law.at(th[i], seg, u, False)[:2]
-        nrm[i] = geo.normal(X[i])
-        tq[i] = law.torque(th[i], seg, u)
-        Kp[i] = _tip_stiffness(kin, K_theta, th[i]) if control == "joint" else law.K
+    ok = np.flatnonzero(np.isfinite(th).all(axis=1))
+    if ok.size:
+        X[ok], J, _, nrm[ok], F[ok], tq[ok] = _loads(law, batch, geo, th[ok], ok)
+        JCJ = J @ np.linalg.inv(K_theta) @ J.swapaxes(-1, -2)                                   # eq. 3.21
+        Kp[ok] = (inv3(JCJ) if control == "joint" else law.K)
     fn = np.einsum("ij,ij->i", F, nrm)
     ft = np.linalg.norm(F - fn[:, None] * nrm, axis=1)
-    frames = np.array([kin(t)[0] for t in law.ref]) if control == "joint" else law.ref
+    frames = batch(law.ref)[0] if control == "joint" else law.ref
     refs = law.ref if control == "joint" else law.joint_refs
     dframes = np.diff(frames, axis=0)
-    ev = [SlideEvent(e.index, e.kind, freeze(e.x.copy()),
-                     freeze(frames[e.index] + e.u * (dframes[e.index] if len(dframes) else 0.0))) for e in run.events]
+    where = [sample_position(kept, u, e.index, e.u) for e in run.events]       # on the samples, not the merged path
+    ev = [SlideEvent(i, e.kind, freeze(e.x.copy()), freeze(frames[i] + w * (dframes[i] if len(dframes) else 0.0)))
+          for e, (i, w) in zip(run.events, where)]
     n_slip = sum(e.kind == "slip" for e in run.events)
     msg = (f"{N} samples, {control} stiffness control on a {geo.kind}, {len(run.events)} events ({n_slip} slip); "
-           f"{run.n_integrated} stretches integrated (largest error estimate {run.max_error:.3g} m)")
+           f"{run.n_integrated} stretches integrated over {len(kept) - 1} segments, {run.law.used} evaluations "
+           f"(largest error estimate {run.max_error:.3g} m)")
     if run.notes:
-        msg += "; " + "; ".join(run.notes)
+        msg += "; " + "; ".join(_on_samples(note, kept, u) for note in run.notes)
     status, outside = run.status, outside_friction_note(ft / (mus * fn))
     if outside is not None and status == "ok":
         status, msg = "failed", msg + "; " + outside
@@ -408,7 +503,7 @@ def _result(run, law, kin, geo, K_theta, control, mus, muk) -> FingerSlide:
     return FingerSlide(
         theta=th, x=X, frame=frames, force=F, f_n=fn, friction=ft, normal=nrm, torque=tq, K_p=Kp, sliding=S,
         twist=T, alpha=ft / (mus * fn), error=E, events=ev,
-        event_tau=np.array([e.index + e.u for e in run.events], dtype=float),
+        event_tau=np.array([i + w for i, w in where], dtype=float),
         event_force=np.array([e.w[:3] for e in run.events], dtype=float).reshape(-1, 3), joint_references=refs,
-        joint_names=kin.joint_names, control=control, surface=geo.kind, mu=mus, mu_k=muk, status=status,
+        joint_names=batch.kin.joint_names, control=control, surface=geo.kind, mu=mus, mu_k=muk, status=status,
         message=msg)

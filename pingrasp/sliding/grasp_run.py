@@ -19,8 +19,11 @@ from .surface_flow import budget_note
 
 __all__ = ["GraspRun", "subsets"]
 
-#: the normalised det(−M) at which a load-controlled grasp is taken to collapse (the slip rates grow like its
-#: inverse; at a fold of the load path, det ∝ √(t* − t): within about its square, relative, of the limit load)
+#: the normalised det(−M) below which a set of sliding faces is singular (rounding noise: a fold at the onset, an
+#: absorbed slip), and the fraction of its value when the set started sliding at which a load-controlled grasp is
+#: taken to collapse (the slip rates grow like its inverse; at a fold of the load path det ∝ √(t* − t), so the run
+#: stops within 1e-10 of the sliding stretch of the fold, whatever the set's conditioning: two contacts whose
+#: slips nearly cancel start at 1e-4, and an absolute 1e-5 stopped seed 7 of the matrix case 0.003 short of it)
 _COLLAPSE = 1e-5
 #: default cap on the right-hand-side evaluations of all the sliding stretches of one run (each is a handful of
 #: small dense solves; 10⁵ is a few seconds): past it the run ends with status "failed" rather than running on
@@ -54,6 +57,7 @@ class GraspRun:
         self.events, self.rows = [], []
         self.status, self.notes, self.collapse_twist = "ok", [], None
         self.memo, self.rate_cache = {}, {}
+        self.floor = {}                 # the active set -> its collapse threshold (_COLLAPSE × det when it started)
         self.n_integrated = 0
 
     # ---- evaluation ---------------------------------------------------------------------------
@@ -122,7 +126,7 @@ class GraspRun:
         for A in subsets(cand):
             A = list(A)
             if A:
-                if self.conditioning(a, b, A, S) <= _COLLAPSE:
+                if self.conditioning(a, b, A, S) <= self.floor.get(tuple(A), _COLLAPSE):
                     singular = singular or bool((r[A] > 0).any())
                     continue
                 s = np.linalg.solve(a[A] @ S @ b[A].T, -r[A])
@@ -176,7 +180,10 @@ class GraspRun:
             if end[5][j] <= 0:
                 continue
             lo = u0
-            if phi(j, u0) > -1e-9:                    # on the surface (it stopped there): look past its dip
+            on_surface = phi(j, u0) > -1e-9
+            if on_surface and end[5][j] <= 1e-9 * self.face_scale[j]:
+                continue                              # stays on its surface, not pushed out (a pause): it sticks
+            if on_surface:                            # on the surface (it stopped there): look past its dip
                 m = minimize_scalar(lambda v: phi(j, v), bounds=(u0, 1.0), method="bounded", options={"xatol": 1e-14})
                 if m.fun > -1e-9:
                     return u0, "slip", j
@@ -224,14 +231,14 @@ class GraspRun:
 
             def ev_collapse(t, y):
                 *_, a, b = self.evaluate(y, seg, t)
-                return self.conditioning(a, b, A, S) - _COLLAPSE
+                return self.conditioning(a, b, A, S) - threshold
+            threshold = self.floor.get(tuple(A), _COLLAPSE)
             ev_collapse.terminal, ev_collapse.direction = True, -1.0
             events.append(ev_collapse)
             kinds.append(("collapse", None))
         scale = max(float(np.abs(self.m.L_s).max()), 1e-300)
         # absolute slip accuracy: the slip that changes a force by μ f_n through the stiffest entry, but at least
-        # tol × 1 mm. The stiffest entry alone gave 7.5e-17 m on an Allegro grasp: LSODA then took 682 steps on a
-        # smooth, non-stiff segment (156 with the floor) and the run spent its budget before the path's end.
+        # tol × 1 mm (the stiffest entry, of a rigid contact with the object held, gives 5e-17 m on an Allegro grasp)
         atol = max(self.tol * float(self.scale.max()) / scale, self.tol * _SLIP_LENGTH)
         try:
             sol = solve_ivp(rhs, (u0, 1.0), sigma, method="LSODA", rtol=self.tol, atol=atol, events=events)
@@ -288,6 +295,13 @@ class GraspRun:
         try:
             for seg in range(self.N - 1):
                 u = 0.0
+                if active and seg > 0:
+                    # The inputs' rate changes at every sample (straight between samples): which contacts slide
+                    # is decided again by the complementarity problem, so a load that turns back sticks the
+                    # sliding contacts (elastic unloading) instead of running their slips backwards.
+                    active = self.change(sigma, seg, 0.0, active)
+                    if active is None:
+                        break
                 while self.status == "ok":
                     self.n_steps += 1
                     if self.n_steps > MAX_EVENTS + self.N:       # one step per sample, plus the events
@@ -324,6 +338,9 @@ class GraspRun:
             self.notes.append(f"at tau = {seg + u:.6g}: no consistent set of sliding contacts")
             return None
         self.contact_changes(active, new, seg, u)
+        if new != tuple(active):
+            *_, a, b = self.evaluate(sigma, seg, u)
+            self.floor = {new: _COLLAPSE * min(1.0, self.conditioning(a, b, list(new), self.rates(seg)[2]))} if new else {}
         return new
 
     def sticking_step(self, sigma, seg, u):
