@@ -394,8 +394,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
         K_e, well_posed = K_b, True
     if terms.planar:
         motion = motion[:, PLANAR_TWIST_ROWS]
-    return GraspStiffness(K_p=terms.K_p(Kc), K_b=K_b, K_J=K_e - K_b, K_e=K_e, joint_motion=motion,
-                          well_posed=well_posed)
+    return GraspStiffness.from_values(terms.K_p(Kc), K_b, K_e - K_b, K_e, motion, well_posed)   # K_p, K_b, K_J, K_e
 
 
 @single_threaded_blas
