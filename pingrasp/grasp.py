@@ -26,14 +26,17 @@ from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_m
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
 from .grasp_contacts import ContactSet, ContactState, contact_list, resolve_contacts
-from .grasp_matrices import ContactMatrices, stacked_contact_matrices
+from .grasp_lean import as_se3, resolve_common
+from .grasp_lean import configuration as _configuration, pose_parts as _pose_parts
+from .grasp_matrices import ContactMatrices, cached_attribute, stacked_contact_matrices
 from .hand import Hand
-from .hand_tables import kinds_layout
-from .io.arguments import MAX_MAGNITUDE, check_bounded_array, is_bounded
+from .hand_tables import hand_tables, kinds_layout
+from .io.arguments import check_bounded_array, is_bounded
 from .kinematics import Kinematics
 from .matrix_stiffness import MatrixTerms, matrix_layout, matrix_terms_of, quick_matrix_terms
 from .spatial import PLANAR_TWIST_ROWS
-from .validation import check_array, check_positive_definite, check_positive_semidefinite, check_vector
+from .validation import (check_array, check_positive_definite, check_positive_semidefinite, check_vector,
+                         positive_definite_factor)
 
 __all__ = ["Grasp", "MatrixGrasp", "ContactState", "as_se3", "check_grasp"]
 
@@ -45,43 +48,8 @@ def _frozen(a) -> np.ndarray:
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
-
-
-def as_se3(pose, name: str = "object_pose") -> pin.SE3:
-    """A pin.SE3 from a pin.SE3, a 4×4 homogeneous matrix or None (identity), validated (a new object).
-
-    Rotations that are orthonormal to round-off are kept; others (printed, rounded) are re-orthonormalised by an
-    SVD.
-
-    Examples
-    --------
-    >>> as_se3(np.eye(4)).translation.tolist()
-    [0.0, 0.0, 0.0]
-    """
-    if pose is None:
-        return pin.SE3.Identity()
-    M = check_array(pose.homogeneous if isinstance(pose, pin.SE3) else pose, name, (4, 4))
-    R = M[:3, :3]
-    err = float(np.abs(R.T @ R - _EYE3).max())
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    bottom = M[3].tolist()
-    if err > 1e-6 or det < 0 or max(abs(bottom[0]), abs(bottom[1]), abs(bottom[2]), abs(bottom[3] - 1.0)) > 1e-9:
-        raise InvalidGraspError(f"{name} must be a homogeneous transform with a rotation block (orthonormal, det +1)")
-    t = M[:3, 3].tolist()
-    if max(abs(t[0]), abs(t[1]), abs(t[2])) > MAX_MAGNITUDE:   # lengths² in K_J would overflow to inf, then NaN
-        raise InvalidGraspError(f"{name}'s translation {t} is too large: numbers are limited to ±{MAX_MAGNITUDE:g} "
-                                "(SI units)")
-    if err > 4e-16:   # re-orthonormalise printed rotations
-        U, _, Vt = np.linalg.svd(R)
-        R = U @ Vt
-    return pin.SE3(R, M[:3, 3])
-
-
-_EYE3 = np.eye(3)
-_EYE3.flags.writeable = False
 
 
 def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
@@ -140,26 +108,33 @@ class Grasp:
         contacts = contact_list(contacts)
         s = self.__dict__
         s["hand"], s["planar"] = hand, bool(hand.planar)
-        s["q"] = _readonly(hand.configuration(q))   # a new array
-        s["object_pose"] = as_se3(object_pose)
-        if self.planar and abs(self.object_pose.rotation[2, 2] - 1.0) > 1e-9:
+        s["q"] = _readonly(_configuration(hand, q))   # a new array
+        pose, R_B, p_B = _pose_parts(object_pose)
+        s["object_pose"] = pose
+        if self.planar and abs(R_B[2, 2] - 1.0) > 1e-9:
             raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
         with hand.scratch_data() as data:   # the kinematics are used here, once; the grasp keeps their results
             kin = Kinematics(hand, self.q, second_order=True, data=data)
-            cs, layout, offsets, reaches = resolve_contacts(hand, kin, self.object_pose, contacts, self.planar)
+            cs = offsets = reaches = None
+            if not self.planar:   # the common case in few numpy calls (pingrasp.grasp_lean), else the general path
+                layout = hand_tables(hand).contact_layout(contacts, False)
+                cs = resolve_common(layout, data.oMi, (pose, R_B, p_B), contacts)
+            if cs is None:
+                cs, layout, offsets, reaches = resolve_contacts(hand, kin, pose, contacts, self.planar)
             if layout.shared_joints:   # contacts on one link: each point once
                 _check_distinct(cs)
             s["joint_names"] = layout.joint_names
             J, T, dJ = kin.local_jacobians_factored(cs.joint_ids, cs.joint_adjoints, layout.columns)
         s["_contact_set"], s["_layout"], s["_joint_hessians"] = cs, layout, T
-        J.flags.writeable = False
+        J.setflags(write=False)
         s["contact_jacobians"] = J
         if dJ is not None:
-            dJ.flags.writeable = False
+            dJ.setflags(write=False)
             s["contact_jacobian_derivatives"] = dJ
-        else:   # dJ = Ad T, made on first use (contact_jacobian_derivatives)
-            T.flags.writeable = False
-        s["joint_stiffness"] = _readonly(self._check_stiffness(joint_stiffness))   # a validated copy
+        K, L = self._check_stiffness(joint_stiffness)   # a validated copy and its Cholesky factor
+        s["joint_stiffness"] = _readonly(K)
+        if L is not None:
+            s["_joint_factor"] = (K, L)
         check_grasp_physics(self, cs, offsets, reaches)
 
     def __setattr__(self, key, value):
@@ -171,17 +146,25 @@ class Grasp:
 
     # ---- construction helpers ----------------------------------------------------------
 
-    def _check_stiffness(self, K) -> np.ndarray:
+    def _check_stiffness(self, K) -> tuple:
+        """K_θ validated (a copy) and its lower Cholesky factor (None if the positive-definiteness test did not make
+        it; :func:`pingrasp.validation.positive_definite_factor`)."""
         m = len(self.joint_names)
         K = check_array(K, "joint_stiffness")
         if K.shape != (m, m):
             raise InvalidGraspError(
                 f"joint_stiffness must be {m}x{m} over grasp.joint_names {list(self.joint_names)}, got shape {K.shape}")
-        return check_positive_definite(K, "joint_stiffness")
+        return positive_definite_factor(K, "joint_stiffness", validated=True)
+
+    def joint_factor(self, K_theta: np.ndarray) -> np.ndarray | None:
+        """The lower Cholesky factor of ``K_theta`` (LAPACK potrf) if it is this grasp's own joint stiffness array and
+        construction factored it (else None)."""
+        pair = self.__dict__.get("_joint_factor")
+        return pair[1] if pair is not None and pair[0] is K_theta else None
 
     # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
-    @cached_property
+    @cached_attribute
     def contacts(self) -> tuple:
         """The resolved contacts (:class:`ContactState`, read-only views of the grasp's stacked contact arrays)."""
         return self._contact_set.states()
@@ -195,7 +178,7 @@ class Grasp:
             cs = self.__dict__["_contact_set"] = ContactSet.from_states(self.contacts, self.planar)
         return cs
 
-    @cached_property
+    @cached_attribute
     def contact_matrices(self) -> ContactMatrices:
         """H, D = H ^P_BJ, C̃, Γ(w_i), W_xx of the contacts (:mod:`pingrasp.grasp_matrices`)."""
         cs = self.stacked_contacts
@@ -207,7 +190,7 @@ class Grasp:
         """^P_BJ_i of every contact, (n_c, 6, 6) (eq. 1.4), read-only."""
         return self.stacked_contacts.J_B
 
-    @cached_property
+    @cached_attribute
     def joint_compliance(self) -> np.ndarray:
         """C_θ = K_θ⁻¹ (eq. 3.15)."""
         return _frozen(np.linalg.inv(self.joint_stiffness))
@@ -217,30 +200,26 @@ class Grasp:
         """Pinocchio tangent indices of ``joint_names``."""
         return np.array([self.hand.idx_v(n) for n in self.joint_names], dtype=int)
 
-    @cached_property
+    @cached_attribute
     def transmitted_jacobian(self) -> np.ndarray:
         """B = H J_θ (n × m), the transmitted rows of the stacked contact Jacobians (eqs. 3.16–3.17), read-only."""
         J = self.contact_jacobians
         return _readonly(self.contact_matrices.transmitted(J.reshape(-1, J.shape[2])))
 
-    @cached_property
+    @cached_attribute
     def contact_jacobian_derivatives(self) -> np.ndarray | None:
         """∂J_θ,i/∂θ of every contact frame (n_c, 6, m, m), ``[i, :, j, k] = ∂J_i[:, j]/∂θ_k`` in F_i axes (eq. 3.2;
         through the loop closures), read-only."""
-        T = self._joint_hessians
-        n, m = T.shape[0], T.shape[2]
-        return _readonly((self._contact_set.joint_adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m))
+        return _readonly(self._joint_hessians.derivatives(self._contact_set.joint_adjoints))
 
-    @cached_property
+    @cached_attribute
     def geometric_terms(self) -> tuple | None:
         """(G, W_θx, [Bᵀ W_θx]): the joint-space geometric stiffness, the mixed term and the right-hand sides of
         the geometric solve (docs/exact-stiffness.md §0), read-only; None without ∂J_θ/∂θ."""
         const, T = self.contact_matrices, self.__dict__.get("_joint_hessians")
         if "contact_jacobian_derivatives" not in self.__dict__ and T is not None:
             # ⟨w_i, Ad_i T_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩: contract the joints' Hessians without forming dJ
-            n, m = T.shape[0], T.shape[2]
-            w = (const.wrenches[:, None, :] @ self._contact_set.joint_adjoints).reshape(6 * n)
-            w_dJ = (w @ T.reshape(6 * n, m * m)).reshape(m, m)
+            w_dJ = T.contract(np.matmul(const.wrenches[:, None, :], self._contact_set.joint_adjoints)[:, 0])
         else:
             dJ = self.contact_jacobian_derivatives
             if dJ is None:
@@ -248,15 +227,18 @@ class Grasp:
             w_dJ = const.contract(dJ)
         return const.geometric_terms(self.contact_jacobians, self.transmitted_jacobian, w_dJ)
 
-    @cached_property
+    @cached_attribute
     def jacobian_condition(self) -> dict:
         """Condition number of B_i = H_i J_θ,i on each contact's own joints (large: near-singular finger; K_e
         grows like 1/σ_min² and its domain of validity shrinks)."""
+        return dict(zip([c.label for c in self.stacked_contacts.contacts], self.contact_condition_numbers()))
+
+    def contact_condition_numbers(self, indices=None) -> list:
+        """cond(B_i) (:attr:`jacobian_condition`) of the contacts at these indices (None: all), as a list."""
         cs = self.stacked_contacts
         layout = self.__dict__.get("_layout")
         gathers = layout.condition_gathers if layout is not None else None
-        return dict(zip([c.label for c in cs.contacts],
-                        contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers).tolist()))
+        return contact_conditions(self.contact_jacobians, cs, self.joint_names, gathers, indices, as_list=True)
 
     @property
     def n_joints(self) -> int:
@@ -300,9 +282,13 @@ class Grasp:
     def with_joint_stiffness(self, joint_stiffness) -> "Grasp":
         """The same grasp (contacts, configuration, kinematics: shared, they are read-only) with another K_θ."""
         new = object.__new__(type(self))
-        keep = {k: v for k, v in self.__dict__.items() if k not in ("joint_stiffness", "joint_compliance")}
+        keep = {k: v for k, v in self.__dict__.items()
+                if k not in ("joint_stiffness", "joint_compliance", "_joint_factor")}
         new.__dict__.update(keep)
-        new.__dict__["joint_stiffness"] = _frozen(self._check_stiffness(joint_stiffness))
+        K, L = self._check_stiffness(joint_stiffness)
+        new.__dict__["joint_stiffness"] = _readonly(K)
+        if L is not None:
+            new.__dict__["_joint_factor"] = (K, L)
         return new
 
     def __repr__(self) -> str:
@@ -344,24 +330,29 @@ def _check_distinct(cs) -> None:
         seen[key] = c.label
 
 
-def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None) -> np.ndarray:
-    """cond(B_i) of every contact (n_c,): B_i = H_i J_θ,i on the transmitted rows and the contact's own joints
-    (its chain; row signs do not change it), from LAPACK's singular values (``inf`` for a rank-deficient B_i).
-    ``gathers``: the flat indices of :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known."""
-    if gathers is None:
+def contact_conditions(J: np.ndarray, cs, joint_names, gathers=None, indices=None, as_list: bool = False):
+    """cond(B_i) of every contact (n_c,), or of those at ``indices``: B_i = H_i J_θ,i on the transmitted rows and the
+    contact's own joints (its chain; row signs do not change it), from LAPACK's singular values (``inf`` for a
+    rank-deficient B_i). ``gathers``: the flat indices of
+    :attr:`pingrasp.hand_tables.ContactLayout.condition_gathers`, if known; ``as_list``: a list of floats instead of
+    an array."""
+    if gathers is not None and indices is not None:
+        gathers = [gathers[i] for i in indices]
+    elif gathers is None:
         position = {n: k for k, n in enumerate(joint_names)}
         b, local_rows, m = cs.layout.bounds_list, (cs.rows % 6).tolist(), J.shape[2]
         gathers = [((np.array(local_rows[b[i]:b[i + 1]])[:, None] * m + [position[n] for n in cs.chains[i]]
-                     + i * 6 * m).ravel(), (b[i + 1] - b[i], len(cs.chains[i]))) for i in range(len(cs))]
+                     + i * 6 * m).ravel(), (b[i + 1] - b[i], len(cs.chains[i])))
+                   for i in (range(len(cs)) if indices is None else indices)]
     Jf = J.ravel()
     out = []
     for idx, shape in gathers:
         if 0 in shape:
             out.append(np.inf)
             continue
-        sv = _gesdd(Jf.take(idx).reshape(shape), compute_uv=0)[1]
+        sv = _gesdd(Jf.take(idx).reshape(shape), compute_uv=0)[1].tolist()
         out.append(sv[0] / sv[-1] if sv[-1] > 0 else np.inf)
-    return np.array(out)
+    return out if as_list else np.array(out)
 
 
 _gesdd = scipy.linalg.lapack.dgesdd

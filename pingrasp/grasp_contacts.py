@@ -182,7 +182,7 @@ def adjoint(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     out = np.zeros(R.shape[:-2] + (6, 6))
     out[..., :3, :3] = R
     out[..., 3:, 3:] = R
-    out[..., :3, 3:] = skew_stack(p) @ R
+    np.matmul(skew_stack(p), R, out=out[..., :3, 3:])
     return out
 
 
@@ -368,7 +368,7 @@ class ContactSet:
     """
 
     __slots__ = ("layout", "given_contacts", "joint_ids", "given_frames", "frame_parts", "points", "J_B",
-                 "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "chains")
+                 "joint_adjoints", "forces", "wrenches", "structural_compliances", "C", "chains", "given_rigid")
 
     def __init__(self, layout, joint_ids, J_B, joint_adjoints, forces, Cs, chains, contacts=None, frames=None,
                  frame_parts=None, points=None):
@@ -389,9 +389,10 @@ class ContactSet:
         self.given_frames, self.frame_parts, self.points = frames, frame_parts, points
         self.J_B, self.joint_adjoints, self.forces = J_B, joint_adjoints, forces
         self.wrenches, self.structural_compliances, self.C = wrenches, Cs, C
+        self.given_rigid = None   # set by a builder that knows it (pingrasp.grasp_lean)
         for a in (J_B, joint_adjoints, forces, wrenches, Cs, C, points):
-            if a is not None and a.flags.writeable:
-                a.flags.writeable = False
+            if a is not None:
+                a.setflags(write=False)
 
     @classmethod
     def from_states(cls, states, planar: bool) -> "ContactSet":
@@ -422,10 +423,19 @@ class ContactSet:
     @property
     def rigid(self) -> tuple:
         """Per contact: no structural compliance on its transmitted components (C̃_i = 0)."""
+        if self.given_rigid is not None:
+            return self.given_rigid
+        lay = self.layout
+        n_c = len(lay.kinds)
         if self.C is _ZEROS.get(self.C.shape):
-            return (True,) * len(self.layout.kinds)
-        b = self.layout.bounds_list
-        return tuple(not self.C[b[i]:b[i + 1], b[i]:b[i + 1]].any() for i in range(len(self.layout.kinds)))
+            return (True,) * n_c
+        nz = (self.structural_compliances.take(lay.block_source) != 0.0).tolist()   # the blocks H_i C_s,i H_iᵀ
+        b, out, k = lay.bounds_list, [], 0
+        for i in range(n_c):
+            size = (b[i + 1] - b[i]) ** 2
+            out.append(not any(nz[k:k + size]))
+            k += size
+        return tuple(out)
 
     @property
     def contacts(self) -> tuple:

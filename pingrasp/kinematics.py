@@ -19,7 +19,7 @@ import pinocchio as pin
 from .pinocchio_compat import frame_jacobian, hessian_is_column_major, kinematic_hessian
 from .validation import finite_vector
 
-__all__ = ["Kinematics"]
+__all__ = ["Kinematics", "JointHessians"]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -187,44 +187,91 @@ class Kinematics:
         ``hand.actuated_joint_names``), through the loop closures and mimic couplings (eq. 9.2)."""
         J, T, dJ = self.local_jacobians_factored(joint_ids, adjoints, columns, second_order)
         if T is not None:
-            n, m = T.shape[0], T.shape[2]
-            dJ = (adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m)
+            dJ = T.derivatives(adjoints)
         return J, dJ
 
     def local_jacobians_factored(self, joint_ids: Sequence[int], adjoints: np.ndarray, columns: np.ndarray,
                                  second_order: bool = True):
         """:meth:`local_jacobians` with the derivatives left factored where that is cheaper: returns
-        ``(J, T, dJ)`` with either ``T`` (n, 6, m, m), the joints' own LOCAL Hessians over the columns, so that
-        dJ = Ad T (open chains without mimic joints: contractions ⟨w, dJ⟩ = ⟨Adᵀw, T⟩ need no product), or ``dJ``
-        itself (loops, mimic joints); both None without ``second_order``."""
+        ``(J, T, dJ)`` with either ``T`` a :class:`JointHessians`, the joints' own LOCAL Hessians as Pinocchio gives
+        them, so that dJ = Ad T over the columns (open chains without mimic joints: contractions
+        ⟨w, dJ⟩ = ⟨Adᵀw, T⟩ need neither the product nor the gather of T's columns), or ``dJ`` itself (loops,
+        mimic joints); both None without ``second_order``."""
         model, data = self.hand.model, self.data
         n, nv, local = len(joint_ids), model.nv, pin.LOCAL
         Jj = np.array([pin.getJointJacobian(model, data, j, local) for j in joint_ids]).reshape(n, 6, nv)
-        raw = None
+        hessians = None
         if second_order:
             if not self.second_order:
                 raise RuntimeError("this Kinematics was built with second_order=False")
-            raw = np.array([pin.getJointKinematicHessian(model, data, j, local) for j in joint_ids])
+            hessians = [pin.getJointKinematicHessian(model, data, j, local) for j in joint_ids]
         columns = np.asarray(columns, dtype=int)
         m = columns.size
         if self.selection:   # open chains, no mimic: S selects the columns
             tv = self.hand.actuated_v[columns]
             J = adjoints @ Jj.take(tv, axis=2)
-            if raw is None:
+            if hessians is None:
                 return J, None, None
-            return J, raw.reshape(n, -1).take(_hessian_gather(nv, tv), axis=1), None   # T[:, :, tv][:, :, :, tv]
+            return J, JointHessians(hessians, nv, tv), None
         S = self.S[:, columns]
         Jq = adjoints @ Jj
         J = Jq @ S
-        if raw is None:
+        if hessians is None:
             return J, None, None
-        T = _hessian_layout(raw, n, nv)                                # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
+        T = _hessian_layout(np.array(hessians), n, nv)                 # (n, 6, nv, nv), T[.., c, b] = ∂J_c/∂q_b
         T = (adjoints @ T.reshape(n, 6, nv * nv)).reshape(n, 6, nv, nv)
         dJ = S.T @ (T @ S)                                             # Σ_cb T[:, :, c, b] S_cj S_bk
         if self.dS is not None:
             dS = self.dS[:, columns][:, :, columns]
             dJ += (Jq @ dS.reshape(nv, m * m)).reshape(n, 6, m, m)
         return J, None, dJ
+
+
+class JointHessians:
+    """The LOCAL kinematic Hessians of some joints with the tangent indices ``tv`` (m,) of a grasp's joints:
+    T_i = the Hessian of joint i over those columns, ``T[i, a, j, k] = ∂J_i[a, tv_j]/∂q_tv_k``.
+
+    They are stored as one (nv², n, 6) buffer ``raw`` (read-only), row p = (c, b) in the binding's order
+    (:func:`pingrasp.pinocchio_compat.hessian_is_column_major`), so that :meth:`contract`, Σ_i ⟨v_i, T_i⟩ (m × m),
+    is one matrix-vector product and a gather of m² entries; :meth:`gathered` gives the (n, 6, m, m) stack itself,
+    made on first use."""
+
+    def __init__(self, hessians, nv: int, tv: np.ndarray):
+        n = len(hessians)
+        raw = np.empty((nv * nv, n, 6))
+        column_major = hessian_is_column_major()
+        for i, H in enumerate(hessians):   # each (6, nv, nv) as the binding returns it
+            raw[:, i, :] = H.reshape(nv * nv, 6) if column_major else H.reshape(6, nv * nv).T
+        raw.setflags(write=False)
+        self.raw, self.nv, self.tv = raw, nv, tv
+        self._gathered = None
+
+    @property
+    def shape(self) -> tuple:
+        m = self.tv.size
+        return (self.raw.shape[1], 6, m, m)
+
+    def gathered(self) -> np.ndarray:
+        """T (n, 6, m, m), read-only."""
+        if self._gathered is None:
+            n, nv, tv = self.raw.shape[1], self.nv, self.tv
+            p = _contraction_gather(nv, tv)                          # (m, m): the row of (tv_j, tv_k)
+            idx = p[None, None] * (6 * n) + (np.arange(n)[:, None, None, None] * 6 + np.arange(6)[:, None, None])
+            T = self.raw.reshape(-1).take(idx)
+            T.setflags(write=False)
+            self._gathered = T
+        return self._gathered
+
+    def contract(self, v: np.ndarray) -> np.ndarray:
+        """Σ_i Σ_a v[i, a] T[i, a] (m × m) for v (n, 6)."""
+        n = self.raw.shape[1]
+        return (self.raw.reshape(-1, 6 * n) @ v.reshape(6 * n)).take(_contraction_gather(self.nv, self.tv))
+
+    def derivatives(self, adjoints: np.ndarray) -> np.ndarray:
+        """dJ = Ad T (n, 6, m, m) for the frames' adjoints Ad(X_jF⁻¹) (n, 6, 6)."""
+        T = self.gathered()
+        n, m = T.shape[0], T.shape[2]
+        return (adjoints @ T.reshape(n, 6, m * m)).reshape(n, 6, m, m)
 
 
 def _hessian_layout(raw: np.ndarray, n: int, nv: int) -> np.ndarray:
@@ -235,18 +282,19 @@ def _hessian_layout(raw: np.ndarray, n: int, nv: int) -> np.ndarray:
     return raw.reshape(n, 6, nv, nv)
 
 
-_GATHER: dict = {}
+_CONTRACTION: dict = {}
 
 
-def _hessian_gather(nv: int, tv: np.ndarray) -> np.ndarray:
-    """Flat indices (6, m, m) into one raw Hessian buffer that read T[:, tv][:, :, tv] (cached per column set)."""
+def _contraction_gather(nv: int, tv: np.ndarray) -> np.ndarray:
+    """Flat indices (m, m) into a contracted Hessian buffer (nv², :meth:`JointHessians.contract`) that read
+    [j, k] = Σ_a v_a T[a, tv_j, tv_k] (cached per column set)."""
     key = (nv, tv.tobytes())
-    idx = _GATHER.get(key)
+    idx = _CONTRACTION.get(key)
     if idx is None:
-        a, c, b = np.arange(6)[:, None, None], tv[None, :, None], tv[None, None, :]
-        idx = b * nv * 6 + c * 6 + a if hessian_is_column_major() else a * nv * nv + c * nv + b
+        c, b = tv[:, None], tv[None, :]
+        idx = b * nv + c if hessian_is_column_major() else c * nv + b
         idx.flags.writeable = False
-        if len(_GATHER) > 256:
-            _GATHER.clear()
-        _GATHER[key] = idx
+        if len(_CONTRACTION) > 256:
+            _CONTRACTION.clear()
+        _CONTRACTION[key] = idx
     return idx

@@ -67,7 +67,7 @@ class GraspStiffness(Result):
     well_posed: bool
 
 
-_potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
+_potrf, _potrs, _posv = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs, scipy.linalg.lapack.dposv
 
 
 def joint_geometric_stiffness(const: ContactMatrices, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
@@ -115,6 +115,12 @@ def _cholesky(M: np.ndarray, rtol: float | None = 1e-11):
     if info != 0:
         return None
     return L if rtol is None or min(L.diagonal().tolist()) ** 2 > rtol * max(M.diagonal().tolist()) else None
+
+
+def _pivots_positive(L: np.ndarray, M: np.ndarray, info: int, rtol: float = 1e-11) -> bool:
+    """The Cholesky factorisation of M succeeded (LAPACK ``info`` 0) with every squared pivot of its factor L above
+    ``rtol`` times M's largest diagonal entry (:func:`_cholesky`'s test)."""
+    return info == 0 and min(L.diagonal().tolist()) ** 2 > rtol * max(M.diagonal().tolist())
 
 
 def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -216,38 +222,43 @@ class StiffnessTerms:
         """
         geometric = geometric and self.second_order
         B, D, n = self.B, self.D, self.n
-        if geometric:
-            L = _cholesky(K_theta + self._G, rtol=None)
-        else:
-            L = True if C_theta is not None else _cholesky(K_theta, rtol=None)
-        if L is None:
-            return self._solve_indefinite(K_theta, geometric)
-        if L is True:
+        if geometric:   # factor K_θ + G and solve for [Bᵀ, W_θx] in one LAPACK call (posv = potrf + potrs)
+            _, Z, info = _posv(K_theta + self._G, self._stacked_rhs(), lower=1)
+            if info != 0:
+                return self._solve_indefinite(K_theta, geometric)
+        elif C_theta is not None:
             Z = C_theta @ B.T
-        else:
-            Z = _cho_solve(L, self._stacked_rhs() if geometric else B.T)
+        else:   # the grasp's own K_θ was factored when the grasp was built (the same potrf call)
+            factor = getattr(self.grasp, "joint_factor", None)
+            L = factor(K_theta) if factor is not None else None
+            if L is None:
+                L = _cholesky(K_theta, rtol=None)
+                if L is None:
+                    return self._solve_indefinite(K_theta, geometric)
+            Z = _cho_solve(L, B.T)
         WiBt = Z[:, :n]
         S = B @ WiBt
         S += self.C
-        Ls = _cholesky(S)
-        if Ls is None:
-            raise SingularConfigurationError(self.locking_message())
         # 𝒦 [θ'; λ'] = −N with [x; y] = 𝒦⁻¹N: the joint motion is −x
         if geometric:
             WiN1 = Z[:, n:]
-            y = _cho_solve(Ls, B @ WiN1 + D)        # N2 = −D
+            Ls, y, info = _posv(S, B @ WiN1 + D, lower=1)          # N2 = −D
+            if not _pivots_positive(Ls, S, info):
+                raise SingularConfigurationError(self.locking_message())
             motion = WiBt @ y
             motion -= WiN1                           # −x, x = W⁻¹N1 − W⁻¹Bᵀ y
             K = self.const.W_xx + self._W_tx.T @ motion + D.T @ y
             Kc = None
         else:
-            Kc = _cho_solve(Ls, _eye(n))
+            Ls, Kc, info = _posv(S, _eye(n), lower=1)
+            if not _pivots_positive(Ls, S, info):
+                raise SingularConfigurationError(self.locking_message())
             y = Kc @ D
             motion = WiBt @ y                        # −x, x = −W⁻¹Bᵀ y
             K = D.T @ y
         K += K.T
         K *= 0.5
-        return self.object_coordinates(K), motion, Kc, True
+        return (self.object_coordinates(K) if self.planar else K), motion, Kc, True
 
     def set_stacked_rhs(self, rhs: np.ndarray) -> None:
         """Give [Bᵀ, W_θx] if already built (read-only; :func:`stiffness_terms` passes the grasp's)."""
@@ -383,8 +394,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
         K_e, well_posed = K_b, True
     if terms.planar:
         motion = motion[:, PLANAR_TWIST_ROWS]
-    return GraspStiffness(K_p=terms.K_p(Kc), K_b=K_b, K_J=K_e - K_b, K_e=K_e, joint_motion=motion,
-                          well_posed=well_posed)
+    return GraspStiffness.from_values(terms.K_p(Kc), K_b, K_e - K_b, K_e, motion, well_posed)   # K_p, K_b, K_J, K_e
 
 
 @single_threaded_blas
