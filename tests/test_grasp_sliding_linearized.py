@@ -116,20 +116,17 @@ def test_linearized_allegro_load_path_against_the_oracle():
     assert [c for _, _, c in fine.face_events] == [(3, -1), (2, -1), (0, -1)]
 
 
-@pytest.mark.xfail(strict=True, reason="grasp_sliding(model='linearized') reports 'collapsed' when a third "
-                   "sliding contact's load reaches its rim (Allegro, contact 0 at load 0.40066): the consistent set "
-                   "{0+, 0-, 2-, 3-} (s > 0) has normalised det(-M) 3.2e-6, under the 1e-5 collapse floor of a new "
-                   "set, and is skipped; the oracle slides on with that set and converges past it")
 def test_linearized_allegro_rim_is_no_collapse():
     """The Allegro path of the test above continued to 0.45: in the oracle contact 0's + nappe joins at load
     ≈ 0.4007 (its load reaches the rim, m_n = 0, while contacts 2 and 3 slide on their − nappes) and the grasp
     slides on: the state at 0.45 converges (e = 6e-6 → 4e-6 of the motion between h = 1/20, 1/40, 1/80 per
-    sample; the slips grow from 0.114 to 0.138, no fold). grasp_sliding stops there with status "collapsed": in
-    its complementarity problem at τ = 4.01314 the four faces {(0, +), (0, −), (2, −), (3, −)} solve it with
+    sample; the slips grow from 0.114 to 0.138, no fold). grasp_sliding used to stop there with status
+    "collapsed": the four faces {(0, +), (0, −), (2, −), (3, −)} solve its complementarity problem with
     s = (1.5, 2.7, 2.5, 2.4)·1e-3 > 0 and no face left outside, but the set's det(−M), normalised by
-    Hadamard's/Cauchy–Binet's bound, is 3.2e-6, under the 1e-5 floor of a set that was not sliding before, so it
-    is skipped as singular (the two nappes of contact 0 have nearly parallel rows: a_± and b_± differ only in
-    the torsion entry ±a), and no other set is consistent."""
+    Hadamard's/Cauchy–Binet's bound, is 3.2e-6 (the two nappes of contact 0 have nearly parallel rows: a_± and
+    b_± differ only in the torsion entry ±a), and a set that was not sliding before was refused under 1e-5.
+    A new set is now refused only at rounding level (1e-9, grasp_run._ENTER) and collapses at 1e-5 of its
+    starting det, like any other."""
     g, d = _allegro()
     path = np.outer([0, 0.1, 0.2, 0.3, 0.4, 0.45], d)
     r = _quiet(pg.grasp_sliding, g, path, mu=1.5, m_max=0.2, model="linearized", tol=1e-11)

@@ -25,6 +25,11 @@ __all__ = ["GraspRun", "subsets"]
 #: stops within 1e-10 of the sliding stretch of the fold, whatever the set's conditioning: two contacts whose
 #: slips nearly cancel start at 1e-4, and an absolute 1e-5 stopped seed 7 of the matrix case 0.003 short of it)
 _COLLAPSE = 1e-5
+#: the normalised det(−M) below which a set that is not sliding yet is singular (rounding noise: a fold at the
+#: onset). Not _COLLAPSE: a consistent set can start well-posed yet small by this measure, e.g. both nappes of a
+#: linearized contact at its rim (rows that differ only in the torsion entry: 3.2e-6 on an Allegro grasp); it is
+#: then followed until its own det falls to _COLLAPSE of its start
+_ENTER = 1e-9
 #: default cap on the right-hand-side evaluations of all the sliding stretches of one run (each is a handful of
 #: small dense solves; 10⁵ is a few seconds): past it the run ends with status "failed" rather than running on
 MAX_EVALUATIONS = 100_000
@@ -126,7 +131,7 @@ class GraspRun:
         for A in subsets(cand):
             A = list(A)
             if A:
-                if self.conditioning(a, b, A, S) <= self.floor.get(tuple(A), _COLLAPSE):
+                if self.conditioning(a, b, A, S) <= self.floor.get(tuple(A), _ENTER):
                     singular = singular or bool((r[A] > 0).any())
                     continue
                 s = np.linalg.solve(a[A] @ S @ b[A].T, -r[A])
