@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .results import ReadOnlyState
 from .errors import InvalidGraspError
 from .io.arguments import check_flag, check_number
 
@@ -108,7 +109,7 @@ def contact_axes(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.nd
 
 
 @dataclass(frozen=True)
-class Contact:
+class Contact(ReadOnlyState):
     """One contact between a finger (or any link) and the object.
 
     Parameters

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
+from .results import ReadOnlyState, freeze
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
@@ -63,7 +64,7 @@ def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
     return grasp
 
 
-class Grasp:
+class Grasp(ReadOnlyState):
     """A grasp of an object by a hand. Read-only.
 
     Parameters
@@ -383,7 +384,7 @@ class MatrixGrasp(Grasp):
         s.update(planar=lay.planar, joint_names=_joint_names(terms.B.shape[1]), joint_stiffness=terms.K,
                  transmitted_jacobian=terms.B, matrix_terms=terms)
         if forces is not None:
-            s["_forces"] = _matrix_forces(forces, lay.kinds, lay.planar)
+            s["_forces"] = freeze(_matrix_forces(forces, lay.kinds, lay.planar))
         if structural_compliance is not None:
             s["_given_compliance"] = True
 

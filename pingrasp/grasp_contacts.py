@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .results import ReadOnlyState
 from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
@@ -28,7 +29,7 @@ __all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "
 
 
 @dataclass(frozen=True)
-class ContactState:
+class ContactState(ReadOnlyState):
     """A contact resolved in a grasp (all arrays read-only).
 
     Attributes
@@ -338,7 +339,7 @@ def _zeros(shape: tuple) -> np.ndarray:
     return z
 
 
-class ContactSet:
+class ContactSet(ReadOnlyState):
     """The contacts of a grasp resolved with stacked, read-only arrays (what :class:`ContactState` views).
 
     Attributes

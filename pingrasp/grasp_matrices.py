@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .results import ReadOnlyState
 from .contacts import PLANAR_CONTACT_ROWS
 from .spatial import skew
 
@@ -119,7 +120,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-class ContactMatrices:
+class ContactMatrices(ReadOnlyState):
     """K_θ- and configuration-independent data of a grasp's contacts (read-only arrays). The second-order terms
     (``Gam``, ``negGamA``, ``W_xx``) and the dense ``H`` and ``P`` are computed on first use: K_b needs none of them.
 

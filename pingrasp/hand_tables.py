@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .contacts import selection_matrix
+from .results import ReadOnlyState
 
 __all__ = ["FrameInfo", "HandTables", "hand_tables", "ContactLayout", "kinds_layout"]
 
@@ -30,7 +31,7 @@ def _frozen(a) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class FrameInfo:
+class FrameInfo(ReadOnlyState):
     """A Pinocchio frame of a hand with the data the grasp construction needs (arrays read-only).
 
     Attributes
@@ -190,7 +191,7 @@ class HandTables:
         return lay
 
 
-class KindsLayout:
+class KindsLayout(ReadOnlyState):
     """Where the transmitted components of a list of contact kinds sit (eq. 3.6), as read-only index arrays.
 
     Attributes
@@ -256,7 +257,7 @@ def kinds_layout(kinds, planar: bool) -> KindsLayout:
     return lay
 
 
-class ContactLayout:
+class ContactLayout(ReadOnlyState):
     """Everything about a grasp's contacts that depends only on their frames and kinds (read-only arrays), built
     once per structure by :meth:`HandTables.contact_layout`.
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from .results import ReadOnlyState
 from .contacts import CONTACT_KINDS, transmitted_rows
 from .io.arguments import MAX_MAGNITUDE
 from .spatial import PLANAR_TWIST_ROWS
@@ -59,7 +60,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 _ZERO_COLUMN = {3: _readonly(np.zeros((3, 1))), 6: _readonly(np.zeros((6, 1)))}
 
 
-class MatrixLayout:
+class MatrixLayout(ReadOnlyState):
     """Index tables of a matrix grasp's contact kinds in the inputs' coordinates (d = 6, planar d = 3), computed
     once per (kinds, planar) by :func:`matrix_layout`.
 
@@ -164,7 +165,7 @@ def matrix_layout(kinds, planar: bool) -> MatrixLayout | None:
     return lay
 
 
-class MatrixTerms:
+class MatrixTerms(ReadOnlyState):
     """What K_b of a matrix grasp needs, validated (:func:`quick_matrix_terms`). Treat as read-only (``B`` is the
     grasp's ``transmitted_jacobian`` and ``K`` its ``joint_stiffness``: those are read-only arrays).
 

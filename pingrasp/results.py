@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Result", "to_jsonable", "to_json_safe", "freeze"]
+__all__ = ["Result", "ReadOnlyState", "to_jsonable", "to_json_safe", "freeze", "freeze_tree"]
 
 
 def freeze(a: Any) -> Any:
@@ -31,6 +31,45 @@ def freeze(a: Any) -> Any:
     if isinstance(a, np.ndarray):
         a.flags.writeable = False
     return a
+
+
+def freeze_tree(x: Any) -> Any:
+    """:func:`freeze` every ndarray in ``x``, in tuples, lists and dicts too (in place); returns ``x``.
+
+    >>> t = freeze_tree({"a": np.zeros(2), "b": (np.ones(1), [np.eye(2)])})
+    >>> t["a"].flags.writeable, t["b"][0].flags.writeable, t["b"][1][0].flags.writeable
+    (False, False, False)
+    """
+    if isinstance(x, np.ndarray):
+        x.flags.writeable = False
+    elif isinstance(x, (tuple, list)):
+        for v in x:
+            freeze_tree(v)
+    elif isinstance(x, dict):
+        for v in x.values():
+            freeze_tree(v)
+    return x
+
+
+class ReadOnlyState:
+    """Mixin: an unpickled or deep-copied object's arrays are read-only again (pickle restores ``__dict__`` with
+    fresh, writeable arrays, which an object that caches values derived from them must not have).
+
+    >>> import copy
+    >>> class Box(ReadOnlyState):
+    ...     def __init__(self): self.a = freeze(np.zeros(2))
+    >>> copy.deepcopy(Box()).a.flags.writeable        # pickle.loads(pickle.dumps(...)) likewise
+    False
+    """
+
+    def __setstate__(self, state) -> None:
+        slots = {}
+        if isinstance(state, tuple):                   # (dict, slots) of classes with __slots__
+            state, slots = state[0] or {}, state[1] or {}
+        if state:
+            self.__dict__.update(freeze_tree(state))
+        for key, value in slots.items():
+            object.__setattr__(self, key, freeze_tree(value))
 
 
 def to_jsonable(x: Any) -> Any:
@@ -108,7 +147,7 @@ def _field_names(cls) -> tuple:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Result:
+class Result(ReadOnlyState):
     """Base of pingrasp's result records (see the module docstring).
 
     Subclasses are ``@dataclass(frozen=True, eq=False)``; fields listed in ``_private_fields`` are left out of

@@ -114,3 +114,53 @@ def test_types_returned_by_public_functions_are_exported():
                 pg.stiffness_terms(g), g.kinematics()]
     for obj in returned:
         assert getattr(pg, type(obj).__name__, None) is type(obj), type(obj).__name__
+
+
+def _writeable_arrays(obj, seen=None, path="g"):
+    """Paths of the writeable ndarrays reachable from obj's __dict__/__slots__, tuples, lists and dicts."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen:
+        return []
+    seen.add(id(obj))
+    if isinstance(obj, np.ndarray):
+        return [path] if obj.flags.writeable else []
+    items = []
+    if isinstance(obj, dict):
+        items = list(obj.items())
+    elif isinstance(obj, (tuple, list)):
+        items = list(enumerate(obj))
+    elif type(obj).__module__.startswith("pingrasp"):
+        items = list(getattr(obj, "__dict__", {}).items())
+        items += [(s, getattr(obj, s)) for s in getattr(type(obj), "__slots__", ()) if hasattr(obj, s)]
+    return [p for k, v in items for p in _writeable_arrays(v, seen, f"{path}.{k}")]
+
+
+def test_unpickled_and_deep_copied_grasps_and_results_stay_read_only():
+    """Pickle restores __dict__ with fresh writeable arrays: a copy whose K_θ could be written would go stale
+    against its cached Cholesky factor (found in review: grasp_stiffness kept the old K_b). Every array reached
+    from a matrix grasp (quick and general construction, its contact matrices built) and from its result is
+    read-only again after pickle.loads and copy.deepcopy, and the copies give the same stiffness."""
+    import copy
+    import pickle
+    J = [[[0, -1, -1], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 1, 1], [-1, 0, 0]],
+         [[0, 1, -1], [1, 0, 0], [0, -1, 0], [0, 0, 0], [0, -1, 1], [-1, 0, 0]]]
+    A = [np.eye(6).tolist(), np.diag([1, 1, -1, 1, 1, -1.]).tolist()]
+    args = dict(J_theta=J, J_B=A, kinds=["soft", "point"], joint_stiffness=np.diag([3, 2, 1, 3, 2, 1.]).tolist(),
+                structural_compliance=[(1e-3 * np.eye(6)).tolist(), None], forces=[[0.01, 0, 1, 0], [0, 0, 1]])
+    as_arrays = {k: ([None if x is None else np.array(x, float) for x in v] if isinstance(v, list) and k != "kinds"
+                     and k != "joint_stiffness" else v) for k, v in args.items()}
+    as_arrays["joint_stiffness"] = np.array(args["joint_stiffness"])
+    paths = []
+    for build in (lambda: pg.Grasp.from_matrices(**as_arrays),       # plain float arrays: the quick path
+                  lambda: pg.Grasp.from_matrices(**args)):           # nested lists: the general path
+        g = build()
+        quick_path = "matrix_terms" in g.__dict__
+        K = pg.grasp_stiffness(g, geometric=False)
+        g.contact_matrices, g.stacked_contacts                     # built lazily on the quick path
+        for h, r in ((pickle.loads(pickle.dumps(g)), pickle.loads(pickle.dumps(K))), (copy.deepcopy(g), copy.deepcopy(K))):
+            assert _writeable_arrays(h) == [] and _writeable_arrays(r, path="r") == []
+            assert pg.grasp_stiffness(h, geometric=False) == K and r == K
+            with pytest.raises(ValueError, match="read-only"):
+                h.joint_stiffness[0, 0] = 1.0
+        paths.append(quick_path)
+    assert paths == [True, False]
