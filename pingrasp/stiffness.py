@@ -19,6 +19,7 @@ closures for closed-loop fingers), so K_J is exact, not a finite difference.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -375,7 +376,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
                                                               grasp.contact_jacobian_derivatives is None)):
         parts = matrix_stiffness_parts(grasp.matrix_terms, grasp.joint_stiffness, joint_stiffness)  # K_b in one pass
         if parts is not None:   # None: the general route below decides (another K_θ's checks, locking errors)
-            return GraspStiffness.from_values(*parts)
+            return GraspStiffness.from_values(*_finite(parts, grasp))
     check_grasp(grasp, "grasp_stiffness")
     check_flag(geometric, "geometric")
     if joint_stiffness is None:
@@ -394,7 +395,21 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
         K_e, well_posed = K_b, True
     if terms.planar:
         motion = motion[:, PLANAR_TWIST_ROWS]
-    return GraspStiffness.from_values(terms.K_p(Kc), K_b, K_e - K_b, K_e, motion, well_posed)   # K_p, K_b, K_J, K_e
+    return GraspStiffness.from_values(*_finite((terms.K_p(Kc), K_b, K_e - K_b, K_e, motion, well_posed), grasp))
+
+
+def _finite(parts: tuple, grasp) -> tuple:
+    """The stiffness parts (K_p, K_b, K_J, K_e, ...) if K_p and K_e are finite (one sum each: NaN and ±inf
+    propagate), else the error that says why: inputs whose scales over- or underflow in double precision (found
+    in review: J_θ entries of 1e-160 gave an all-NaN K_b with only numpy's RuntimeWarning)."""
+    if math.isfinite(float(parts[0].sum()) + float(parts[3].sum())):
+        return parts
+    J, K = np.abs(grasp.transmitted_jacobian), np.abs(grasp.joint_stiffness)
+    nz = lambda a: f"{a[a > 0].min():.3g}–{a.max():.3g}" if (a > 0).any() else "0"   # noqa: E731
+    raise SingularConfigurationError(
+        f"the grasp's stiffness is not finite in double precision: its inputs' scales over- or underflow (|J_θ| "
+        f"entries {nz(J)}, |K_θ| entries {nz(K)}); express them in units that keep the entries nearer 1 "
+        "(e.g. mm or m, N·mm or N·m)")
 
 
 @single_threaded_blas

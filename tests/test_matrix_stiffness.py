@@ -9,6 +9,8 @@
   general validators), and near-symmetric K_θ or C_s are symmetrised the same way.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -265,3 +267,18 @@ def test_joint_stiffness_argument_like_the_general_route(K):
     assert "matrix_terms" not in listed.__dict__
     general = _outcome(lambda: pg.grasp_stiffness(listed, geometric=False, joint_stiffness=K).K_b.tolist())
     assert quick == general
+
+
+@pytest.mark.parametrize("as_lists", [False, True])
+def test_inputs_that_underflow_are_an_error_not_nan(as_lists):
+    """J_θ entries of 1e-160 (a valid float, far out of any unit's range): J C_θ Jᵀ underflows and K_b was all NaN
+    with only numpy's RuntimeWarning; now a SingularConfigurationError that names the scales, on both paths."""
+    J, A, K = [np.eye(6)[:, :3] * 1e-160], [np.eye(6)], np.eye(3)
+    if as_lists:
+        J, A, K = [J[0].tolist()], [A[0].tolist()], K.tolist()
+    g = pg.Grasp.from_matrices(J, A, ["point"], K)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for geometric in (False, True):
+            with pytest.raises(pg.SingularConfigurationError, match="not finite in double precision.*1e-160"):
+                pg.grasp_stiffness(g, geometric=geometric)
