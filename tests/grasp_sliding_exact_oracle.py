@@ -141,16 +141,20 @@ class ExactOracle:
 
     # ---- one implicit step ---------------------------------------------------------------------------------
 
+    def slipped(self, sigma, contacts, cuts, z):
+        """σ with contact contacts[k]'s slip increment z[cuts[k]:cuts[k+1]] (its friction rows) added."""
+        new = sigma.copy()
+        for i, a, b in zip(contacts, cuts[:-1], cuts[1:]):
+            new = new + self.slip_rows[i].T @ z[a:b]
+        return new
+
     def solve_active(self, sigma, inp, active):
         """(σ′, s) with the contacts ``active`` sliding to the end of the step, or None (no solution found)."""
         sizes = [len(_FRICTION_ROWS[self.kinds[i]]) for i in active]
         cuts = np.cumsum([0] + sizes)
 
         def slips(z):
-            new = sigma.copy()
-            for i, a, b in zip(active, cuts[:-1], cuts[1:]):
-                new = new + self.slip_rows[i].T @ z[a:b]
-            return new
+            return self.slipped(sigma, active, cuts, z)
 
         def residual(z):
             F = self.state(slips(z), *inp)[4]
@@ -179,8 +183,11 @@ class ExactOracle:
         s = got[1]
         if (s < -1e-10 * max(np.abs(s).max(), 1e-300)).any():
             return False
-        F = self.state(got[0], *inp)[4]
-        return not self.outside(F, [i for i in self.friction if i not in active])
+        return not self.others_outside(self.state(got[0], *inp)[4], active)
+
+    def others_outside(self, F, active):
+        """The friction contacts not in ``active`` that F puts outside their surfaces."""
+        return self.outside(F, [i for i in self.friction if i not in active])
 
     def step(self, sigma, inp):
         """(σ′, active set) at the end of one implicit step to ``inp``, or None (no consistent set)."""
@@ -289,13 +296,8 @@ class ExactOracle:
             if got is None:
                 raise ArithmeticError
             return self.phi(self.state(got[0], *inputs(t))[4], i)[0]
-        try:
-            a, b = f(t0), f(t1)
-            if a < 0 < b:
-                return brentq(f, t0, t1, xtol=1e-14)
-        except ArithmeticError:                 # the previous set has no step to some t: the old estimate
-            return self._onset_frozen(sigma, new, i, inputs, t0, t1)
-        return t0 if a >= 0 else t1
+        # the previous set has no step to some t: the old estimate
+        return step_end_root(f, t0, t1, lambda: self._onset_frozen(sigma, new, i, inputs, t0, t1))
 
     def _onset_frozen(self, sigma, new, i, inputs, t0, t1):
         """The first estimate (``frozen_onsets=True``): Φ_i's root along the step with the other slips and the
@@ -323,3 +325,16 @@ class ExactOracle:
         if rb >= ra:
             return t0
         return float(np.clip(tb + rb * (tb - ta) / (ra - rb), t0, t1))
+
+
+def step_end_root(f, t0: float, t1: float, on_failure):
+    """The root in (t0, t1) of f(t), a surface function at the end of an implicit step from t0 to t: brentq when
+    f changes sign, t0 when the face is already on or past its surface at t0, t1 when it never reaches it;
+    ``on_failure()`` when a step to some t has no solution (f raises ArithmeticError)."""
+    try:
+        a, b = f(t0), f(t1)
+        if a < 0 < b:
+            return brentq(f, t0, t1, xtol=1e-14)
+    except ArithmeticError:
+        return on_failure()
+    return t0 if a >= 0 else t1

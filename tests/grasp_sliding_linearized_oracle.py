@@ -40,8 +40,8 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from grasp_sliding_exact_oracle import ExactOracle, OracleRun
-from scipy.optimize import brentq, root
+from grasp_sliding_exact_oracle import ExactOracle, OracleRun, step_end_root
+from scipy.optimize import root
 
 __all__ = ["LinearizedOracle"]
 
@@ -88,10 +88,7 @@ class LinearizedOracle(ExactOracle):
         nz = cuts[-1]
 
         def slips(z):
-            new = sigma.copy()
-            for i, a, b in zip(contacts, cuts[:-1], cuts[1:]):
-                new = new + self.slip_rows[i].T @ z[a:b]
-            return new
+            return self.slipped(sigma, contacts, cuts, z)
 
         def residual(z):
             F = self.state(slips(z), *inp)[4]
@@ -112,14 +109,9 @@ class LinearizedOracle(ExactOracle):
             return None
         return slips(sol.x), sol.x[nz:]
 
-    def consistent(self, got, inp, faces):
-        if got is None:
-            return False
-        s = got[1]
-        if (s < -1e-10 * max(np.abs(s).max(), 1e-300)).any():
-            return False
-        F = self.state(got[0], *inp)[4]
-        return not self.faces_outside(F, [j for j in range(len(self.faces)) if j not in faces])
+    def others_outside(self, F, faces):
+        """The faces not in ``faces`` that F puts outside (``consistent`` of the ellipse oracle, face by face)."""
+        return self.faces_outside(F, [j for j in range(len(self.faces)) if j not in faces])
 
     def step_faces(self, sigma, inp):
         """(σ′, active face set, multipliers s) at the end of one implicit step to ``inp``, or None (no consistent set)."""
@@ -216,10 +208,4 @@ class LinearizedOracle(ExactOracle):
             if got is None:
                 raise ArithmeticError
             return self.face(self.state(got[0], *inputs(t))[4], j)[0]
-        try:
-            a, b = f(t0), f(t1)
-            if a < 0 < b:
-                return brentq(f, t0, t1, xtol=1e-14)
-        except ArithmeticError:                 # the previous set has no step to some t: no split
-            return t0
-        return t0 if a >= 0 else t1
+        return step_end_root(f, t0, t1, lambda: t0)     # the previous set has no step to some t: no split

@@ -77,16 +77,15 @@ def test_redundant_finger_moves_while_sticking():
         assert np.abs(J.T @ tr.force[i] - tr.torque[i]).max() < 1e-8
 
 
-def test_example_5_3_on_a_urdf_finger():
-    """Cartesian control with K_c = diag(85, 85, k_n) on a plane is pg.slide's model: Ex. 5.3 (vertices only) on
-    the TriFinger finger gives the thesis-notes numbers (26.764, 10.794, 7.659 mm, [0.651, −0.9175] N)."""
+def _example_5_3_on_the_trifinger(V):
+    """Ex. 5.3's frame path V (mm-scale (N, 2) offsets) on the TriFinger finger under Cartesian control
+    K_c = diag(85, 85, k_n), joint references by inverse kinematics of every point: (run, frame origin o, k, f_n)."""
     hand = pg.Hand.load("finger_edu")
     kin = FingerKinematics(hand, "finger")
     th = np.array([0.0, 0.6, -1.2])
     x0 = kin(th)[0]
     k, kn, fn = 85.0, 1000.0, 2.5
     o = np.array([x0[0] - 0.025, x0[1] - 0.02, x0[2] - fn / kn])
-    V = np.array([[0, 0.040], [0, 0], [0.05, 0]])
     refs = []
     for v in V:
         th = finger_inverse_kinematics(kin, o + [v[0], v[1], 0], th)
@@ -94,6 +93,14 @@ def test_example_5_3_on_a_urdf_finger():
     tr = pg.slide_finger(hand, "finger", np.array(refs), pg.sliding.Plane([0, 0, x0[2]], [0, 0, -1]), 0.45,
                          mu_k=0.367, joint_stiffness=[1, 1, 1], control="cartesian",
                          cartesian_stiffness=np.diag([k, k, kn]))
+    return tr, o, k, fn
+
+
+def test_example_5_3_on_a_urdf_finger():
+    """Cartesian control with K_c = diag(85, 85, k_n) on a plane is pg.slide's model: Ex. 5.3 (vertices only) on
+    the TriFinger finger gives the thesis-notes numbers (26.764, 10.794, 7.659 mm, [0.651, −0.9175] N)."""
+    V = np.array([[0, 0.040], [0, 0], [0.05, 0]])
+    tr, o, k, fn = _example_5_3_on_the_trifinger(V)
     assert [(e.index, e.kind) for e in tr.events] == [(0, "slip"), (1, "stick"), (1, "slip")]
     assert round(1e3 * (tr.events[0].r_e[1] - o[1]), 3) == 26.765      # 40 − μ_s f_n / k
     assert round(1e3 * (tr.x[1, 1] - o[1]), 3) == 10.794                # μ_k f_n / k
@@ -277,20 +284,8 @@ def test_example_5_3_densely_sampled_under_cartesian_control():
     """Ex. 5.3 on the TriFinger (test_example_5_3_on_a_urdf_finger) with the frame's two legs cut into 200 steps
     each (joint references by inverse kinematics of every point): the Cartesian frames are merged back into the
     two legs and the run gives pg.slide's path at every sample (1e-9 m) and the thesis-notes event positions."""
-    hand = pg.Hand.load("finger_edu")
-    kin = FingerKinematics(hand, "finger")
-    th = np.array([0.0, 0.6, -1.2])
-    x0 = kin(th)[0]
-    k, kn, fn = 85.0, 1000.0, 2.5
-    o = np.array([x0[0] - 0.025, x0[1] - 0.02, x0[2] - fn / kn])
     V = _dense(np.array([[0, 0.040], [0, 0], [0.05, 0]]), 200)
-    refs = []
-    for v in V:
-        th = finger_inverse_kinematics(kin, o + [v[0], v[1], 0], th)
-        refs.append(th)
-    tr = pg.slide_finger(hand, "finger", np.array(refs), pg.sliding.Plane([0, 0, x0[2]], [0, 0, -1]), 0.45,
-                         mu_k=0.367, joint_stiffness=[1, 1, 1], control="cartesian",
-                         cartesian_stiffness=np.diag([k, k, kn]))
+    tr, o, k, fn = _example_5_3_on_the_trifinger(V)
     assert tr.status == "ok" and "over 2 segments" in tr.message
     assert [e.kind for e in tr.events] == ["slip", "stick", "slip"]
     assert round(1e3 * (tr.events[0].r_e[1] - o[1]), 3) == 26.765
