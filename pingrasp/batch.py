@@ -168,7 +168,7 @@ def _contact_geometry(inp: BatchInputs, T_f: np.ndarray):
         given = np.broadcast_to(~np.isnan(inp.tangents[..., 0]), (N, n_c)).ravel()
         tang = np.broadcast_to(np.nan_to_num(inp.tangents), (N, n_c, 3))
     Nrm = np.ascontiguousarray(np.broadcast_to(Nrm, (N, n_c, 3))).reshape(-1, 3)
-    R_OP = contact_frames(Nrm, np.ascontiguousarray(tang).reshape(-1, 3), given)
+    R_OP = contact_frames(Nrm, np.ascontiguousarray(tang).reshape(-1, 3), given, per_grasp=n_c)
     return np.ascontiguousarray(np.broadcast_to(P, (N, n_c, 3))), R_OP.reshape(N, n_c, 3, 3)
 
 

@@ -129,12 +129,14 @@ def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (a[:, None, :] @ b[:, :, None])[:, 0, 0]
 
 
-def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = None) -> np.ndarray:
+def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = None,
+                   per_grasp: int | None = None) -> np.ndarray:
     """Contact axes (n, 3, 3), columns (l, m, n): n = the normal, l = the tangent projected on the tangent plane
     (None: the world axis least aligned with n, projected, a deterministic completion), m = n × l.
 
     ``tangents``: a list of n 3-vectors or None; or, with the boolean mask ``given`` (n,), an (n, 3) array whose
-    rows count where ``given`` is True (batches).
+    rows count where ``given`` is True (batches). ``per_grasp``: contacts per grasp of a batch's stacked normals,
+    so that an error names the grasp and the contact.
 
     Examples
     --------
@@ -144,7 +146,9 @@ def contact_frames(normals: np.ndarray, tangents, given: np.ndarray | None = Non
     norm = np.sqrt(_rowdot(normals, normals))
     if not all(x > 1e-12 for x in norm.tolist()):   # also NaN
         bad = int(np.flatnonzero(~(norm > 1e-12))[0])
-        raise InvalidGraspError(f"contact normal must be a non-zero finite vector, got {normals[bad].tolist()}")
+        where = f"contact {bad}" if per_grasp is None else f"grasp {bad // per_grasp}, contact {bad % per_grasp}"
+        raise InvalidGraspError(f"contact normal must be a non-zero finite vector ({where}, counted from 0), "
+                                f"got {normals[bad].tolist()}")
     out = np.empty((normals.shape[0], 3, 3))
     n = out[:, :, 2]
     np.divide(normals, norm[:, None], out=n)

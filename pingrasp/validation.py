@@ -122,6 +122,7 @@ def symmetric_eigenvalues(a: np.ndarray) -> np.ndarray:
 
 _dsyevd = scipy.linalg.lapack.dsyevd
 _potrf, _trtri = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dtrtri
+_nrm2 = scipy.linalg.blas.dnrm2      # scaled: no overflow for entries near the float range's ends
 _dot, _count_nonzero = np.dot, np.count_nonzero
 
 
@@ -172,7 +173,7 @@ def positive_definite_factor(value, name: str, size: int | None = None, validate
     Li, info = _trtri(L, lower=1)
     if info == 0:   # tr(K) = ‖L‖_F², tr(K⁻¹) = ‖L⁻¹‖_F² (potrf and trtri return Fortran-ordered triangles)
         l, li = L.ravel(order="K"), Li.ravel(order="K")
-        if float(_dot(l, l)) * float(_dot(li, li)) < 0.5e12:
+        if float(_nrm2(l)) * float(_nrm2(li)) < 707106.78:      # √(0.5e12); Python floats overflow to inf quietly
             return arr, L
     return check_positive_definite(arr, name), L
 

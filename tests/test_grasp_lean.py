@@ -228,3 +228,23 @@ def test_bad_contact_inputs_fail_as_on_the_general_path(monkeypatch, bad):
         with pytest.raises(InvalidGraspError) as lean:
             pg.Grasp(hand, q, X, cts, K)
     assert str(lean.value) == str(general.value)
+
+
+def test_a_tiny_joint_stiffness_decides_without_numpy_warnings():
+    """K_θ = 1e-308 I: ‖L⁻¹‖_F² overflowed in the factor's bound (a numpy RuntimeWarning escaped; found in
+    review); the bound is now formed from scaled BLAS norms, and the decision is the eigenvalue test's."""
+    from pingrasp.validation import check_positive_definite, positive_definite_factor
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        for s in (1e-300, 1e-308):
+            K, L = positive_definite_factor(s * np.eye(16), "K")
+            assert np.array_equal(K, check_positive_definite(s * np.eye(16), "K")) and L is not None
+
+
+def test_a_degenerate_normal_error_names_the_contact():
+    g = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+    cs = [s.contact for s in g.contacts]
+    cs[2] = pg.Contact(finger=cs[2].finger, kind="soft", mu=0.8, normal=np.array([1e-14, 0, 0.0]))
+    q = g.hand.values_from_configuration(g.q)[g.hand.actuated_v]
+    with pytest.raises(pg.InvalidGraspError, match=r"non-zero finite vector \(contact 2, counted from 0\)"):
+        pg.Grasp(g.hand, q, g.object_pose.homogeneous, cs, g.joint_stiffness)
