@@ -218,7 +218,7 @@ class ContactMatrices(ReadOnlyState):
         Q[:, :, :m] = J
         np.negative(self.A, out=Q[:, :, m:])
         Qf = Q.reshape(6 * nc, m + 6)
-        P = Qf.T @ (self.Gam @ Q).reshape(6 * nc, m + 6)
+        P = np.dot(Qf.T, (self.Gam @ Q).reshape(6 * nc, m + 6))   # np.dot: @'s BLAS gemm, less dispatch
         G = w_dJ + P[:m, :m]
         rhs = np.concatenate((B.T, P[:m, m:]), axis=1)
         if "W_xx" not in self.__dict__:

@@ -265,7 +265,7 @@ class JointHessians:
     def contract(self, v: np.ndarray) -> np.ndarray:
         """Σ_i Σ_a v[i, a] T[i, a] (m × m) for v (n, 6)."""
         n = self.raw.shape[1]
-        return (self.raw.reshape(-1, 6 * n) @ v.reshape(6 * n)).take(_contraction_gather(self.nv, self.tv))
+        return np.dot(self.raw.reshape(-1, 6 * n), v.reshape(6 * n)).take(_contraction_gather(self.nv, self.tv))
 
     def derivatives(self, adjoints: np.ndarray) -> np.ndarray:
         """dJ = Ad T (n, 6, m, m) for the frames' adjoints Ad(X_jF⁻¹) (n, 6, 6)."""

@@ -69,6 +69,7 @@ class GraspStiffness(Result):
 
 
 _potrf, _potrs, _posv = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs, scipy.linalg.lapack.dposv
+_dot = np.dot
 
 
 def joint_geometric_stiffness(const: ContactMatrices, J: np.ndarray, dJ: np.ndarray) -> np.ndarray:
@@ -209,17 +210,20 @@ class StiffnessTerms:
         """𝒦 = [[K_θ + G, Bᵀ], [B, −C̃]] (docs/exact-stiffness.md §6)."""
         return _kkt(K_theta + self.G, self.B, -self.C)
 
-    def solve(self, K_theta: np.ndarray, geometric: bool = True, C_theta: np.ndarray | None = None):
+    def solve(self, K_theta: np.ndarray, geometric: bool = True, C_theta: np.ndarray | None = None,
+              joint_motion: bool = True):
         """Solve the stiffness problem for one K_θ.
 
         Returns ``(K, joint_motion, Kc, well_posed)``: K = K_e (K_b if not geometric), the joint
         motion ∂θ*/∂δx (m × 6), the transmitted contact stiffness (H C_f Hᵀ)⁻¹ when available, and
         whether 𝒦 has the inertia (m, n, 0) of a well-posed minimum. ``C_theta`` = K_θ⁻¹, if known,
-        saves a factorisation on the first-order path.
+        saves a factorisation on the first-order path. ``joint_motion=False`` skips the joint motion of the
+        first-order path (returned as None; :func:`grasp_stiffness` takes it from the geometric solve).
 
         Block elimination: with W = K_θ + G ≻ 0 (Cholesky) and S = C̃ + B W⁻¹ Bᵀ ≻ 0, 𝒦 has
         inertia (m, n, 0) and 𝒦⁻¹N follows from the two factors; otherwise an eigenvalue count and
-        a dense solve of 𝒦 decide (docs/exact-stiffness.md §6, §11).
+        a dense solve of 𝒦 decide (docs/exact-stiffness.md §6, §11). The 2-D products are ``np.dot`` (the same
+        BLAS gemm as ``@``, without the matmul ufunc's dispatch, which costs more than the product at these sizes).
         """
         geometric = geometric and self.second_order
         B, D, n = self.B, self.D, self.n
@@ -228,7 +232,7 @@ class StiffnessTerms:
             if info != 0:
                 return self._solve_indefinite(K_theta, geometric)
         elif C_theta is not None:
-            Z = C_theta @ B.T
+            Z = _dot(C_theta, B.T)
         else:   # the grasp's own K_θ was factored when the grasp was built (the same potrf call)
             factor = getattr(self.grasp, "joint_factor", None)
             L = factor(K_theta) if factor is not None else None
@@ -238,25 +242,29 @@ class StiffnessTerms:
                     return self._solve_indefinite(K_theta, geometric)
             Z = _cho_solve(L, B.T)
         WiBt = Z[:, :n]
-        S = B @ WiBt
+        S = _dot(B, WiBt)                            # S = C̃ + B W⁻¹ Bᵀ (eqs. 3.18, 3.20 with W = K_θ [+ G])
         S += self.C
         # 𝒦 [θ'; λ'] = −N with [x; y] = 𝒦⁻¹N: the joint motion is −x
         if geometric:
             WiN1 = Z[:, n:]
-            Ls, y, info = _posv(S, B @ WiN1 + D, lower=1)          # N2 = −D
+            rhs = _dot(B, WiN1)
+            rhs += D
+            Ls, y, info = _posv(S, rhs, lower=1)          # N2 = −D
             if not _pivots_positive(Ls, S, info):
                 raise SingularConfigurationError(self.locking_message())
-            motion = WiBt @ y
+            motion = _dot(WiBt, y)
             motion -= WiN1                           # −x, x = W⁻¹N1 − W⁻¹Bᵀ y
-            K = self.const.W_xx + self._W_tx.T @ motion + D.T @ y
+            K = _dot(self._W_tx.T, motion)           # K_e = W_xx − Nᵀ𝒦⁻¹N (docs/exact-stiffness.md §0)
+            K += self.const.W_xx
+            K += _dot(D.T, y)
             Kc = None
         else:
             Ls, Kc, info = _posv(S, _eye(n), lower=1)
             if not _pivots_positive(Ls, S, info):
                 raise SingularConfigurationError(self.locking_message())
-            y = Kc @ D
-            motion = WiBt @ y                        # −x, x = −W⁻¹Bᵀ y
-            K = D.T @ y
+            y = _dot(Kc, D)                          # K_b = Dᵀ (H C_f Hᵀ)⁻¹ D (eq. 3.22)
+            motion = _dot(WiBt, y) if joint_motion else None   # −x, x = −W⁻¹Bᵀ y
+            K = _dot(D.T, y)
         K += K.T
         K *= 0.5
         return (self.object_coordinates(K) if self.planar else K), motion, Kc, True
@@ -385,7 +393,7 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
         K_theta = check_positive_definite(check_array(joint_stiffness, "joint_stiffness", (grasp.n_joints,) * 2),
                                           "joint_stiffness")
     terms = stiffness_terms(grasp, second_order=geometric)
-    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False)
+    K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False, joint_motion=not terms.second_order)
     if terms.second_order:
         K_e, motion, _, well_posed = terms.solve(K_theta, geometric=True)
         if not well_posed:
