@@ -298,7 +298,7 @@ class ActuatedGrasp(Grasp):
         K[:nz, :nz] = actuation.actuator_stiffness
         K[nz:, nz:] = K_y
         s = self.__dict__
-        s.update(hand=grasp.hand, planar=grasp.planar, q=grasp.q, object_pose=grasp.object_pose,
+        s.update(hand=grasp.hand, planar=grasp.planar, q=grasp.q, _object_pose=grasp.object_pose,
                  kinematics=grasp.kinematics, joint_names=coords, contacts=tuple(states),
                  contact_jacobians=_frozen(J), contact_jacobian_derivatives=None if dJ is None else _frozen(dJ),
                  joint_stiffness=_frozen(K), base=grasp, actuation=actuation, coordinate_map=_frozen(T))

@@ -53,6 +53,13 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _locked(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``a`` (same memory order) on immutable bytes: ``setflags(write=True)`` fails on it, so
+    a cached value derived from it (K_θ's Cholesky factor) cannot go stale through a deliberate un-freeze."""
+    order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
+    return np.frombuffer(a.tobytes(order=order), dtype=a.dtype).reshape(a.shape, order=order)
+
+
 def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
     """Return ``grasp`` if it is a :class:`Grasp` (with a hand if ``needs_hand``), else raise
     :class:`InvalidGraspError` saying what ``caller`` needs."""
@@ -111,7 +118,7 @@ class Grasp(ReadOnlyState):
         s["hand"], s["planar"] = hand, bool(hand.planar)
         s["q"] = _readonly(_configuration(hand, q))   # a new array
         pose, R_B, p_B = _pose_parts(object_pose)
-        s["object_pose"] = pose
+        s["_object_pose"] = pose                       # handed out as copies (pin.SE3 is mutable)
         if self.planar and abs(R_B[2, 2] - 1.0) > 1e-9:
             raise InvalidGraspError("the hand is planar (xy plane): object_pose must be a rotation about z")
         with hand.scratch_data() as data:   # the kinematics are used here, once; the grasp keeps their results
@@ -133,9 +140,9 @@ class Grasp(ReadOnlyState):
             dJ.setflags(write=False)
             s["contact_jacobian_derivatives"] = dJ
         K, L = self._check_stiffness(joint_stiffness)   # a validated copy and its Cholesky factor
-        s["joint_stiffness"] = _readonly(K)
+        s["joint_stiffness"] = K = _locked(K)
         if L is not None:
-            s["_joint_factor"] = (K, L)
+            s["_joint_factor"] = (K, _locked(L))
         check_grasp_physics(self, cs, offsets, reaches)
 
     def __setattr__(self, key, value):
@@ -162,6 +169,12 @@ class Grasp(ReadOnlyState):
         construction factored it (else None)."""
         pair = self.__dict__.get("_joint_factor")
         return pair[1] if pair is not None and pair[0] is K_theta else None
+
+    @property
+    def object_pose(self) -> pin.SE3:
+        """The object frame B in the world, a new pin.SE3 each time (pin.SE3 is mutable; the grasp's own copy
+        defines its contact frames)."""
+        return pin.SE3(self._object_pose)
 
     # ---- derived quantities (cached: a grasp never changes) -----------------------------
 
@@ -287,9 +300,9 @@ class Grasp(ReadOnlyState):
                 if k not in ("joint_stiffness", "joint_compliance", "_joint_factor")}
         new.__dict__.update(keep)
         K, L = self._check_stiffness(joint_stiffness)
-        new.__dict__["joint_stiffness"] = _readonly(K)
+        new.__dict__["joint_stiffness"] = K = _locked(K)
         if L is not None:
-            new.__dict__["_joint_factor"] = (K, L)
+            new.__dict__["_joint_factor"] = (K, _locked(L))
         return new
 
     def __repr__(self) -> str:
@@ -486,9 +499,9 @@ class MatrixGrasp(Grasp):
     def stacked_contacts(self) -> ContactSet:
         return self._contact_set
 
-    @cached_property
+    @property
     def object_pose(self) -> pin.SE3:
-        """The identity (a matrix grasp's object frame is the one its ^P_BJ_i refer to)."""
+        """The identity (a matrix grasp's object frame is the one its ^P_BJ_i refer to), a new object each time."""
         return pin.SE3.Identity()
 
     @property

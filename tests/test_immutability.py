@@ -164,3 +164,22 @@ def test_unpickled_and_deep_copied_grasps_and_results_stay_read_only():
                 h.joint_stiffness[0, 0] = 1.0
         paths.append(quick_path)
     assert paths == [True, False]
+
+
+def test_cached_factor_and_pose_cannot_be_edited_behind_the_grasp():
+    """Found in review: K_θ's cached Cholesky factor was handed out writeable (L *= 2 changed every later K_b),
+    K_θ itself could be un-frozen (setflags(write=True)) and edited while its factor stayed, and object_pose was
+    the grasp's own mutable pin.SE3 (editing it before the contact frames were first read moved them)."""
+    g = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+    K_b = pg.grasp_stiffness(g).K_b
+    L = g.joint_factor(g.joint_stiffness)
+    assert L is not None and not L.flags.writeable
+    for a in (L, g.joint_stiffness, g.with_joint_stiffness(2 * g.joint_stiffness).joint_stiffness):
+        with pytest.raises(ValueError):
+            a.setflags(write=True)
+    fresh = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+    pose = fresh.object_pose
+    pose.translation = pose.translation + 1.0                  # the caller's copy only
+    assert np.array_equal(fresh.object_pose.translation, g.object_pose.translation)
+    assert np.array_equal(fresh.contacts[0].X_BP.homogeneous, g.contacts[0].X_BP.homogeneous)
+    assert np.array_equal(pg.grasp_stiffness(g).K_b, K_b)
