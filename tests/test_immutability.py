@@ -183,3 +183,20 @@ def test_cached_factor_and_pose_cannot_be_edited_behind_the_grasp():
     assert np.array_equal(fresh.object_pose.translation, g.object_pose.translation)
     assert np.array_equal(fresh.contacts[0].X_BP.homogeneous, g.contacts[0].X_BP.homogeneous)
     assert np.array_equal(pg.grasp_stiffness(g).K_b, K_b)
+
+
+def test_urdf_hands_and_grasps_pickle_for_multiprocessing():
+    """A Hand pickles as its constructor's arguments (the Pinocchio model pickles; mappingproxies and caches are
+    rebuilt), so URDF grasps can go to worker processes: the copy gives the same stiffness bit for bit, for a
+    hand with a closed loop (five-bar), the JPL hand and the Allegro; and a mimic hand's coupling survives."""
+    import copy
+    import pickle
+    for g in (allegro_grasp(0, kinds=("soft",) * 4, preload=1.0), five_bar_grasp(), jpl_rivet_grasp()):
+        for h in (pickle.loads(pickle.dumps(g)), copy.deepcopy(g)):
+            assert h.hand is not g.hand and h.hand.name == g.hand.name
+            assert pg.grasp_stiffness(h) == pg.grasp_stiffness(g)
+            assert len(h.hand.loops) == len(g.hand.loops)
+    m = pg.Hand.load("baxter_left_gripper")                         # a mimic joint (the second finger)
+    n = pickle.loads(pickle.dumps(m))
+    assert m.follower_joint_names and n.follower_joint_names == m.follower_joint_names
+    assert np.array_equal(n.actuation_matrix, m.actuation_matrix)

@@ -84,6 +84,12 @@ class Hand:
                  defaults: Mapping[str, float] | None = None, urdf_path: Path | None = None,
                  package_dirs: Sequence[str] | None = None, mimic: Mapping | None = None, planar: bool = False):
         s = self.__dict__  # attributes are written once, here; __setattr__ refuses afterwards
+        # what __reduce__ rebuilds the hand from (pickle, copy.deepcopy, multiprocessing): the validated state
+        # holds mappingproxies and caches that do not pickle, the constructor's arguments do
+        s["_init_args"] = ((model, name, dict(fingers) if isinstance(fingers, Mapping) else fingers),
+                           dict(joint_order=joint_order, loops=tuple(dict(lp) for lp in loops) if loops else (),
+                                defaults=dict(defaults) if defaults else None, urdf_path=urdf_path,
+                                package_dirs=package_dirs, mimic=dict(mimic) if mimic else None, planar=planar))
         if not isinstance(name, str) or not name:
             raise URDFError(f"a hand's name must be a non-empty string, got {name!r:.80}")
         if not isinstance(model, pin.Model):
@@ -153,6 +159,11 @@ class Hand:
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Hand is immutable (cannot set {key!r}); build a new one")
+
+    def __reduce__(self):
+        """Pickled as its constructor's arguments (the Pinocchio model pickles; the rest is rebuilt)."""
+        args, kwargs = self._init_args
+        return _rebuild_hand, (type(self), args, kwargs)
 
     def __delattr__(self, key):
         raise AttributeError("a Hand is immutable")
@@ -582,3 +593,8 @@ def _frame_index(model: pin.Model) -> dict:
         if f.name not in out or f.type == pin.FrameType.BODY:
             out[f.name] = i
     return out
+
+
+def _rebuild_hand(cls, args, kwargs):
+    """:meth:`Hand.__reduce__`'s constructor call (keyword-only arguments)."""
+    return cls(*args, **kwargs)
