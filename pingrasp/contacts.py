@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from .results import ReadOnlyState
 from .errors import InvalidGraspError
 from .io.arguments import check_flag, check_number
+from .results import ReadOnlyState
 
 __all__ = ["Contact", "CONTACT_KINDS", "selection_matrix", "transmitted_rows", "component_names",
            "PLANAR_CONTACT_ROWS", "contact_axes"]

@@ -22,7 +22,6 @@ import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from .results import ReadOnlyState, freeze
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
 from .grasp_checks import check_grasp_physics
@@ -35,6 +34,7 @@ from .hand_tables import hand_tables, kinds_layout
 from .io.arguments import check_bounded_array, is_bounded
 from .kinematics import Kinematics
 from .matrix_stiffness import MatrixTerms, matrix_layout, matrix_terms_of, quick_matrix_terms
+from .results import ReadOnlyState, freeze, locked_copy
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import (check_array, check_positive_definite, check_positive_semidefinite, check_vector,
                          positive_definite_factor)
@@ -51,13 +51,6 @@ def _frozen(a) -> np.ndarray:
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
-
-
-def _locked(a: np.ndarray) -> np.ndarray:
-    """A read-only copy of ``a`` (same memory order) on immutable bytes: ``setflags(write=True)`` fails on it, so
-    a cached value derived from it (K_θ's Cholesky factor) cannot go stale through a deliberate un-freeze."""
-    order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
-    return np.frombuffer(a.tobytes(order=order), dtype=a.dtype).reshape(a.shape, order=order)
 
 
 def check_grasp(grasp, caller: str, needs_hand: bool = False) -> "Grasp":
@@ -140,9 +133,9 @@ class Grasp(ReadOnlyState):
             dJ.setflags(write=False)
             s["contact_jacobian_derivatives"] = dJ
         K, L = self._check_stiffness(joint_stiffness)   # a validated copy and its Cholesky factor
-        s["joint_stiffness"] = K = _locked(K)
+        s["joint_stiffness"] = K = locked_copy(K)
         if L is not None:
-            s["_joint_factor"] = (K, _locked(L))
+            s["_joint_factor"] = (K, locked_copy(L))
         check_grasp_physics(self, cs, offsets, reaches)
 
     def __setattr__(self, key, value):
@@ -300,9 +293,9 @@ class Grasp(ReadOnlyState):
                 if k not in ("joint_stiffness", "joint_compliance", "_joint_factor")}
         new.__dict__.update(keep)
         K, L = self._check_stiffness(joint_stiffness)
-        new.__dict__["joint_stiffness"] = K = _locked(K)
+        new.__dict__["joint_stiffness"] = K = locked_copy(K)
         if L is not None:
-            new.__dict__["_joint_factor"] = (K, _locked(L))
+            new.__dict__["_joint_factor"] = (K, locked_copy(L))
         return new
 
     def __repr__(self) -> str:

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .results import ReadOnlyState
 from .compliance import StructuralCompliance
 from .contacts import PLANAR_CONTACT_ROWS, Contact, component_names, selection_matrix
 from .errors import InvalidGraspError
@@ -23,6 +22,7 @@ from .grasp_checks import FAR_CONTACT
 from .hand.chain_kinematics import skew_stack
 from .hand_tables import hand_tables, kinds_layout
 from .io.arguments import check_bounded_array, is_bounded
+from .results import ReadOnlyState
 from .validation import check_symmetric, check_vector
 
 __all__ = ["ContactState", "ContactSet", "resolve_contacts", "contact_frames", "contact_list", "adjoint", "skew_stack"]

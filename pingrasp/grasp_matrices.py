@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .results import ReadOnlyState
 from .contacts import PLANAR_CONTACT_ROWS
+from .results import ReadOnlyState
 from .spatial import skew
 
 __all__ = ["ContactMatrices", "contact_matrices", "stacked_contact_matrices", "geometric_wrench_matrix",

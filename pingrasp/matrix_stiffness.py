@@ -8,13 +8,12 @@ a microsecond of overhead and its arithmetic almost nothing, so the cost is the 
   ``concatenate``, which also checks that their rows agree); one Frobenius product tests finiteness and the
   ±MAX_MAGNITUDE bound of all of them (Σ x² below 0.99 MAX_MAGNITUDE² bounds every |x|; NaN and inf fail the
   comparison); shapes are compared on Python tuples; exact symmetry is a byte comparison of a matrix and its
-  transpose; K_θ is positive definite when its Cholesky factor L exists and ‖K_θ‖_F ‖K_θ⁻¹‖_F < 1e11 (then its
-  smallest eigenvalue exceeds 1e-11 of its largest: the test of
-  :func:`~pingrasp.validation.check_positive_definite`, 1e-12, with a margin); a structural compliance is positive
-  semi-definite when its Cholesky factor exists (singular ones: by the general eigenvalue test). Whatever these quick
-  tests cannot vouch for (other types, near-symmetric or ill-conditioned matrices, any error) gives None: the caller
-  then runs the general validators, which accept, symmetrise or word the error exactly as before. The quick path
-  never accepts what they reject.
+  transpose; K_θ is positive definite when its Cholesky factor proves it
+  (:func:`~pingrasp.validation.certified_cholesky`, the bound the general validation uses); a structural compliance
+  is positive semi-definite when its Cholesky factor exists (singular ones: by the general eigenvalue test). Whatever
+  these quick tests cannot vouch for (other types, near-symmetric or ill-conditioned matrices, any error) gives None:
+  the caller then runs the general validators, which accept, symmetrise or word the error exactly as before. The
+  quick path never accepts what they reject.
 * **One pass for K_b** (:func:`matrix_stiffness_parts`). With B = H J_θ, D = H ^P_BJ and C̃ = H C_s Hᵀ in the
   inputs' own contact coordinates (planar: [l, n, ω] and [x, y, θ]; the planar H has no signs there), both gathered
   from X by one ``take`` (:meth:`MatrixLayout.gather`, built once per kinds and finger sizes):
@@ -34,30 +33,24 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from .results import ReadOnlyState
 from .contacts import CONTACT_KINDS, transmitted_rows
 from .io.arguments import MAX_MAGNITUDE
+from .results import ReadOnlyState, freeze, read_only_eye
 from .spatial import PLANAR_TWIST_ROWS
+from .validation import certified_cholesky
 
 __all__ = ["MatrixLayout", "MatrixTerms", "matrix_layout", "quick_matrix_terms", "matrix_terms_of",
-           "positive_definite_factor", "matrix_stiffness_parts"]
+           "quick_positive_definite", "matrix_stiffness_parts"]
 
 _F64 = np.dtype(np.float64)
 #: Σ x² of an array below this bounds every |x| below MAX_MAGNITUDE (with room for the rounding of the sum)
 _BOUND2 = 0.99 * MAX_MAGNITUDE ** 2
-#: ‖K‖_F² ‖K⁻¹‖_F² below this: cond₂(K) < 1e11, inside check_positive_definite's 1e12
-_COND2 = 1e22
-_potrf, _potrs, _potri = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs, scipy.linalg.lapack.dpotri
+_potrf, _potrs = scipy.linalg.lapack.dpotrf, scipy.linalg.lapack.dpotrs
 _dot, _vdot, _add, _concatenate = np.dot, np.vdot, np.add, np.concatenate
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
-
-
 #: one zero column per coordinate count, appended to X: the gather of B reads its zeros there
-_ZERO_COLUMN = {3: _readonly(np.zeros((3, 1))), 6: _readonly(np.zeros((6, 1)))}
+_ZERO_COLUMN = {3: freeze(np.zeros((3, 1))), 6: freeze(np.zeros((6, 1)))}
 
 
 class MatrixLayout(ReadOnlyState):
@@ -100,9 +93,9 @@ class MatrixLayout(ReadOnlyState):
         dst = [(bounds[i] + a) * n + bounds[i] + b for i, rows_i in enumerate(local)
                for a in range(len(rows_i)) for b in range(len(rows_i))]
         self.kinds, self.planar, self.d, self.n, self.local, self.bounds = kinds, planar, d, n, local, tuple(bounds)
-        self.rows = _readonly(rows)
-        self.scatter = _readonly((rows[:, None] * (d * nc) + rows[None, :]).ravel())
-        self.c_source, self.c_target = _readonly(np.array(src, dtype=int)), _readonly(np.array(dst, dtype=int))
+        self.rows = freeze(rows)
+        self.scatter = freeze((rows[:, None] * (d * nc) + rows[None, :]).ravel())
+        self.c_source, self.c_target = freeze(np.array(src, dtype=int)), freeze(np.array(dst, dtype=int))
         self._gathers: dict = {}
 
     def gather(self, sizes: tuple) -> np.ndarray:
@@ -130,7 +123,7 @@ class MatrixLayout(ReadOnlyState):
                     first = r * width + m + d * i
                     d_idx += [first, first + 1, zero, zero, zero, first + 2] if self.planar else \
                         range(first, first + d)
-            out = _readonly(np.array(b_idx + d_idx, dtype=int))
+            out = freeze(np.array(b_idx + d_idx, dtype=int))
             if len(self._gathers) > 64:
                 self._gathers.clear()
             self._gathers[sizes] = out
@@ -202,24 +195,25 @@ class MatrixTerms(ReadOnlyState):
         for i, m_i in enumerate(self.sizes):
             J[i, :, c:c + m_i] = self.X[:, c:c + m_i]
             c += m_i
-        return _readonly(J)
+        return freeze(J)
 
     @property
     def A(self) -> np.ndarray:
         """^P_BJ_i (n_c, d, d) (eq. 1.4), a new read-only array."""
         d, nc, m = self.layout.d, len(self.layout.kinds), self.B.shape[1]
-        return _readonly(self.X[:, m:m + nc * d].reshape(d, nc, d).transpose(1, 0, 2).copy())
+        return freeze(self.X[:, m:m + nc * d].reshape(d, nc, d).transpose(1, 0, 2).copy())
 
 
-def positive_definite_factor(K, m: int):
-    """(a read-only copy of K, its lower Cholesky factor) when K is a float64 (m × m) array, exactly symmetric, finite
-    and positive definite with cond₂ < 1e11 (module docstring); None when the quick test cannot tell (then
+def quick_positive_definite(K, m: int):
+    """(a locked read-only copy of K, its lower Cholesky factor) when K is a float64 (m × m) array, exactly
+    symmetric, finite and certified positive definite by its factor
+    (:func:`~pingrasp.validation.certified_cholesky`); None when the quick test cannot tell (then
     :func:`~pingrasp.validation.check_positive_definite` decides).
 
     Examples
     --------
-    >>> K, L = positive_definite_factor(np.diag([4.0, 1.0]), 2)
-    >>> L.diagonal().tolist(), positive_definite_factor(np.diag([1.0, 1e-13]), 2)
+    >>> K, L = quick_positive_definite(np.diag([4.0, 1.0]), 2)
+    >>> L.diagonal().tolist(), quick_positive_definite(np.diag([1.0, 1e-13]), 2)
     ([2.0, 1.0], None)
     """
     if not (type(K) is np.ndarray and K.dtype is _F64 and K.shape == (m, m)):
@@ -230,13 +224,10 @@ def positive_definite_factor(K, m: int):
     kk = _vdot(K, K)   # vdot: no floating-point warning on overflow (inf fails the test below)
     if not 0.0 < kk < 1e300:   # NaN, inf, overflow or zero: the general test
         return None
-    L, info = _potrf(K, 1, 1)
-    if info:
+    L, certified = certified_cholesky(K)
+    if not certified:
         return None
-    inv_lower, info = _potri(L, 1)   # the lower triangle of K⁻¹: ‖K⁻¹‖_F² ≤ 2 Σ (its entries)²
-    if info or not 2.0 * kk * _vdot(inv_lower, inv_lower) < _COND2:
-        return None
-    return np.frombuffer(data).reshape(m, m), L   # a copy that no one can make writeable (its base is bytes)
+    return np.frombuffer(data).reshape(m, m), L   # results.locked_copy of K, reusing the bytes read above
 
 
 def _psd(C: np.ndarray) -> bool:
@@ -269,7 +260,7 @@ def _compliances(given, nc: int, d: int, lay: MatrixLayout):
         return None
     C = np.zeros((lay.n, lay.n))
     C.put(lay.c_target, Cs.take(lay.c_source))
-    return Cs, _readonly(C)
+    return Cs, freeze(C)
 
 
 def quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_compliance=None) -> MatrixTerms | None:
@@ -307,7 +298,7 @@ def quick_matrix_terms(J_theta, J_B, kinds, joint_stiffness, structural_complian
             return None
         Cs, C = out
     m = sum(sizes)
-    factor = positive_definite_factor(joint_stiffness, m)
+    factor = quick_positive_definite(joint_stiffness, m)
     if factor is None:
         return None
     X.setflags(write=False)
@@ -327,7 +318,7 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
     """(K_p, K_b, K_J, K_e, ∂θ/∂x_b, True) of a matrix grasp with the validated joint stiffness ``K_theta``
     (eqs. 3.18–3.22, module docstring): the fields of :class:`~pingrasp.stiffness.GraspStiffness`, in the grasp's
     output coordinates (planar: [x, y, θ] and [l, n, ω] per contact); K_J = 0 (no Jacobian derivatives) and
-    K_e = K_b. ``joint_stiffness``: another K_θ, used if the quick test of :func:`positive_definite_factor` vouches
+    K_e = K_b. ``joint_stiffness``: another K_θ, used if the quick test of :func:`quick_positive_definite` vouches
     for it. None when the general route must decide (another K_θ that the quick test cannot vouch for; S = H C_f Hᵀ
     not positive definite: kinematic locking, whose error that route words).
 
@@ -339,7 +330,7 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
     """
     B, D, lay = terms.B, terms.D, terms.layout
     if joint_stiffness is not None:
-        factor = positive_definite_factor(joint_stiffness, B.shape[1])
+        factor = quick_positive_definite(joint_stiffness, B.shape[1])
         if factor is None:
             return None
         L = factor[1]
@@ -356,7 +347,7 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
     Ls, info = _potrf(S, 1, 1)
     if info or not min(Ls.diagonal().tolist()) ** 2 > 1e-11 * max(S.diagonal().tolist()):
         return None                                 # StiffnessTerms.solve's tolerance: locking
-    Kc = _potrs(Ls, _eye(lay.n), 1)[0]              # (H C_f Hᵀ)⁻¹
+    Kc = _potrs(Ls, read_only_eye(lay.n), 1)[0]              # (H C_f Hᵀ)⁻¹
     y = _dot(Kc, D)
     motion = _dot(Z, y)
     K = _dot(D.T, y)                                # Dᵀ K_c D (eq. 3.22)
@@ -371,18 +362,9 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
 
 
 _PLANAR_BLOCK = np.ix_(PLANAR_TWIST_ROWS, PLANAR_TWIST_ROWS)
-_EYES: dict = {}
 
 
-def _eye(n: int) -> np.ndarray:
-    """A read-only identity of size n (shared: potrs copies its right-hand side)."""
-    I = _EYES.get(n)
-    if I is None:
-        I = _EYES[n] = _readonly(np.eye(n))
-    return I
-
-
-_ZERO_BASES = {d: _readonly(np.zeros((d, d))) for d in (3, 6)}
+_ZERO_BASES = {d: freeze(np.zeros((d, d))) for d in (3, 6)}
 _ZEROS = {d: z[:] for d, z in _ZERO_BASES.items()}   # views of read-only bases: they cannot be made writeable
 
 

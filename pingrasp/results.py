@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Result", "ReadOnlyState", "to_jsonable", "to_json_safe", "freeze", "freeze_tree"]
+__all__ = ["Result", "ReadOnlyState", "to_jsonable", "to_json_safe", "freeze", "freeze_tree", "locked_copy",
+           "read_only_eye"]
 
 
 def freeze(a: Any) -> Any:
@@ -31,6 +32,33 @@ def freeze(a: Any) -> Any:
     if isinstance(a, np.ndarray):
         a.flags.writeable = False
     return a
+
+
+def locked_copy(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``a`` (same memory order) on immutable bytes: ``setflags(write=True)`` fails on it, so a
+    value cached from it (a Cholesky factor) cannot go stale through a deliberate un-freeze.
+
+    >>> K = locked_copy(np.eye(2))
+    >>> K.flags.writeable, K.flags.owndata
+    (False, False)
+    """
+    order = "F" if a.flags.f_contiguous and not a.flags.c_contiguous else "C"
+    return np.frombuffer(a.tobytes(order=order), dtype=a.dtype).reshape(a.shape, order=order)
+
+
+_EYES: dict = {}
+
+
+def read_only_eye(n: int) -> np.ndarray:
+    """A shared read-only identity of size n (a right-hand side for LAPACK solves, which copy it).
+
+    >>> read_only_eye(2) is read_only_eye(2), read_only_eye(2).flags.writeable
+    (True, False)
+    """
+    I = _EYES.get(n)
+    if I is None:
+        I = _EYES[n] = freeze(np.eye(n))
+    return I
 
 
 def freeze_tree(x: Any) -> Any:

@@ -32,7 +32,7 @@ from .grasp import MatrixGrasp, check_grasp
 from .grasp_matrices import ContactMatrices
 from .io.arguments import check_flag
 from .matrix_stiffness import matrix_stiffness_parts
-from .results import Result
+from .results import Result, read_only_eye
 from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import check_array, check_positive_definite
@@ -130,16 +130,6 @@ def _cho_solve(L: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-_EYES: dict = {}
-
-
-def _eye(n: int) -> np.ndarray:
-    """A read-only identity of size n (shared: potrs copies its right-hand side)."""
-    I = _EYES.get(n)
-    if I is None:
-        I = _EYES[n] = np.eye(n)
-        I.flags.writeable = False
-    return I
 
 
 class StiffnessTerms:
@@ -259,7 +249,7 @@ class StiffnessTerms:
             K += _dot(D.T, y)
             Kc = None
         else:
-            Ls, Kc, info = _posv(S, _eye(n), lower=1)
+            Ls, Kc, info = _posv(S, read_only_eye(n), lower=1)
             if not _pivots_positive(Ls, S, info):
                 raise SingularConfigurationError(self.locking_message())
             y = _dot(Kc, D)                          # K_b = Dᵀ (H C_f Hᵀ)⁻¹ D (eq. 3.22)

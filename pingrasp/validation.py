@@ -12,6 +12,7 @@ import scipy.linalg
 from .errors import InvalidGraspError
 
 __all__ = [
+    "certified_cholesky",
     "check_array",
     "check_vector",
     "finite_vector",
@@ -150,9 +151,8 @@ def check_positive_definite(value, name: str, size: int | None = None) -> np.nda
 def positive_definite_factor(value, name: str, size: int | None = None, validated: bool = False) -> tuple:
     """:func:`check_positive_definite` and the lower Cholesky factor of the matrix (LAPACK potrf, None when it fails).
 
-    The factor usually decides the test without an eigenvalue decomposition: λ_min ≥ 1/tr(K⁻¹) = 1/‖L⁻¹‖_F² and
-    λ_max ≤ tr(K), so tr(K)·‖L⁻¹‖_F² < 0.5e12 proves λ_min > 2e-12 λ_max (the test's threshold with a factor 2 for
-    round-off); otherwise (an ill-conditioned or indefinite matrix) the eigenvalues decide, as in
+    The factor usually decides the test without an eigenvalue decomposition (:func:`certified_cholesky`);
+    otherwise (an ill-conditioned or indefinite matrix) the eigenvalues decide, as in
     :func:`check_positive_definite`, with its message.
 
     ``validated``: ``value`` is already :func:`check_array`'s output (a finite float square array of the right
@@ -167,15 +167,28 @@ def positive_definite_factor(value, name: str, size: int | None = None, validate
     arr = _symmetrised(value, name) if validated else check_symmetric(value, name, size)
     if not arr.size:
         return check_positive_definite(arr, name), None
-    L, info = _potrf(arr, lower=1, clean=1)
+    L, certified = certified_cholesky(arr)
+    return (arr if certified else check_positive_definite(arr, name)), L
+
+
+def certified_cholesky(K: np.ndarray) -> tuple:
+    """(L, certified): the lower Cholesky factor of a finite symmetric float array K (LAPACK potrf; None when it
+    fails) and whether it proves the positive-definiteness test of :func:`check_positive_definite`:
+    λ_min ≥ 1/tr(K⁻¹) = 1/‖L⁻¹‖_F² and λ_max ≤ tr(K) = ‖L‖_F², so ‖L‖_F ‖L⁻¹‖_F < √(0.5e12) proves
+    λ_min > 2e-12 λ_max (the test's 1e-12, with a factor 2 for round-off). The norms are BLAS's scaled ones, so
+    entries near the ends of the float range neither overflow nor warn.
+
+    >>> L, ok = certified_cholesky(np.diag([4.0, 1.0]))
+    >>> L.diagonal().tolist(), ok, certified_cholesky(np.diag([1.0, 1e-13]))[1]
+    ([2.0, 1.0], True, False)
+    """
+    L, info = _potrf(K, lower=1, clean=1)
     if info != 0:
-        return check_positive_definite(arr, name), None
+        return None, False
     Li, info = _trtri(L, lower=1)
-    if info == 0:   # tr(K) = ‖L‖_F², tr(K⁻¹) = ‖L⁻¹‖_F² (potrf and trtri return Fortran-ordered triangles)
-        l, li = L.ravel(order="K"), Li.ravel(order="K")
-        if float(_nrm2(l)) * float(_nrm2(li)) < 707106.78:      # √(0.5e12); Python floats overflow to inf quietly
-            return arr, L
-    return check_positive_definite(arr, name), L
+    # potrf and trtri return Fortran-ordered triangles: ravel in memory order; Python floats overflow to inf quietly
+    certified = info == 0 and float(_nrm2(L.ravel(order="K"))) * float(_nrm2(Li.ravel(order="K"))) < 707106.78
+    return L, certified
 
 
 def check_positive_semidefinite(value, name: str, size: int | None = None) -> np.ndarray:
