@@ -15,7 +15,6 @@ stiffness gives another grasp (:meth:`Grasp.with_joint_stiffness`), so cached qu
 
 from __future__ import annotations
 
-from functools import cached_property
 from typing import Sequence
 
 import numpy as np
@@ -132,10 +131,7 @@ class Grasp(ReadOnlyState):
         if dJ is not None:
             dJ.setflags(write=False)
             s["contact_jacobian_derivatives"] = dJ
-        K, L = self._check_stiffness(joint_stiffness)   # a validated copy and its Cholesky factor
-        s["joint_stiffness"] = K = locked_copy(K)
-        if L is not None:
-            s["_joint_factor"] = (K, locked_copy(L))
+        s.update(self._stiffness_state(joint_stiffness))
         check_grasp_physics(self, cs, offsets, reaches)
 
     def __setattr__(self, key, value):
@@ -156,6 +152,13 @@ class Grasp(ReadOnlyState):
             raise InvalidGraspError(
                 f"joint_stiffness must be {m}x{m} over grasp.joint_names {list(self.joint_names)}, got shape {K.shape}")
         return positive_definite_factor(K, "joint_stiffness", validated=True)
+
+    def _stiffness_state(self, joint_stiffness) -> dict:
+        """``joint_stiffness`` (K_θ validated, as a locked copy) and, when the validation factored it,
+        ``_joint_factor`` (that array and its locked Cholesky factor, for :meth:`joint_factor`)."""
+        K, L = self._check_stiffness(joint_stiffness)
+        K = locked_copy(K)
+        return {"joint_stiffness": K} if L is None else {"joint_stiffness": K, "_joint_factor": (K, locked_copy(L))}
 
     def joint_factor(self, K_theta: np.ndarray) -> np.ndarray | None:
         """The lower Cholesky factor of ``K_theta`` (LAPACK potrf) if it is this grasp's own joint stiffness array and
@@ -292,10 +295,7 @@ class Grasp(ReadOnlyState):
         keep = {k: v for k, v in self.__dict__.items()
                 if k not in ("joint_stiffness", "joint_compliance", "_joint_factor")}
         new.__dict__.update(keep)
-        K, L = self._check_stiffness(joint_stiffness)
-        new.__dict__["joint_stiffness"] = K = locked_copy(K)
-        if L is not None:
-            new.__dict__["_joint_factor"] = (K, locked_copy(L))
+        new.__dict__.update(self._stiffness_state(joint_stiffness))
         return new
 
     def __repr__(self) -> str:
@@ -458,20 +458,20 @@ class MatrixGrasp(Grasp):
 
     # ---- built on first use by quick-path grasps (the general path sets them at construction) ----
 
-    @cached_property
+    @cached_attribute
     def matrix_terms(self) -> MatrixTerms:
         """B = H J_θ, D = H ^P_BJ and C̃ in the inputs' coordinates, with the index tables of the kinds: what K_b
         needs (:class:`~pingrasp.matrix_stiffness.MatrixTerms`)."""
         lay = matrix_layout(tuple(str(k) for k in self.stacked_contacts.kinds), self.planar)
         return matrix_terms_of(lay, self.transmitted_jacobian, self.contact_matrices.D, self.contact_matrices.C)
 
-    @cached_property
+    @cached_attribute
     def contact_jacobians(self) -> np.ndarray:
         """J_θ,i of every contact over all joints (n_c, 6, m), in spatial contact coordinates, read-only."""
         J = self.matrix_terms.J
         return _readonly(PLANAR_CONTACT_ROWS.T @ J) if self.planar else J
 
-    @cached_property
+    @cached_attribute
     def _contact_set(self) -> ContactSet:
         t = self.matrix_terms
         lay, nc = t.layout, len(t.layout.kinds)
