@@ -187,8 +187,9 @@ def test_the_oracle_onset_is_not_the_start_of_its_step():
     """The oracle's first onset estimate (``frozen_onsets=True``: Φ_i along the step with the step's own increment
     of the other slips, σ_i frozen) put seed 7's second onset at the start of the step containing it, τ = 1.8000
     at h = 1/20, 1/40, 1/80 (1.80625 at 1/160), on the issue's path (to 3/4 of the way to the collapse as
-    grasp_sliding then placed it, 1.93836), where grasp_sliding has 1.80859. Contact 1 is inside its surface there in both codes (Φ_1 = √(f_l² + f_m² + (a m_n)²) − μ f_n
-    = −1.36e-3 N at τ = 1.8, evaluated here from their forces): once contact 1 slides, contact 0 slides with it
+    grasp_sliding then placed it, 1.93836), where grasp_sliding has 1.80859. Contact 1 is inside its surface
+    there in both codes (Φ_1 = √(f_l² + f_m² + (a m_n)²) − μ f_n = −1.36e-3 N at τ = 1.8, evaluated here from
+    their forces): once contact 1 slides, contact 0 slides with it
     4000 times further per step (0.30 against 7.4e-5 at h = 1/20), so Φ_1 with that increment crosses 0 right
     after the step's start. The fixed estimate (Φ_1 at the end of the step with the previous sliding set) is
     first order to grasp_sliding's 1.8085876 (1.2e-8 at h = 1/20)."""

@@ -157,7 +157,8 @@ def test_unpickled_and_deep_copied_grasps_and_results_stay_read_only():
         quick_path = "matrix_terms" in g.__dict__
         K = pg.grasp_stiffness(g, geometric=False)
         g.contact_matrices, g.stacked_contacts                     # built lazily on the quick path
-        for h, r in ((pickle.loads(pickle.dumps(g)), pickle.loads(pickle.dumps(K))), (copy.deepcopy(g), copy.deepcopy(K))):
+        copies = ((pickle.loads(pickle.dumps(g)), pickle.loads(pickle.dumps(K))), (copy.deepcopy(g), copy.deepcopy(K)))
+        for h, r in copies:
             assert _writeable_arrays(h) == [] and _writeable_arrays(r, path="r") == []
             assert pg.grasp_stiffness(h, geometric=False) == K and r == K
             with pytest.raises(ValueError, match="read-only"):

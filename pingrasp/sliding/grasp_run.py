@@ -343,9 +343,11 @@ class GraspRun:
             self.notes.append(f"at tau = {seg + u:.6g}: no consistent set of sliding contacts")
             return None
         self.contact_changes(active, new, seg, u)
-        if new != tuple(active):
-            *_, a, b = self.evaluate(sigma, seg, u)
-            self.floor = {new: _COLLAPSE * min(1.0, self.conditioning(a, b, list(new), self.rates(seg)[2]))} if new else {}
+        if new != tuple(active):   # a new set collapses at _COLLAPSE of its det now (an absolute _COLLAPSE at most)
+            self.floor = {}
+            if new:
+                *_, a, b = self.evaluate(sigma, seg, u)
+                self.floor[new] = _COLLAPSE * min(1.0, self.conditioning(a, b, list(new), self.rates(seg)[2]))
         return new
 
     def sticking_step(self, sigma, seg, u):
