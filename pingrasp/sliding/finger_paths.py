@@ -28,7 +28,6 @@ import numpy as np
 
 from ..errors import SingularConfigurationError, URDFError
 from ..hand.chain_kinematics import ChainKinematics
-from ..spatial import skew
 from .surface_flow import FlowRun
 
 __all__ = ["FingerBatch", "merged_vertices", "DenseFlowRun", "fill_samples", "batch_gap_normal",
@@ -75,8 +74,6 @@ class FingerBatch:
         values[hand.actuated_v] = kin.base
         self.values0, self.finger_v = values, np.asarray(hand.actuated_v)[kin.cols]
         self.ck = ck
-        # one serial chain from the root: the columns' kinematics entry by entry (_serial)
-        self.serial = all(ck.parent[j] == (ck.joints[c - 1] if c else 0) for c, j in enumerate(ck.joints))
         probe = kin.base[kin.cols] + 0.1 * np.arange(1, kin.m + 1)
         try:
             ref = kin(probe, second_order=True)
@@ -103,8 +100,6 @@ class FingerBatch:
         values = np.broadcast_to(self.values0, (theta.shape[0], self.values0.size)).copy()
         values[:, self.finger_v] = theta
         hand.mimic.apply(values)
-        if self.serial:
-            return self._serial(values[:, ck.v_index], second_order)
         fk = ck.forward(values[:, ck.v_index])
         x, Jq = ck.point(fk, self.kin.joint_id, self.offset)
         J = Jq[:, :3] @ self.S
@@ -113,67 +108,6 @@ class FingerBatch:
             H = ck.point_hessians(Jq, ck.precedes)
             dJ = H if self.identity else self.S.T @ H @ self.S
         return x, J, dJ
-
-
-    def _serial(self, V, second_order):
-        """x, J, ∂J/∂θ of a serial chain for column values V (N, n), written entry by entry on (N,) arrays
-        (numpy's 3 × 3 products over a leading axis cost 10–20× the same arithmetic on whole columns): the chain
-        kinematics of :class:`~pingrasp.hand.chain_kinematics.ChainKinematics` (R_j = R_parent R0 Rot(a, q),
-        o_j = o_parent + R_parent t0 (+ q R_parent R0 a, prismatic)), J_c = [a_c × (p − o_c)] or [a_c], and
-        ∂²p/∂q_c∂q_d = ω_c × v_d for c ⪯ d (its point Hessians)."""
-        ck = self.ck
-        N = V.shape[0]
-        one, zero = np.ones(N), np.zeros(N)
-        Rp = [[one if i == k else zero for k in range(3)] for i in range(3)]
-        op = [zero, zero, zero]
-        axes, origins, revolute = [], [], []
-        for c, j in enumerate(ck.joints):
-            R0, t0 = ck.place[j]
-            a = ck.axis[j]
-            q = V[:, c]
-            if ck.revolute[c]:
-                s_, c1 = np.sin(q), 1.0 - np.cos(q)
-                M1 = R0 @ skew(a)                   # R0 Rot(a, q) = R0 + sin q R0 â + (1 − cos q) R0 â²
-                M2 = M1 @ skew(a)
-                B = [[R0[i, k] + s_ * M1[i, k] + c1 * M2[i, k] for k in range(3)] for i in range(3)]
-                t = [t0[0] + zero, t0[1] + zero, t0[2] + zero]
-            else:
-                B = [[R0[i, k] + zero for k in range(3)] for i in range(3)]
-                ra = R0 @ a
-                t = [t0[i] + q * ra[i] for i in range(3)]
-            o = [op[i] + Rp[i][0] * t[0] + Rp[i][1] * t[1] + Rp[i][2] * t[2] for i in range(3)]
-            R = [[Rp[i][0] * B[0][k] + Rp[i][1] * B[1][k] + Rp[i][2] * B[2][k] for k in range(3)] for i in range(3)]
-            axes.append([R[i][0] * a[0] + R[i][1] * a[1] + R[i][2] * a[2] for i in range(3)])
-            origins.append(o)
-            revolute.append(bool(ck.revolute[c]))
-            Rp, op = R, o
-        off = self.offset
-        p = [op[i] + Rp[i][0] * off[0] + Rp[i][1] * off[1] + Rp[i][2] * off[2] for i in range(3)]
-        n = len(ck.joints)
-        v, w = [], []
-        for a, o, rev in zip(axes, origins, revolute):
-            if rev:
-                d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]]
-                v.append([a[1] * d[2] - a[2] * d[1], a[2] * d[0] - a[0] * d[2], a[0] * d[1] - a[1] * d[0]])
-                w.append(a)
-            else:
-                v.append(a)
-                w.append(None)
-        x = np.stack(p, axis=1)
-        Jq = np.stack([np.stack(vc, axis=1) for vc in v], axis=2)                     # (N, 3, n)
-        J = Jq if self.identity else Jq @ self.S
-        if not second_order:
-            return x, J, None
-        H = np.zeros((N, 3, n, n))
-        for c in range(n):
-            if w[c] is None:
-                continue
-            for d in range(c, n):
-                wc, vd = w[c], v[d]
-                cross = np.stack([wc[1] * vd[2] - wc[2] * vd[1], wc[2] * vd[0] - wc[0] * vd[2],
-                                  wc[0] * vd[1] - wc[1] * vd[0]], axis=1)
-                H[:, :, c, d] = H[:, :, d, c] = cross
-        return x, J, (H if self.identity else self.S.T @ H @ self.S)
 
 
 def merged_vertices(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
