@@ -262,10 +262,15 @@ class JointHessians:
             self._gathered = T
         return self._gathered
 
+    @property
+    def contraction_indices(self) -> np.ndarray:
+        """(m, m) int array: the row of ``raw`` (as an (nv², 6n) matrix) that holds T[:, :, j, k] (read-only)."""
+        return _contraction_gather(self.nv, self.tv)
+
     def contract(self, v: np.ndarray) -> np.ndarray:
         """Σ_i Σ_a v[i, a] T[i, a] (m × m) for v (n, 6)."""
         n = self.raw.shape[1]
-        return np.dot(self.raw.reshape(-1, 6 * n), v.reshape(6 * n)).take(_contraction_gather(self.nv, self.tv))
+        return np.dot(self.raw.reshape(-1, 6 * n), v.reshape(6 * n)).take(self.contraction_indices)
 
     def derivatives(self, adjoints: np.ndarray) -> np.ndarray:
         """dJ = Ad T (n, 6, m, m) for the frames' adjoints Ad(X_jF⁻¹) (n, 6, 6)."""

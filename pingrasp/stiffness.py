@@ -28,9 +28,10 @@ import scipy.linalg
 
 from .contacts import component_names
 from .errors import GraspWarning, InvalidGraspError, SingularConfigurationError
-from .grasp import MatrixGrasp, check_grasp
+from .grasp import Grasp, MatrixGrasp, check_grasp
 from .grasp_matrices import ContactMatrices
 from .io.arguments import check_flag
+from .kernel import kernel_stiffness_parts
 from .matrix_stiffness import matrix_stiffness_parts
 from .results import Result, read_only_eye
 from .threads import single_threaded_blas
@@ -382,6 +383,9 @@ def grasp_stiffness(grasp, geometric: bool = True, joint_stiffness=None) -> Gras
     else:
         K_theta = check_positive_definite(check_array(joint_stiffness, "joint_stiffness", (grasp.n_joints,) * 2),
                                           "joint_stiffness")
+    parts = kernel_stiffness_parts(grasp, K_theta, geometric) if type(grasp) is Grasp else None
+    if parts is not None:   # the compiled kernel (pingrasp.kernel): the same formulas in one call
+        return GraspStiffness.from_values(*parts)
     terms = stiffness_terms(grasp, second_order=geometric)
     K_b, motion, Kc, _ = terms.solve(K_theta, geometric=False, joint_motion=not terms.second_order)
     if terms.second_order:

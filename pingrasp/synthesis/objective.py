@@ -127,9 +127,12 @@ class Objective:
             return None
         if self.planar:
             Y = Y[:, PLANAR_TWIST_ROWS]
-        Ys = Y @ self.S.T
-        r = (self.S @ K_e @ self.S.T)[self.pa, self.pb] * self.w - self.target
-        return Evaluation(K_e, r, Ys, ok, P, float(r @ r))
+        r = self.residual(K_e)
+        return Evaluation(K_e, r, Y @ self.S.T, ok, P, float(r @ r))
+
+    def residual(self, K_e: np.ndarray) -> np.ndarray:
+        """r = w ⊙ vech(S (K_e − K_d) Sᵀ) of a grasp stiffness K_e (d × d)."""
+        return (self.S @ K_e @ self.S.T)[self.pa, self.pb] * self.w - self.target
 
     def relative_residual(self, ev: Evaluation) -> float:
         """‖r‖ / ‖w ⊙ vech(S K_d Sᵀ)‖ (the numerator alone when the weighted target is zero)."""

@@ -1,0 +1,377 @@
+/* pingrasp.kernel_c: the exact stiffness of one spatial grasp in one call (issue 11).
+ *
+ * What pingrasp.stiffness computes with ~40 numpy and LAPACK calls (each costing microseconds, more than the
+ * arithmetic at these sizes) is done here in plain loops: the geometric terms G, W_θx, W_xx (docs/exact-stiffness.md
+ * §0), K_b = Dᵀ (B K_θ⁻¹ Bᵀ + C̃)⁻¹ D (thesis eq. 3.22), K_e = W_xx − Nᵀ 𝒦⁻¹ N by block elimination (docs §6;
+ * K_e = K_b + K_J, eq. 3.35) and K_p = Hᵀ (H C_f Hᵀ)⁻¹ H (eq. 3.21). The formulas, their order and their tests
+ * (Cholesky pivots) are those of pingrasp.stiffness.StiffnessTerms.solve, which stays the reference: the tests
+ * compare the two on many grasps (tests/test_kernel.py). Every case this kernel does not cover — a K_θ + G or a
+ * contact compliance that is not positive definite (buckling, locking), non-finite results — returns a status and
+ * the caller takes the numpy path, which words the errors and warnings.
+ *
+ * Arrays are C-contiguous float64 (int64 for indices), row-major; the caller (pingrasp/kernel.py) checks shapes.
+ * No BLAS: m, n ≤ a few tens, where the loops beat the call overhead of a BLAS routine.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Σ a_q b_q in four interleaved sums: a single running sum is one long chain of dependent additions, which
+ * costs more than every other loop here (the compiler may not reorder floating-point sums itself). */
+static double dot(const double *a, const double *b, long n) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    long q = 0;
+    for (; q + 4 <= n; q += 4) {
+        s0 += a[q] * b[q];
+        s1 += a[q + 1] * b[q + 1];
+        s2 += a[q + 2] * b[q + 2];
+        s3 += a[q + 3] * b[q + 3];
+    }
+    for (; q < n; q++) s0 += a[q] * b[q];
+    return (s0 + s1) + (s2 + s3);
+}
+
+/* Lower Cholesky factor of the symmetric n×n matrix A (its lower triangle is read), in place in L (may be A).
+ * Returns 0, or k + 1 if the k-th pivot is not positive (LAPACK potrf's info; NaN fails too). */
+static int cholesky(const double *A, double *L, int n) {
+    for (int j = 0; j < n; j++) {
+        double d = A[j * n + j] - dot(L + j * n, L + j * n, j);
+        if (!(d > 0.0)) return j + 1;
+        d = sqrt(d);
+        L[j * n + j] = d;
+        for (int i = j + 1; i < n; i++) {
+            L[i * n + j] = (A[i * n + j] - dot(L + i * n, L + j * n, j)) / d;
+        }
+        for (int i = 0; i < j; i++) L[i * n + j] = 0.0;   /* the upper triangle zeroed (LAPACK's clean=1) */
+    }
+    return 0;
+}
+
+/* X ← (L Lᵀ)⁻¹ X for X (n × k), in place. */
+static void cholesky_solve(const double *L, double *X, int n, int k) {
+    for (int i = 0; i < n; i++) {
+        double *restrict xi = X + (size_t)i * k;
+        for (int p = 0; p < i; p++) {
+            const double l = L[i * n + p], *restrict xp = X + (size_t)p * k;
+            for (int c = 0; c < k; c++) xi[c] -= l * xp[c];
+        }
+        const double d = L[i * n + i];
+        for (int c = 0; c < k; c++) xi[c] /= d;
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double *restrict xi = X + (size_t)i * k;
+        for (int p = i + 1; p < n; p++) {
+            const double l = L[p * n + i], *restrict xp = X + (size_t)p * k;
+            for (int c = 0; c < k; c++) xi[c] -= l * xp[c];
+        }
+        const double d = L[i * n + i];
+        for (int c = 0; c < k; c++) xi[c] /= d;
+    }
+}
+
+/* pingrasp.stiffness._pivots_positive: every squared pivot above 1e-11 × M's largest diagonal entry. */
+static int pivots_positive(const double *L, const double *M, int n) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        if (L[i * n + i] < lo) lo = L[i * n + i];
+        if (M[i * n + i] > hi) hi = M[i * n + i];
+    }
+    return n == 0 || lo * lo > 1e-11 * hi;
+}
+
+/* C (r × c) = Aᵀ B for A (k × r), B (k × c), added to C if add. */
+static void gemm_tn(const double *restrict A, const double *restrict B, double *restrict C, int k, int r, int c, int add) {
+    if (!add) memset(C, 0, sizeof(double) * (size_t)r * c);
+    for (int p = 0; p < k; p++)
+        for (int i = 0; i < r; i++) {
+            const double a = A[(size_t)p * r + i];
+            if (a == 0.0) continue;
+            const double *b = B + (size_t)p * c;
+            double *ci = C + (size_t)i * c;
+            for (int j = 0; j < c; j++) ci[j] += a * b[j];
+        }
+}
+
+/* C (r × c) = A B for A (r × k), B (k × c), added to C if add. */
+static void gemm_nn(const double *restrict A, const double *restrict B, double *restrict C, int r, int k, int c, int add) {
+    if (!add) memset(C, 0, sizeof(double) * (size_t)r * c);
+    for (int i = 0; i < r; i++) {
+        double *ci = C + (size_t)i * c;
+        for (int p = 0; p < k; p++) {
+            const double a = A[(size_t)i * k + p];
+            if (a == 0.0) continue;
+            const double *b = B + (size_t)p * c;
+            for (int j = 0; j < c; j++) ci[j] += a * b[j];
+        }
+    }
+}
+
+/* K ← ½ (K + Kᵀ) for a 6×6 K. */
+static void symmetrise6(double *K) {
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < i; j++) {
+            const double s = 0.5 * (K[i * 6 + j] + K[j * 6 + i]);
+            K[i * 6 + j] = K[j * 6 + i] = s;
+        }
+}
+
+/* Σ_i Q_iᵀ Γ(w_i) Q_i ((m+6)²) with Q_i = [J_i, −A_i] (6 × (m+6)) and Γ(w) = [[0, f̂], [0, ½ m̂]] (docs §0):
+ * G = w_dJ + its [:m, :m] block, W_θx its [:m, m:] block, W_xx its symmetrised [m:, m:] block
+ * (pingrasp.grasp_matrices.ContactMatrices.geometric_terms). */
+static void gamma_products(const double *J, const double *A, const double *W, int nc, int m, double *P,
+                           double *Q, double *GQ) {
+    const int k = m + 6;
+    memset(P, 0, sizeof(double) * (size_t)k * k);
+    for (int i = 0; i < nc; i++) {
+        const double *Ji = J + (size_t)i * 6 * m, *Ai = A + (size_t)i * 36, *w = W + (size_t)i * 6;
+        for (int a = 0; a < 6; a++) {
+            for (int j = 0; j < m; j++) Q[a * k + j] = Ji[a * m + j];
+            for (int j = 0; j < 6; j++) Q[a * k + m + j] = -Ai[a * 6 + j];
+        }
+        /* rows 0–2 of Γ Q: f̂ Q[3:6]; rows 3–5: ½ m̂ Q[3:6]; f̂ = [[0, −f2, f1], [f2, 0, −f0], [−f1, f0, 0]] */
+        const double *q3 = Q + 3 * k, *q4 = Q + 4 * k, *q5 = Q + 5 * k;
+        const double f0 = w[0], f1 = w[1], f2 = w[2], t0 = 0.5 * w[3], t1 = 0.5 * w[4], t2 = 0.5 * w[5];
+        for (int j = 0; j < k; j++) {
+            GQ[0 * k + j] = -f2 * q4[j] + f1 * q5[j];
+            GQ[1 * k + j] = f2 * q3[j] - f0 * q5[j];
+            GQ[2 * k + j] = -f1 * q3[j] + f0 * q4[j];
+            GQ[3 * k + j] = -t2 * q4[j] + t1 * q5[j];
+            GQ[4 * k + j] = t2 * q3[j] - t0 * q5[j];
+            GQ[5 * k + j] = -t1 * q3[j] + t0 * q4[j];
+        }
+        gemm_tn(Q, GQ, P, 6, k, k, 1);
+    }
+}
+
+typedef struct {
+    Py_buffer view;
+    int held;
+} Buf;
+
+/* A C-contiguous buffer of `count` float64 (or int64, if is_int) items, writable if asked; else a ValueError. */
+static int get_buffer(PyObject *obj, Buf *b, Py_ssize_t count, int is_int, int writable, const char *name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, &b->view, flags) != 0) return -1;
+    b->held = 1;
+    const char *f = b->view.format ? b->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    const int kind = is_int ? (*f == 'l' || *f == 'q') : *f == 'd';
+    if (!(kind && f[1] == '\0' && b->view.itemsize == 8 && b->view.len == count * 8)) {
+        PyErr_Format(PyExc_ValueError, "pingrasp.kernel_c: %s must hold %zd contiguous %s entries", name, count,
+                     is_int ? "int64" : "float64");
+        return -1;
+    }
+    return 0;
+}
+
+static void release(Buf *bufs, int n) {
+    for (int i = 0; i < n; i++)
+        if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
+}
+
+enum { ST_OK = 0, ST_JOINT_NOT_PD = 1, ST_CONTACT_B = 2, ST_GEOMETRIC_NOT_PD = 3, ST_CONTACT_E = 4,
+       ST_NOT_FINITE = 5, ST_NO_MEMORY = 6 };
+
+typedef struct {
+    long nc, m, nv, n;
+    int geometric, factored;
+    const double *J, *A, *W, *C, *K, *raw, *AdF, *dJ;
+    const int64_t *rows, *gather;
+    double *out;
+} Problem;
+
+/* The numbers (no Python objects: runs without the GIL). Returns a status (ST_*). */
+static int compute(const Problem *pb) {
+    const long nc = pb->nc, m = pb->m, n = pb->n, k6 = 6 * nc, k = m + 6, nr = n + 6;
+    const int geometric = pb->geometric;
+    const double *J = pb->J, *A = pb->A, *W = pb->W, *C = pb->C, *K = pb->K;
+    const int64_t *rows = pb->rows;
+    double *Kp = pb->out, *Kb = Kp + k6 * k6, *KJ = Kb + 36, *Ke = KJ + 36, *motion = Ke + 36;
+    /* workspace: B, D, LK, Z, S, Ls, Kc, y, P, Q, GQ, G, Wtx, Wxx, v, rhs, BZ */
+    size_t ws = (size_t)(n * m + n * 6 + m * m + m * nr + 3 * n * n + n * 6 + k * k + 12 * k + m * m + m * 6 + 36 +
+                         k6 + n * 6 + n * nr);
+    double *w = malloc(sizeof(double) * ws);
+    if (!w) return ST_NO_MEMORY;
+    double *B = w, *D = B + n * m, *LK = D + n * 6, *Z = LK + m * m, *S = Z + m * nr, *Ls = S + n * n,
+           *Kc = Ls + n * n, *y = Kc + n * n, *P = y + n * 6, *Q = P + k * k, *GQ = Q + 6 * k, *G = GQ + 6 * k,
+           *Wtx = G + m * m, *Wxx = Wtx + m * 6, *v = Wxx + 36, *rhs = v + k6, *BZ = rhs + n * 6;
+    int status = ST_OK;
+    for (long r = 0; r < n; r++) {   /* B = H J_θ, D = H ^P_BJ (eqs. 3.16–3.17, 1.4) */
+        memcpy(B + r * m, J + rows[r] * m, sizeof(double) * m);
+        memcpy(D + r * 6, A + rows[r] * 6, sizeof(double) * 6);
+    }
+    /* ---- K_b (eq. 3.22): Z = K_θ⁻¹ Bᵀ, S = B Z + C̃, K_c = S⁻¹, K_b = Dᵀ K_c D ---- */
+    if (cholesky(K, LK, (int)m)) { status = ST_JOINT_NOT_PD; goto done; }
+    for (long i = 0; i < m; i++)
+        for (long r = 0; r < n; r++) Z[i * n + r] = B[r * m + i];
+    cholesky_solve(LK, Z, (int)m, (int)n);
+    gemm_nn(B, Z, S, (int)n, (int)m, (int)n, 0);
+    for (long p = 0; p < n * n; p++) S[p] += C[p];
+    if (cholesky(S, Ls, (int)n) || !pivots_positive(Ls, S, (int)n)) { status = ST_CONTACT_B; goto done; }
+    memset(Kc, 0, sizeof(double) * n * n);
+    for (long r = 0; r < n; r++) Kc[r * n + r] = 1.0;
+    cholesky_solve(Ls, Kc, (int)n, (int)n);
+    gemm_nn(Kc, D, y, (int)n, (int)n, 6, 0);
+    gemm_tn(D, y, Kb, (int)n, 6, 6, 0);
+    symmetrise6(Kb);
+    memset(Kp, 0, sizeof(double) * k6 * k6);   /* K_p = Hᵀ K_c H (eq. 3.21) */
+    for (long r = 0; r < n; r++)
+        for (long c = 0; c < n; c++) Kp[rows[r] * k6 + rows[c]] = Kc[r * n + c];
+    if (!geometric) {   /* K_e = K_b; the joint motion −x = K_θ⁻¹ Bᵀ y */
+        memcpy(Ke, Kb, sizeof(double) * 36);
+        memset(KJ, 0, sizeof(double) * 36);
+        gemm_nn(Z, y, motion, (int)m, (int)n, 6, 0);
+        goto finite;
+    }
+    /* ---- the geometric terms (docs/exact-stiffness.md §0) ---- */
+    gamma_products(J, A, W, (int)nc, (int)m, P, Q, GQ);
+    if (pb->factored) {   /* ⟨w_i, dJ_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩: v_i = Ad_iᵀ w_i, then m² dot products with raw's rows */
+        const double *raw = pb->raw, *AdF = pb->AdF;
+        const int64_t *gather = pb->gather;
+        for (long i = 0; i < nc; i++) gemm_tn(AdF + i * 36, W + i * 6, v + i * 6, 6, 6, 1, 0);
+        for (long p = 0; p < m * m; p++) {
+            G[p] = dot(raw + gather[p] * k6, v, k6);
+        }
+    } else {   /* Σ_i Σ_a w_ia dJ[i, a] */
+        const double *dJ = pb->dJ;
+        memset(G, 0, sizeof(double) * m * m);
+        for (long q = 0; q < k6; q++) {
+            const double wq = W[q], *d = dJ + q * m * m;
+            if (wq != 0.0)
+                for (long p = 0; p < m * m; p++) G[p] += wq * d[p];
+        }
+    }
+    for (long i = 0; i < m; i++)
+        for (long j = 0; j < m; j++) G[i * m + j] += P[i * k + j];
+    for (long i = 0; i < m; i++)
+        for (long j = 0; j < 6; j++) Wtx[i * 6 + j] = P[i * k + m + j];
+    for (long i = 0; i < 6; i++)
+        for (long j = 0; j < 6; j++) Wxx[i * 6 + j] = 0.5 * (P[(m + i) * k + m + j] + P[(m + j) * k + m + i]);
+    /* ---- K_e (docs §6): W = K_θ + G ≻ 0, Z = W⁻¹ [Bᵀ, W_θx], S = C̃ + B W⁻¹ Bᵀ ≻ 0, y = S⁻¹ (B W⁻¹ W_θx + D),
+     *      motion = W⁻¹Bᵀ y − W⁻¹W_θx, K_e = W_θxᵀ motion + W_xx + Dᵀ y ---- */
+    for (long p = 0; p < m * m; p++) LK[p] = K[p] + G[p];
+    if (cholesky(LK, LK, (int)m)) { status = ST_GEOMETRIC_NOT_PD; goto done; }
+    for (long i = 0; i < m; i++) {
+        for (long r = 0; r < n; r++) Z[i * nr + r] = B[r * m + i];
+        for (long j = 0; j < 6; j++) Z[i * nr + n + j] = Wtx[i * 6 + j];
+    }
+    cholesky_solve(LK, Z, (int)m, (int)nr);
+    gemm_nn(B, Z, BZ, (int)n, (int)m, (int)nr, 0);   /* [B W⁻¹Bᵀ, B W⁻¹W_θx] */
+    for (long r = 0; r < n; r++) {
+        for (long c = 0; c < n; c++) S[r * n + c] = BZ[r * nr + c] + C[r * n + c];
+        for (long j = 0; j < 6; j++) rhs[r * 6 + j] = BZ[r * nr + n + j] + D[r * 6 + j];
+    }
+    if (cholesky(S, Ls, (int)n) || !pivots_positive(Ls, S, (int)n)) { status = ST_CONTACT_E; goto done; }
+    memcpy(y, rhs, sizeof(double) * n * 6);
+    cholesky_solve(Ls, y, (int)n, 6);
+    for (long i = 0; i < m; i++) {   /* motion = W⁻¹Bᵀ y − W⁻¹W_θx */
+        double *mi = motion + i * 6;
+        const double *zi = Z + i * nr;
+        for (long j = 0; j < 6; j++) mi[j] = -zi[n + j];
+        for (long r = 0; r < n; r++)
+            for (long j = 0; j < 6; j++) mi[j] += zi[r] * y[r * 6 + j];
+    }
+    gemm_tn(Wtx, motion, Ke, (int)m, 6, 6, 0);
+    for (long p = 0; p < 36; p++) Ke[p] += Wxx[p];
+    gemm_tn(D, y, Ke, (int)n, 6, 6, 1);
+    symmetrise6(Ke);
+    for (long p = 0; p < 36; p++) KJ[p] = Ke[p] - Kb[p];
+finite: {
+        double s = 0.0;
+        for (long p = 0; p < k6 * k6; p++) s += Kp[p];
+        for (long p = 0; p < 36; p++) s += Ke[p];
+        if (!isfinite(s)) status = ST_NOT_FINITE;
+    }
+done:
+    free(w);
+    return status;
+}
+
+
+/* stiffness(nc, m, nv, geometric, J, A, W, rows, C, K, raw, gather, AdF, dJ, out) -> status
+ *
+ * J (nc,6,m) contact Jacobians; A (nc,6,6) ^P_BJ_i; W (nc,6) wrenches; rows (n,) int64 transmitted rows of the
+ * 6nc stacked vector (spatial, signs +1); C (n,n) C̃; K (m,m) K_θ (factored here: a Cholesky of 16×16 costs less
+ * than handing over LAPACK's column-major factor); the second-order data, when geometric: either raw (nv², nc, 6),
+ * the joints' LOCAL Hessians, with gather (m,m) flat indices and AdF (nc,6,6) the frames' joint adjoints (pingrasp.kinematics.
+ * JointHessians: ⟨w_i, dJ_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩), or dJ (nc,6,m,m) itself (raw None).
+ * out: (6nc)² + 3·36 + 6m floats: K_p, K_b, K_J, K_e, joint motion (m × 6).
+ */
+static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 15) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.stiffness takes 15 arguments");
+        return NULL;
+    }
+    const long nc = PyLong_AsLong(args[0]), m = PyLong_AsLong(args[1]), nv = PyLong_AsLong(args[2]);
+    const int geometric = PyObject_IsTrue(args[3]);
+    if (PyErr_Occurred()) return NULL;
+    if (nc < 1 || m < 1 || nv < 1 || nc > 64 || m > 512 || nv > 512) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: sizes out of range");
+        return NULL;
+    }
+    Buf b[12];
+    memset(b, 0, sizeof b);
+    PyObject *rows_obj = args[7];
+    Py_buffer probe;
+    if (PyObject_GetBuffer(rows_obj, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    const long n = (long)(probe.len / 8);
+    PyBuffer_Release(&probe);
+    const int factored = geometric && args[10] != Py_None;
+    const int has_dJ = geometric && !factored;
+    const long k6 = 6 * nc;
+    if (n < 1 || n > k6 ||
+        get_buffer(args[4], &b[0], nc * 6 * m, 0, 0, "J") || get_buffer(args[5], &b[1], nc * 36, 0, 0, "A") ||
+        get_buffer(args[6], &b[2], k6, 0, 0, "W") || get_buffer(rows_obj, &b[3], n, 1, 0, "rows") ||
+        get_buffer(args[8], &b[4], n * n, 0, 0, "C") || get_buffer(args[9], &b[5], m * m, 0, 0, "K") ||
+        (factored && (get_buffer(args[10], &b[7], nv * nv * k6, 0, 0, "raw") ||
+                      get_buffer(args[11], &b[8], m * m, 1, 0, "gather") ||
+                      get_buffer(args[12], &b[9], nc * 36, 0, 0, "AdF"))) ||
+        (has_dJ && get_buffer(args[13], &b[10], k6 * m * m, 0, 0, "dJ")) ||
+        get_buffer(args[14], &b[11], k6 * k6 + 3 * 36 + 6 * m, 0, 1, "out")) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: bad row count");
+        release(b, 12);
+        return NULL;
+    }
+    const double *J = b[0].view.buf, *A = b[1].view.buf, *W = b[2].view.buf, *C = b[4].view.buf,
+                 *K = b[5].view.buf;
+    const int64_t *rows = b[3].view.buf;
+    for (long r = 0; r < n; r++)
+        if (rows[r] < 0 || rows[r] >= k6) {
+            release(b, 12);
+            PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: a row index is out of range");
+            return NULL;
+        }
+    if (factored) {
+        const int64_t *gather = b[8].view.buf;
+        for (long p = 0; p < m * m; p++)
+            if (gather[p] < 0 || gather[p] >= nv * nv) {
+                release(b, 12);
+                PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: a gather index is out of range");
+                return NULL;
+            }
+    }
+    Problem pb = {nc, m, nv, n, geometric, factored, J, A, W, C, K,
+                  factored ? b[7].view.buf : NULL, factored ? b[9].view.buf : NULL,
+                  has_dJ ? b[10].view.buf : NULL, rows, factored ? b[8].view.buf : NULL, b[11].view.buf};
+    int status;
+    Py_BEGIN_ALLOW_THREADS
+    status = compute(&pb);
+    Py_END_ALLOW_THREADS
+    release(b, 12);
+    if (status == ST_NO_MEMORY) return PyErr_NoMemory();
+    return PyLong_FromLong(status);
+}
+
+static PyMethodDef methods[] = {
+    {"stiffness", (PyCFunction)(void (*)(void))stiffness, METH_FASTCALL,
+     "stiffness(nc, m, nv, geometric, J, A, W, rows, C, K, raw, gather, AdF, dJ, out) -> status (0: done)"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "kernel_c",
+                                    "The exact stiffness of one spatial grasp in one call (pingrasp.kernel).", -1,
+                                    methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit_kernel_c(void) { return PyModule_Create(&module); }

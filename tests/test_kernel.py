@@ -1,0 +1,162 @@
+"""The compiled stiffness kernel (pingrasp.kernel, issue 11) against the numpy path it replaces, which stays the
+reference: the same K_p, K_b, K_J, K_e and joint motion to rounding on many grasps (open chains with factored
+Hessians, mimic grippers with ∂J/∂θ itself, every contact kind, first and second order), the same warnings and errors
+where it hands the case back (buckling, locking), and bad input to the extension itself refused with a ValueError.
+
+Set ``PINGRASP_KERNEL=0`` to run the suite on the numpy path alone; then these tests skip. Otherwise a missing
+kernel (the package built without a C compiler) fails here rather than passing untested."""
+
+import os
+import threading
+import warnings
+
+import numpy as np
+import pytest
+
+import pingrasp as pg
+from grasps import allegro_grasp, jpl_rivet_grasp
+from pingrasp import kernel
+from pingrasp.placement import fingertip_grasp, mid_configuration
+from pingrasp.stiffness import StiffnessTerms
+
+pytestmark = pytest.mark.skipif(os.environ.get("PINGRASP_KERNEL") == "0", reason="PINGRASP_KERNEL=0")
+FIELDS = ("K_p", "K_b", "K_J", "K_e", "joint_motion")
+
+
+def test_the_kernel_is_built():
+    assert kernel.kernel_available(), "pingrasp.kernel_c did not build (a C compiler is needed at install time)"
+    assert kernel.kernel_enabled()
+
+
+def _both(g, **kw):
+    """grasp_stiffness on the numpy path, on the numpy path with K_θ perturbed by 2 ulps (its own rounding
+    sensitivity: a motion that cancels to zero is rounding noise on either path), and on the kernel."""
+    K = kw.pop("joint_stiffness", g.joint_stiffness)
+    previous = kernel.set_kernel_enabled(False)
+    try:
+        ref = pg.grasp_stiffness(g, joint_stiffness=K, **kw)
+        nudged = pg.grasp_stiffness(g, joint_stiffness=K * (1 + 4.4e-16), **kw)
+    finally:
+        kernel.set_kernel_enabled(previous)
+    return ref, pg.grasp_stiffness(g, joint_stiffness=K, **kw), nudged
+
+
+def _assert_same(ref, out, nudged=None, rtol=1e-10):
+    """Each field to rtol of its own largest entry (K_J: of K_e's, as K_J = K_e − K_b cancels), plus 100 times the
+    numpy path's own change under the 2-ulp nudge of K_θ."""
+    for f in FIELDS:
+        a, b = getattr(ref, f), getattr(out, f)
+        scale = np.abs(ref.K_e if f == "K_J" else a).max()
+        noise = 0.0 if nudged is None else 100 * np.abs(a - getattr(nudged, f)).max()
+        assert a.shape == b.shape and np.abs(a - b).max() <= rtol * scale + noise, f
+        assert not b.flags.writeable
+    assert out.well_posed == ref.well_posed
+
+
+def _numpy_solve_forbidden(monkeypatch):
+    def fail(*a, **k):
+        raise AssertionError("the numpy path was taken")
+    monkeypatch.setattr(StiffnessTerms, "solve", fail)
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("kinds", [("soft",) * 4, ("soft", "point", "frictionless", "soft"),
+                                   ("complete", "point", "soft", "point")])
+def test_allegro_grasps_match_the_numpy_path(seed, kinds):
+    g = allegro_grasp(seed, kinds=kinds, preload=1.0)
+    for geometric in (True, False):
+        _assert_same(*_both(g, geometric=geometric))
+    K = np.diag(np.random.default_rng(seed).uniform(0.5, 3.0, g.n_joints))   # another K_θ than the grasp's
+    _assert_same(*_both(g, joint_stiffness=K))
+
+
+def test_the_kernel_path_is_taken(monkeypatch):
+    """The common spatial case never reaches StiffnessTerms.solve (a test of the dispatch, not only of the values)."""
+    g = allegro_grasp(3, kinds=("soft",) * 4, preload=1.0)
+    ref, _, nudged = _both(g)
+    _numpy_solve_forbidden(monkeypatch)
+    _assert_same(ref, pg.grasp_stiffness(g), nudged)
+    with pytest.raises(AssertionError, match="numpy path"):   # the planar five-bar takes the numpy path
+        pg.grasp_stiffness(pg.Grasp(pg.Hand.load("five_bar"), None, None,
+                                    [pg.Contact(finger="left", kind="point", normal=[0, 1], force=[0, 1.0])],
+                                    np.eye(2)))
+
+
+def test_jpl_example_31_matches_the_numpy_path():
+    for kind in ("complete", "soft", "point"):
+        _assert_same(*_both(jpl_rivet_grasp(kind=kind, preload=1.0)))
+
+
+@pytest.mark.parametrize("name", ["panda_hand", "pr2_right_gripper", "talos_left_gripper"])
+def test_mimic_grippers_match_the_numpy_path(name, monkeypatch):
+    """Mimic followers: ∂J/∂θ comes as dJ itself (not factored), the kernel's other contraction."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pg.errors.URDFWarning)
+        hand = pg.Hand.load(name)
+    g = fingertip_grasp(hand, mid_configuration(hand), None, kind="point", mu=0.5, grip=2.0, joint_stiffness=2.0,
+                        structural_compliance=np.full(6, 1e-4))
+    assert "contact_jacobian_derivatives" in g.__dict__ and g.__dict__.get("_joint_hessians") is None
+    ref, out, nudged = _both(g)
+    _assert_same(ref, out, nudged)
+    _numpy_solve_forbidden(monkeypatch)
+    _assert_same(ref, pg.grasp_stiffness(g), nudged)
+
+
+def test_buckling_and_locking_are_handed_back():
+    """K_θ + G indefinite (buckling) and rigid rows the joints cannot reach (locking): the kernel returns them to the
+    numpy path, which gives the saddle's Hessian with its warning, and the locking error, as before."""
+    g = allegro_grasp(1, kinds=("point",) * 4, compliance="none", preload=60.0, coupling="none")
+    soft = g.with_joint_stiffness(0.3 * np.eye(16))
+    with pytest.warns(pg.GraspWarning, match="buckling"):
+        s = pg.grasp_stiffness(soft)
+    assert not s.well_posed and np.all(np.isfinite(s.K_e))
+    g0 = allegro_grasp(0, kinds=("point",) * 4, compliance="none")
+    contacts = [pg.Contact(finger="index", kind="complete", normal=g0.contacts[0].X_OP.rotation[:, 2])]
+    locked = pg.Grasp(g0.hand, g0.joint_values, g0.object_pose, contacts + [s.contact for s in g0.contacts[1:]],
+                      g0.joint_stiffness)
+    with pytest.raises(pg.SingularConfigurationError, match="lock the fingers.*finger 'index'"):
+        pg.grasp_stiffness(locked)
+
+
+def test_threads_get_the_same_result():
+    """The kernel releases the GIL while it computes; concurrent calls on one grasp agree."""
+    g = allegro_grasp(5, kinds=("soft",) * 4, preload=1.0)
+    ref = pg.grasp_stiffness(g).K_e
+    results = []
+
+    def work():
+        results.extend(pg.grasp_stiffness(g).K_e for _ in range(50))
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(results) == 200 and all(np.array_equal(r, ref) for r in results)
+
+
+def test_the_extension_refuses_bad_buffers():
+    """Wrong sizes, dtypes, layouts and indices: a ValueError (never a crash or an out-of-bounds read)."""
+    from pingrasp import kernel_c
+
+    nc, m, nv, n = 1, 3, 3, 3
+    args = dict(J=np.zeros((nc, 6, m)), A=np.eye(6)[None], W=np.zeros((nc, 6)), rows=np.arange(3), C=np.eye(3),
+                K=np.eye(m), raw=None, gather=None, AdF=None, dJ=np.zeros((nc, 6, m, m)),
+                out=np.empty(36 * nc * nc + 108 + 6 * m))
+    call = lambda **kw: kernel_c.stiffness(nc, m, nv, True, *{**args, **kw}.values())   # noqa: E731
+    assert call() == 0
+    bad = [dict(J=np.zeros((nc, 6, m + 1))), dict(rows=np.arange(3.0)), dict(rows=np.array([0, 1, 99])),
+           dict(rows=np.array([0, 1, -1])), dict(C=np.eye(4)), dict(K=np.ones((m, m + 1))[:, :m]),
+           dict(out=np.empty(3)), dict(dJ=None), dict(K=np.eye(m, dtype=np.float32))]
+    for kw in bad:
+        with pytest.raises((ValueError, TypeError, BufferError)):
+            call(**kw)
+    assert call(K=np.full((m, m), np.nan)) != 0          # handed back (the numpy path words the error)
+    with pytest.raises(ValueError):
+        kernel_c.stiffness(0, m, nv, True, *args.values())
+    with pytest.raises(TypeError):
+        kernel_c.stiffness(nc, m)
+    ro = args["out"].copy()
+    ro.setflags(write=False)
+    with pytest.raises((ValueError, BufferError)):
+        call(out=ro)
