@@ -3,7 +3,10 @@
 Rows (4-finger Allegro grasp with preload, ``tests/grasps.py: allegro_grasp(0, kinds=("soft",)*4, preload=1.0)``):
 
 * ``Grasp(...)`` + first ``grasp_stiffness``, against SynGrasp's full rebuild + ``SGgraspStiffness`` (no geometric
-  term): 5.6 ms, measured in Octave on this machine class (quoted, not run here); goal 1/20 of it, 280 µs;
+  term): 5.6 ms, measured in Octave on this machine class (quoted, not run here); goal 1/20 of it, 280 µs; on the
+  issue's grasp (whose construction words four GraspWarnings), on a balanced grasp inside the joint limits
+  (``tests/grasps.py: balanced_allegro_grasp(0)``, no warning), and on the issue's grasp with the compiled kernel
+  off (``pingrasp.kernel``: the numpy path, the same-run reference of the kernel's gain);
 * the first ``grasp_stiffness`` on a new grasp object (goal 150 µs), and the cached call on the same object;
 * a matrix grasp's K_b (``Grasp.from_matrices`` + ``grasp_stiffness(geometric=False)``, Example 3.2: 2 point contacts
   × 3 joints), against ``SGgraspStiffness`` alone: 33 µs (quoted); goal 35 µs; and the floor measured in the same
@@ -48,7 +51,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 
 import pingrasp as pg  # noqa: E402
-from grasps import allegro_grasp  # noqa: E402
+from grasps import allegro_grasp, balanced_allegro_grasp  # noqa: E402
+from pingrasp.kernel import kernel_available, set_kernel_enabled  # noqa: E402
 
 #: SynGrasp (Octave), measured on this machine class: full rebuild + SGgraspStiffness, and SGgraspStiffness alone.
 SYNGRASP_REBUILD_US = 5600.0
@@ -91,26 +95,42 @@ def bare_numpy_kb(Js, As, Km, rows=np.array([0, 1, 2, 6, 7, 8])):
     return D.T @ np.linalg.solve(B @ np.linalg.solve(Km, B.T), D)
 
 
-def single_rows(quick: bool) -> dict:
-    g = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+def _grasp_rows(g, quick: bool, rep: int) -> dict:
+    """The four single-grasp rows of one grasp: construct + first call, first call on a new object, cached call,
+    construct only (a pool of prebuilt grasps for the first calls)."""
     hand = g.hand
     contacts = [s.contact for s in g.contacts]
-    values = hand.values_from_configuration(g.q)
-    q = values[hand.actuated_v]                           # an array over hand.actuated_joint_names
+    q = hand.values_from_configuration(g.q)[hand.actuated_v]    # an array over hand.actuated_joint_names
     X, K = g.object_pose.homogeneous, np.array(g.joint_stiffness)
     build = lambda: pg.Grasp(hand, q, X, contacts, K)   # noqa: E731
     pool = [build() for _ in range(400 if quick else 1500)]
     it = iter(pool)
     g0 = build()
-    Js, As, kinds, Km = example_32()
-    rep = 8 if quick else 30
-    rows = {"construct + first call": measure(lambda: pg.grasp_stiffness(build()), 10, rep),
+    return {"construct + first call": measure(lambda: pg.grasp_stiffness(build()), 10, rep),
             "first call (new grasp)": measure(lambda: pg.grasp_stiffness(next(it)), 10, min(rep, len(pool) // 10 - 2)),
             "cached call": measure(lambda: pg.grasp_stiffness(g0), 20, rep),
-            "construct only": measure(build, 10, rep),
-            "matrix K_b (Ex. 3.2)": measure(lambda: pg.grasp_stiffness(pg.Grasp.from_matrices(Js, As, kinds, Km),
-                                                                       geometric=False), 50, rep),
-            "matrix K_b, bare numpy": measure(lambda: bare_numpy_kb(Js, As, Km), 50, rep)}
+            "construct only": measure(build, 10, rep)}
+
+
+def single_rows(quick: bool) -> dict:
+    """The issue's grasp (4 GraspWarnings per construction: three abductions beyond their limits, forces that do
+    not balance), a balanced grasp inside the limits (no warning: the common case of a planner's candidates), the
+    issue's grasp on the numpy path (the compiled kernel off: the same-run reference of pingrasp.kernel), and the
+    matrix rows."""
+    rep = 8 if quick else 30
+    rows = _grasp_rows(allegro_grasp(0, kinds=("soft",) * 4, preload=1.0), quick, rep)
+    rows.update({f"{k}, balanced": v for k, v in _grasp_rows(balanced_allegro_grasp(0), quick, rep).items()})
+    if kernel_available():
+        previous = set_kernel_enabled(False)
+        try:
+            numpy_rows = _grasp_rows(allegro_grasp(0, kinds=("soft",) * 4, preload=1.0), quick, rep)
+        finally:
+            set_kernel_enabled(previous)
+        rows.update({f"{k}, numpy path": numpy_rows[k] for k in ("construct + first call", "first call (new grasp)")})
+    Js, As, kinds, Km = example_32()
+    rows["matrix K_b (Ex. 3.2)"] = measure(lambda: pg.grasp_stiffness(pg.Grasp.from_matrices(Js, As, kinds, Km),
+                                                                      geometric=False), 50, rep)
+    rows["matrix K_b, bare numpy"] = measure(lambda: bare_numpy_kb(Js, As, Km), 50, rep)
     return rows
 
 
@@ -229,6 +249,11 @@ def main(argv=None) -> int:
     print(head + "   reference / goal")
     refs = {"construct + first call": f"SynGrasp rebuild {SYNGRASP_REBUILD_US:.0f} µs (quoted); goal ≤ 280 µs",
             "first call (new grasp)": "goal ≤ 150 µs", "cached call": "", "construct only": "",
+            "construct + first call, balanced": "goal ≤ 280 µs (no GraspWarning to word)",
+            "first call (new grasp), balanced": "goal ≤ 150 µs", "cached call, balanced": "",
+            "construct only, balanced": "",
+            "construct + first call, numpy path": "the issue's grasp, compiled kernel off (pingrasp.kernel)",
+            "first call (new grasp), numpy path": "",
             "matrix K_b (Ex. 3.2)": f"SynGrasp SGgraspStiffness {SYNGRASP_KB_US:.0f} µs (quoted); goal ≤ 35 µs",
             "matrix K_b, bare numpy": "the formula alone, no checks (the floor)"}
     for name, d in ours.items():
@@ -244,7 +269,12 @@ def main(argv=None) -> int:
           f"status {synth['status']}; " + ("cvxpy + Clarabel not installed" if synth["sdp_ms"] is None else
                                             f"cvxpy + Clarabel {synth['sdp_ms']:.0f} ms (solver {synth['sdp_solver_ms']:.0f} "
                                             f"ms), objective gap {synth['gap']:+.1e} (goal: as fast, gap ≤ 1e-3)"))
-    for name in ("construct + first call", "matrix K_b (Ex. 3.2)"):
+    if "construct + first call, numpy path" in ours:
+        for name in ("construct + first call", "first call (new grasp)"):
+            a, b = ours[f"{name}, numpy path"], ours[name]
+            print(f"  {name}: numpy path / kernel = {a['wall'] / b['wall']:.2f} (wall), "
+                  f"{a['cpu_min'] / b['cpu_min']:.2f} (best cpu)")
+    for name in ("construct + first call", "construct + first call, balanced", "matrix K_b (Ex. 3.2)"):
         ref = SYNGRASP_REBUILD_US if name.startswith("construct") else SYNGRASP_KB_US
         print(f"  {name}: SynGrasp / ours = {ref / ours[name]['wall']:.2f} (wall), {ref / ours[name]['cpu_min']:.2f} "
               "(best cpu)")

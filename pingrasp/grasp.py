@@ -132,7 +132,7 @@ class Grasp(ReadOnlyState):
             dJ.setflags(write=False)
             s["contact_jacobian_derivatives"] = dJ
         s.update(self._stiffness_state(joint_stiffness))
-        check_grasp_physics(self, cs, offsets, reaches)
+        check_grasp_physics(self, cs, offsets, reaches, p_B, layout)
 
     def __setattr__(self, key, value):
         raise AttributeError(f"a Grasp is read-only (cannot set {key!r}); use grasp.with_joint_stiffness(K) or "

@@ -21,6 +21,7 @@ import numpy as np
 
 from .errors import GraspWarning
 from .hand_tables import hand_tables
+from .kernel import kernel_check_numbers
 
 __all__ = ["check_grasp_physics", "BALANCE_RTOL", "FAR_CONTACT", "CONDITION_WARN"]
 
@@ -115,10 +116,13 @@ def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
               f"[{lo[v]:.4g}, {hi[v]:.4g}]")
 
 
-def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None, p_B=None) -> None:
+def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarray | None, p_B=None,
+                        layout=None) -> None:
     """Every check of the module docstring on a freshly built grasp with contact set ``cs``
     (:class:`~pingrasp.grasp_contacts.ContactSet`); ``reaches`` is None when no contact point is farther than
-    ``FAR_CONTACT[0]`` from its frame's origin; ``p_B`` the object's position, if at hand.
+    ``FAR_CONTACT[0]`` from its frame's origin; ``p_B`` the object's position and ``layout`` the contacts'
+    :class:`~pingrasp.hand_tables.ContactLayout`, if at hand (then the numbers come from the compiled kernel,
+    :func:`pingrasp.kernel.kernel_check_numbers`, when it is on).
 
     Only rigid contacts can be near-singular fingers (with structural compliance the stiffness stays bounded), so
     cond(B_i) is computed for them only (:attr:`pingrasp.Grasp.jacobian_condition` gives every contact's, on demand).
@@ -137,22 +141,36 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
     """
     contacts, wrenches = cs.contacts, cs.wrenches.tolist()
     check_friction(contacts, wrenches)
-    if len(contacts) > 1:
-        p_B = (grasp.object_pose.translation if p_B is None else p_B).tolist()
-        lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
-        resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
-        check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)
+    hand = grasp.hand
+    values = grasp.q if hand.model.nq == hand.model.nv else hand.values_from_configuration(grasp.q)
+    limits = hand_tables(hand).actuated_limits
+    rigid = tuple(i for i, r in enumerate(cs.rigid) if r)
+    numbers = None
+    if layout is not None and p_B is not None and cs.points is not None:   # the numbers in one compiled call
+        numbers = kernel_check_numbers(cs, p_B, grasp.contact_jacobians, layout, rigid, values, limits)
+    if numbers is None:
+        _check_balance_of(grasp, cs, p_B)
+    elif len(contacts) > 1:
+        check_balance(numbers[0], numbers[1], max(numbers[2], 1e-3), summed=True)
     if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
         check_far_contacts([c.label for c in contacts], offsets, reaches)
-    rigid = [i for i, r in enumerate(cs.rigid) if r]
-    if rigid:
-        conds = grasp.contact_condition_numbers(rigid)
+    # the kernel's cond(B_i) filter: LAPACK's values decide (and are printed) wherever it comes within 2× of the bound
+    if rigid and (numbers is None or max(numbers[4]) > 0.5 * CONDITION_WARN):
+        conds = grasp.contact_condition_numbers(list(rigid))
         if max(conds) > CONDITION_WARN:   # name them: a label given twice is its last contact's
             labels = [c.label for c in contacts]
             last = {label: i for i, label in enumerate(labels)}
             check_conditioning({labels[i]: c for i, c in zip(rigid, conds) if last[labels[i]] == i},
                                dict.fromkeys(labels, True))
-    hand = grasp.hand
-    values = grasp.q if hand.model.nq == hand.model.nv else hand.values_from_configuration(grasp.q)
-    check_joint_limits(hand, values, hand_tables(hand).actuated_limits)
+    if numbers is None or numbers[3]:
+        check_joint_limits(hand, values, limits)
 
+
+def _check_balance_of(grasp, cs, p_B) -> None:
+    """:func:`check_balance` of a grasp's contact set (several contacts; the numpy path of
+    :func:`check_grasp_physics`)."""
+    if len(cs.contacts) > 1:
+        p_B = (grasp.object_pose.translation if p_B is None else p_B).tolist()
+        lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
+        resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
+        check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)

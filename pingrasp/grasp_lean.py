@@ -22,6 +22,7 @@ from .errors import InvalidGraspError
 from .grasp_contacts import ContactSet, adjoint
 from .hand_tables import hand_tables
 from .io.arguments import MAX_MAGNITUDE
+from .kernel import kernel_contact_frames
 from .validation import check_array
 
 __all__ = ["resolve_common", "contact_axes_list", "bounded", "as_se3", "pose_parts", "configuration"]
@@ -141,25 +142,14 @@ def resolve_common(lay, oMi, object_pose, contacts):
         return None
     jids = lay.joint_ids
     T_j = np.array([oMi[j].homogeneous for j in jids])
-    T_f = T_j @ lay.placements
-    if None in normals:   # the frame's +z axis
-        z = T_f[:, :3, 2].tolist()
-        normals = [z[i] if v is None else v for i, v in enumerate(normals)]
-    axes = contact_axes_list(normals)
-    if axes is None:
-        return None
-    R_OP = np.array(axes)
-    points = T_f[:, :3, 3]
-    # X_PB = X_BP⁻¹ and X_Fj = X_jF⁻¹: rotation R_OPᵀ R, translation R_OPᵀ (origin − p)
     pose, R_B, p_B = object_pose
+    frames = kernel_contact_frames(T_j, lay.placements, normals, R_B, p_B)   # the same, compiled (None: off)
+    if frames is False:
+        return None
+    R_OP, points, Ad = frames if frames is not None else _contact_frames(T_j, lay.placements, normals, R_B, p_B)
+    if R_OP is None:
+        return None
     n_c = len(contacts)
-    R_PO = R_OP.transpose(0, 2, 1)
-    rot, org = np.empty((2, n_c, 3, 3)), np.empty((2, n_c, 3, 1))
-    np.matmul(R_PO, R_B, out=rot[0])
-    np.matmul(R_PO, T_j[:, :3, :3], out=rot[1])
-    np.subtract(p_B, points, out=org[0, :, :, 0])
-    np.subtract(T_j[:, :3, 3], points, out=org[1, :, :, 0])
-    Ad = adjoint(rot, np.matmul(R_PO, org)[..., 0])           # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
     cs = ContactSet(lay.kinds, jids, Ad[0], Ad[1], forces, Cs, lay.chains, tuple(contacts),
                     frame_parts=(R_OP, points, pose, T_j), points=points)
     if Cs is None:
@@ -168,6 +158,29 @@ def resolve_common(lay, oMi, object_pose, contacts):
         d, b = cs.C.diagonal().tolist(), lay.kinds.bounds_list
         cs.given_rigid = tuple(not any(d[b[i]:b[i + 1]]) for i in range(n_c))
     return cs
+
+
+def _contact_frames(T_j, placements, normals, R_B, p_B) -> tuple:
+    """(R_OP, points, [Ad(X_PB), Ad(X_Fj)]) of :func:`resolve_common` in numpy (the reference of
+    :func:`pingrasp.kernel.kernel_contact_frames`); (None, None, None) for a normal to refuse."""
+    T_f = T_j @ placements
+    if None in normals:   # the frame's +z axis
+        z = T_f[:, :3, 2].tolist()
+        normals = [z[i] if v is None else v for i, v in enumerate(normals)]
+    axes = contact_axes_list(normals)
+    if axes is None:
+        return None, None, None
+    R_OP = np.array(axes)
+    points = T_f[:, :3, 3]
+    # X_PB = X_BP⁻¹ and X_Fj = X_jF⁻¹: rotation R_OPᵀ R, translation R_OPᵀ (origin − p)
+    n_c = len(normals)
+    R_PO = R_OP.transpose(0, 2, 1)
+    rot, org = np.empty((2, n_c, 3, 3)), np.empty((2, n_c, 3, 1))
+    np.matmul(R_PO, R_B, out=rot[0])
+    np.matmul(R_PO, T_j[:, :3, :3], out=rot[1])
+    np.subtract(p_B, points, out=org[0, :, :, 0])
+    np.subtract(T_j[:, :3, 3], points, out=org[1, :, :, 0])
+    return R_OP, points, adjoint(rot, np.matmul(R_PO, org)[..., 0])   # [Ad(X_PB) = ^P_BJ_i (eq. 1.4), Ad(X_Fj)]
 
 
 def as_se3(pose, name: str = "object_pose") -> pin.SE3:

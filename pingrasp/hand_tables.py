@@ -298,6 +298,22 @@ class ContactLayout(ReadOnlyState):
             (_frozen((np.array(rows[b[i]:b[i + 1]], dtype=int)[:, None] * m
                       + np.array([position[n] for n in self.chains[i]], dtype=int) + i * 6 * m).ravel()),
              (b[i + 1] - b[i], len(self.chains[i]))) for i in range(len(infos)))
+        self._stacked_gathers = {}
+
+    def stacked_condition_gathers(self, indices: tuple) -> tuple:
+        """(flat indices, shapes (k, 2), small): :attr:`condition_gathers` of the contacts at ``indices``
+        concatenated, and their B_i shapes, as int64 arrays, and whether every B_i has 1 to 8 rows and columns (what
+        :func:`pingrasp.kernel.kernel_check_numbers` takes); cached per index tuple."""
+        out = self._stacked_gathers.get(indices)
+        if out is None:
+            picked = [self.condition_gathers[i] for i in indices]
+            idx = np.concatenate([g for g, _ in picked]) if picked else np.zeros(0, dtype=np.int64)
+            small = all(1 <= r <= 8 and 1 <= c <= 8 for _, (r, c) in picked)
+            out = (_frozen(idx.astype(np.int64)), _frozen(np.array([s for _, s in picked], dtype=np.int64).reshape(-1, 2)),
+                   small)
+            if len(self._stacked_gathers) < 64:
+                self._stacked_gathers[indices] = out
+        return out
 
 
 _TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

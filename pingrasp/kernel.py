@@ -26,12 +26,15 @@ import os
 
 import numpy as np
 
+from .io.arguments import MAX_MAGNITUDE
+
 try:
     from . import kernel_c
 except ImportError:   # built without a C compiler: the numpy path throughout
     kernel_c = None
 
-__all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts"]
+__all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_frames",
+           "kernel_joint_jacobians", "kernel_check_numbers"]
 
 _STATE = {"enabled": kernel_c is not None and os.environ.get("PINGRASP_KERNEL", "1") != "0"}
 
@@ -85,3 +88,55 @@ def kernel_stiffness_parts(grasp, K_theta: np.ndarray, geometric: bool) -> tuple
     q = k6 * k6
     return (out[:q].reshape(k6, k6), out[q:q + 36].reshape(6, 6), out[q + 36:q + 72].reshape(6, 6),
             out[q + 72:q + 108].reshape(6, 6), out[q + 108:].reshape(m, 6), True)
+
+
+def kernel_contact_frames(T_j: np.ndarray, placements: np.ndarray, normals: list, R_B: np.ndarray, p_B: np.ndarray):
+    """The contact axes R_OP (n, 3, 3), the contact points (n, 3) and the adjoints [^P_BJ_i, Ad(X_Fj)] (2, n, 6, 6)
+    of contacts at the origins of frames ``placements`` (n, 4, 4) on joints placed at ``T_j`` (n, 4, 4), with normals
+    (3-lists, None for the frame's +z axis), for an object at (R_B, p_B): what
+    :func:`pingrasp.grasp_lean.resolve_common` computes, in one call. None when the kernel is off; False for a
+    normal that is zero, not finite or beyond ±MAX_MAGNITUDE (the general path words the error)."""
+    if not _STATE["enabled"]:
+        return None
+    n = len(normals)
+    N = np.array([(0.0, 0.0, 1.0) if v is None else v for v in normals])
+    given = np.array([v is not None for v in normals], dtype=np.int64)
+    out = np.empty(84 * n)
+    if kernel_c.contact_frames(T_j, placements, N, given, np.ascontiguousarray(R_B), np.ascontiguousarray(p_B),
+                               MAX_MAGNITUDE, out):
+        return False
+    return out[:9 * n].reshape(n, 3, 3), out[9 * n:12 * n].reshape(n, 3), out[12 * n:].reshape(2, n, 6, 6)
+
+
+def kernel_joint_jacobians(jacobians: list, hessians: list | None, adjoints: np.ndarray, tv: np.ndarray,
+                           column_major: bool):
+    """(J (n, 6, m), raw (nv², n, 6) or None): the frames' Jacobians J_i = Ad_i Jj_i[:, tv] from the joints' LOCAL
+    Jacobians (a list of (6, nv) arrays) and their adjoints (n, 6, 6), and the joints' Hessians (a list of
+    (6, nv, nv) arrays as the binding returns them) in :class:`pingrasp.kinematics.JointHessians`' layout; None
+    when the kernel is off."""
+    if not _STATE["enabled"]:
+        return None
+    n, nv, m = len(jacobians), jacobians[0].shape[1], tv.size
+    J = np.empty((n, 6, m))
+    raw = np.empty((nv * nv, n, 6)) if hessians is not None else None
+    kernel_c.joint_jacobians(jacobians, hessians, adjoints, tv, column_major, J, raw)
+    return J, raw
+
+
+def kernel_check_numbers(cs, p_B: np.ndarray, J: np.ndarray, layout, rigid: tuple, values: np.ndarray,
+                         limits: tuple):
+    """The numbers :func:`pingrasp.grasp_checks.check_grasp_physics` tests, in one call: (resultant Σ ^P_BJ_iᵀ w_i
+    (6-list), Σ_i |w_i| per component (6-list), max_i |p_i − p_B|, how many joint values lie outside ``limits``
+    (lower, upper), [cond(B_i) of the contacts at indices ``rigid``]), or None when the kernel is off. The condition
+    numbers come from Jacobi rotations: a filter, which the checks confirm with LAPACK near their threshold. None too
+    when a B_i is empty or has more than 8 columns."""
+    if not _STATE["enabled"]:
+        return None
+    idx, shapes, small = layout.stacked_condition_gathers(rigid)
+    if not small:   # a B_i with no joint or more than 8 (a finger on an arm): the numpy path
+        return None
+    out = np.empty(14 + len(rigid))
+    kernel_c.check_numbers(cs.wrenches, cs.J_B, np.ascontiguousarray(cs.points), np.ascontiguousarray(p_B), J, idx,
+                           shapes, np.ascontiguousarray(values), limits[0], limits[1], out)
+    v = out.tolist()
+    return v[:6], v[6:12], v[12], int(v[13]), v[14:]

@@ -12,12 +12,28 @@
  * Arrays are C-contiguous float64 (int64 for indices), row-major; the caller (pingrasp/kernel.py) checks shapes.
  * No BLAS: m, n ≤ a few tens, where the loops beat the call overhead of a BLAS routine.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#include <math.h>
-#include <stdint.h>
-#include <stdlib.h>
-#include <string.h>
+#include "kernel_c.h"
+
+/* A C-contiguous buffer of `count` float64 (or int64, if is_int) items, writable if asked; else a ValueError. */
+int pg_get_buffer(PyObject *obj, Buf *b, Py_ssize_t count, int is_int, int writable, const char *name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, &b->view, flags) != 0) return -1;
+    b->held = 1;
+    const char *f = b->view.format ? b->view.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    const int kind = is_int ? (*f == 'l' || *f == 'q') : *f == 'd';
+    if (!(kind && f[1] == '\0' && b->view.itemsize == 8 && b->view.len == count * 8)) {
+        PyErr_Format(PyExc_ValueError, "pingrasp.kernel_c: %s must hold %zd contiguous %s entries", name, count,
+                     is_int ? "int64" : "float64");
+        return -1;
+    }
+    return 0;
+}
+
+void pg_release(Buf *bufs, int n) {
+    for (int i = 0; i < n; i++)
+        if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
+}
 
 /* Σ a_q b_q in four interleaved sums: a single running sum is one long chain of dependent additions, which
  * costs more than every other loop here (the compiler may not reorder floating-point sums itself). */
@@ -144,32 +160,6 @@ static void gamma_products(const double *J, const double *A, const double *W, in
         }
         gemm_tn(Q, GQ, P, 6, k, k, 1);
     }
-}
-
-typedef struct {
-    Py_buffer view;
-    int held;
-} Buf;
-
-/* A C-contiguous buffer of `count` float64 (or int64, if is_int) items, writable if asked; else a ValueError. */
-static int get_buffer(PyObject *obj, Buf *b, Py_ssize_t count, int is_int, int writable, const char *name) {
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(obj, &b->view, flags) != 0) return -1;
-    b->held = 1;
-    const char *f = b->view.format ? b->view.format : "B";
-    if (*f == '<' || *f == '=' || *f == '@') f++;
-    const int kind = is_int ? (*f == 'l' || *f == 'q') : *f == 'd';
-    if (!(kind && f[1] == '\0' && b->view.itemsize == 8 && b->view.len == count * 8)) {
-        PyErr_Format(PyExc_ValueError, "pingrasp.kernel_c: %s must hold %zd contiguous %s entries", name, count,
-                     is_int ? "int64" : "float64");
-        return -1;
-    }
-    return 0;
-}
-
-static void release(Buf *bufs, int n) {
-    for (int i = 0; i < n; i++)
-        if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
 }
 
 enum { ST_OK = 0, ST_JOINT_NOT_PD = 1, ST_CONTACT_B = 2, ST_GEOMETRIC_NOT_PD = 3, ST_CONTACT_E = 4,
@@ -323,16 +313,16 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     const int has_dJ = geometric && !factored;
     const long k6 = 6 * nc;
     if (n < 1 || n > k6 ||
-        get_buffer(args[4], &b[0], nc * 6 * m, 0, 0, "J") || get_buffer(args[5], &b[1], nc * 36, 0, 0, "A") ||
-        get_buffer(args[6], &b[2], k6, 0, 0, "W") || get_buffer(rows_obj, &b[3], n, 1, 0, "rows") ||
-        get_buffer(args[8], &b[4], n * n, 0, 0, "C") || get_buffer(args[9], &b[5], m * m, 0, 0, "K") ||
-        (factored && (get_buffer(args[10], &b[7], nv * nv * k6, 0, 0, "raw") ||
-                      get_buffer(args[11], &b[8], m * m, 1, 0, "gather") ||
-                      get_buffer(args[12], &b[9], nc * 36, 0, 0, "AdF"))) ||
-        (has_dJ && get_buffer(args[13], &b[10], k6 * m * m, 0, 0, "dJ")) ||
-        get_buffer(args[14], &b[11], k6 * k6 + 3 * 36 + 6 * m, 0, 1, "out")) {
+        pg_get_buffer(args[4], &b[0], nc * 6 * m, 0, 0, "J") || pg_get_buffer(args[5], &b[1], nc * 36, 0, 0, "A") ||
+        pg_get_buffer(args[6], &b[2], k6, 0, 0, "W") || pg_get_buffer(rows_obj, &b[3], n, 1, 0, "rows") ||
+        pg_get_buffer(args[8], &b[4], n * n, 0, 0, "C") || pg_get_buffer(args[9], &b[5], m * m, 0, 0, "K") ||
+        (factored && (pg_get_buffer(args[10], &b[7], nv * nv * k6, 0, 0, "raw") ||
+                      pg_get_buffer(args[11], &b[8], m * m, 1, 0, "gather") ||
+                      pg_get_buffer(args[12], &b[9], nc * 36, 0, 0, "AdF"))) ||
+        (has_dJ && pg_get_buffer(args[13], &b[10], k6 * m * m, 0, 0, "dJ")) ||
+        pg_get_buffer(args[14], &b[11], k6 * k6 + 3 * 36 + 6 * m, 0, 1, "out")) {
         if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: bad row count");
-        release(b, 12);
+        pg_release(b, 12);
         return NULL;
     }
     const double *J = b[0].view.buf, *A = b[1].view.buf, *W = b[2].view.buf, *C = b[4].view.buf,
@@ -340,7 +330,7 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     const int64_t *rows = b[3].view.buf;
     for (long r = 0; r < n; r++)
         if (rows[r] < 0 || rows[r] >= k6) {
-            release(b, 12);
+            pg_release(b, 12);
             PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: a row index is out of range");
             return NULL;
         }
@@ -348,7 +338,7 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
         const int64_t *gather = b[8].view.buf;
         for (long p = 0; p < m * m; p++)
             if (gather[p] < 0 || gather[p] >= nv * nv) {
-                release(b, 12);
+                pg_release(b, 12);
                 PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: a gather index is out of range");
                 return NULL;
             }
@@ -360,14 +350,21 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     Py_BEGIN_ALLOW_THREADS
     status = compute(&pb);
     Py_END_ALLOW_THREADS
-    release(b, 12);
+    pg_release(b, 12);
     if (status == ST_NO_MEMORY) return PyErr_NoMemory();
     return PyLong_FromLong(status);
 }
 
+
 static PyMethodDef methods[] = {
     {"stiffness", (PyCFunction)(void (*)(void))stiffness, METH_FASTCALL,
      "stiffness(nc, m, nv, geometric, J, A, W, rows, C, K, raw, gather, AdF, dJ, out) -> status (0: done)"},
+    {"contact_frames", (PyCFunction)(void (*)(void))pg_contact_frames, METH_FASTCALL,
+     "contact_frames(T_j, placements, normals, given, R_B, p_B, bound, out) -> status (0: done)"},
+    {"joint_jacobians", (PyCFunction)(void (*)(void))pg_joint_jacobians, METH_FASTCALL,
+     "joint_jacobians(Jj, hessians, AdF, tv, column_major, J_out, raw_out) -> None"},
+    {"check_numbers", (PyCFunction)(void (*)(void))pg_check_numbers, METH_FASTCALL,
+     "check_numbers(W, J_B, points, p_B, J, gathers, shapes, values, lo, hi, out) -> None"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "kernel_c",

@@ -16,6 +16,7 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
+from .kernel import kernel_joint_jacobians
 from .pinocchio_compat import frame_jacobian, hessian_is_column_major, kinematic_hessian
 from .validation import finite_vector
 
@@ -199,7 +200,7 @@ class Kinematics:
         mimic joints); both None without ``second_order``."""
         model, data = self.hand.model, self.data
         n, nv, local = len(joint_ids), model.nv, pin.LOCAL
-        Jj = np.array([pin.getJointJacobian(model, data, j, local) for j in joint_ids]).reshape(n, 6, nv)
+        jacobians = [pin.getJointJacobian(model, data, j, local) for j in joint_ids]
         hessians = None
         if second_order:
             if not self.second_order:
@@ -209,12 +210,17 @@ class Kinematics:
         m = columns.size
         if self.selection:   # open chains, no mimic: S selects the columns
             tv = self.hand.actuated_v[columns]
-            J = adjoints @ Jj.take(tv, axis=2)
+            done = kernel_joint_jacobians(jacobians, hessians, adjoints, tv, hessian_is_column_major()) \
+                if n and m and adjoints.flags.c_contiguous else None
+            if done is not None:   # the same products, compiled
+                J, raw = done
+                return J, (None if raw is None else JointHessians.from_raw(raw, nv, tv)), None
+            J = adjoints @ np.array(jacobians).reshape(n, 6, nv).take(tv, axis=2)
             if hessians is None:
                 return J, None, None
             return J, JointHessians(hessians, nv, tv), None
         S = self.S[:, columns]
-        Jq = adjoints @ Jj
+        Jq = adjoints @ np.array(jacobians).reshape(n, 6, nv)
         J = Jq @ S
         if hessians is None:
             return J, None, None
@@ -245,6 +251,14 @@ class JointHessians:
         raw.setflags(write=False)
         self.raw, self.nv, self.tv = raw, nv, tv
         self._gathered = None
+
+    @classmethod
+    def from_raw(cls, raw: np.ndarray, nv: int, tv: np.ndarray) -> "JointHessians":
+        """From the (nv², n, 6) buffer itself (made read-only; :func:`pingrasp.kernel.kernel_joint_jacobians`)."""
+        self = cls.__new__(cls)
+        raw.setflags(write=False)
+        self.raw, self.nv, self.tv, self._gathered = raw, nv, tv, None
+        return self
 
     @property
     def shape(self) -> tuple:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
@@ -98,6 +99,38 @@ def allegro_grasp(seed=0, kinds=("soft", "point", "frictionless", "soft"), prelo
                                    force=force, structural_compliance=C))
     m = len({j for f in fingers for j in h.joint_names(f)})
     return pg.Grasp(h, q, X, contacts, _random_spd(rng, m, coupling))
+
+
+def balanced_allegro_grasp(seed=0) -> pg.Grasp:
+    """A seeded Allegro fingertip grasp that raises no GraspWarning: joints inside their URDF limits, the fingertips'
+    soft contacts (μ = 0.8, two with pad compliance) pressing towards their centroid with internal forces that balance
+    (the 1 N normal preloads projected on the null space of the grasp map) and stay inside their cones."""
+    rng = np.random.default_rng(seed)
+    h = hand("allegro_right_hand")
+    fingers = ("index", "middle", "ring", "thumb")
+    q = {n: rng.uniform(0.25, 0.9) for n in h.actuated_joint_names}
+    for n in ("joint_0.0", "joint_4.0", "joint_8.0"):   # the abductions: inside their ±0.47 rad
+        q[n] = rng.uniform(-0.2, 0.2)
+    q["joint_12.0"] = rng.uniform(1.0, 1.3)
+    kin = h.kinematics(q)
+    tips = [kin.data.oMf[h.model.getFrameId(h.fingers[f])].translation.copy() for f in fingers]
+    center = np.mean(tips, axis=0)
+    X = np.eye(4)
+    X[:3, 3] = center
+    pad = np.diag([2e-4, 2e-4, 5e-4, 2e-2, 2e-2, 5e-2])
+    K = _random_spd(rng, 16, "full")
+
+    def contacts(forces):
+        return [pg.Contact(finger=f, kind="soft", mu=0.8, normal=center - p, force=forces[i],
+                           structural_compliance=pad if i % 2 == 0 else None)
+                for i, (f, p) in enumerate(zip(fingers, tips))]
+
+    f0 = np.tile([0.0, 0.0, 1.0, 0.0], 4)
+    with warnings.catch_warnings():   # f0 does not balance: the grasp map D is all this grasp is for
+        warnings.simplefilter("ignore", pg.GraspWarning)
+        D = pg.Grasp(h, q, X, contacts(f0.reshape(4, 4)), K).contact_matrices.D
+    f = f0 - D @ np.linalg.lstsq(D, f0, rcond=None)[0]   # Dᵀ f = 0: the resultant vanishes
+    return pg.Grasp(h, q, X, contacts(f.reshape(4, 4)), K)
 
 
 def five_bar_grasp(kind="point", preload=1.0, compliance=True, seed=0) -> pg.Grasp:

@@ -160,3 +160,77 @@ def test_the_extension_refuses_bad_buffers():
     ro.setflags(write=False)
     with pytest.raises((ValueError, BufferError)):
         call(out=ro)
+
+
+def _built(flag, *args):
+    """A Grasp built with the kernel on or off, and the messages of the warnings its construction gave."""
+    previous = kernel.set_kernel_enabled(flag)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            g = pg.Grasp(*args)
+    finally:
+        kernel.set_kernel_enabled(previous)
+    return g, [str(w.message) for w in caught]
+
+
+def _inputs(g):
+    hand = g.hand
+    q = hand.values_from_configuration(g.q)[hand.actuated_v]
+    return hand, q, g.object_pose.homogeneous, [s.contact for s in g.contacts], np.array(g.joint_stiffness)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_construction_matches_the_numpy_path(seed):
+    """Contact frames, adjoints, Jacobians, the joints' Hessians and the construction warnings (these grasps are
+    unbalanced and some joints leave their limits: both paths must say so, in the same words)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g0 = allegro_grasp(seed, kinds=("soft", "point", "frictionless", "point"), preload=1.0)
+    args = _inputs(g0)
+    (a, wa), (b, wb) = _built(False, *args), _built(True, *args)
+    assert wa == wb and wa
+    for name in ("J_B", "joint_adjoints", "points", "wrenches", "C"):
+        x, y = getattr(a.stacked_contacts, name), getattr(b.stacked_contacts, name)
+        assert np.abs(x - y).max() <= 1e-13 * max(np.abs(x).max(), 1.0), name
+    assert np.abs(a.contact_jacobians - b.contact_jacobians).max() <= 1e-13
+    assert np.abs(a.contact_jacobian_derivatives - b.contact_jacobian_derivatives).max() <= 1e-13
+    for sa, sb in zip(a.contacts, b.contacts):
+        assert np.abs(sa.X_OP.homogeneous - sb.X_OP.homogeneous).max() <= 1e-14
+
+
+def test_condition_filter_matches_lapack():
+    """The kernel's Jacobi cond(B_i) against LAPACK's singular values, from well conditioned to singular B_i of
+    every shape up to 6 × 8 (the filter only has to be right within the 2× margin the checks give it)."""
+    from pingrasp import kernel_c
+
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for r in range(1, 7):
+        for c in range(1, 9):
+            for cond in (1.0, 1e2, 1e5, 1e9, np.inf):
+                k = min(r, c)
+                U, _ = np.linalg.qr(rng.normal(size=(r, r)))
+                V, _ = np.linalg.qr(rng.normal(size=(c, c)))
+                sv = np.geomspace(1.0, 1.0 / cond, k) if np.isfinite(cond) else np.r_[np.ones(k - 1), 0.0][:k]
+                B = (U[:, :k] * sv) @ V[:, :k].T
+                out = np.empty(15)
+                kernel_c.check_numbers(np.zeros((1, 6)), np.eye(6)[None], np.zeros((1, 3)), np.zeros(3), B.ravel(),
+                                       np.arange(r * c), np.array([[r, c]]), np.zeros(1), np.zeros(1), np.ones(1),
+                                       out)
+                ref = np.linalg.svd(B, compute_uv=False)
+                expected = ref[0] / ref[-1] if ref[-1] > 0 else np.inf
+                if expected < 1e10:   # both are accurate to ~1e-16 cond (LAPACK's σ_min to ~ε σ_max too)
+                    worst = max(worst, abs(out[14] / expected - 1) / (1e-16 * expected + 1e-15))
+                else:
+                    assert out[14] > 1e10
+    assert worst < 100
+
+
+def test_near_singular_fingers_warn_as_before():
+    """A rigid contact on a nearly stretched finger (cond(B) ~ 1e5–1e7): the warning, its number from LAPACK."""
+    h = pg.Hand.load("jpl")
+    q = {n: 1e-3 for n in h.actuated_joint_names}
+    contacts = [pg.Contact(finger="f1", kind="point", normal=[0, 1, 0], force=[0, 0, 1.0])]
+    (a, wa), (b, wb) = _built(False, h, q, None, contacts, np.eye(3)), _built(True, h, q, None, contacts, np.eye(3))
+    assert wa == wb and any("near a singular configuration" in w for w in wb)

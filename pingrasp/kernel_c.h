@@ -1,0 +1,26 @@
+/* pingrasp.kernel_c: what its two source files share (kernel_c.c: the module and the stiffness; kernel_c_contacts.c:
+ * the construction). */
+#ifndef PINGRASP_KERNEL_C_H
+#define PINGRASP_KERNEL_C_H
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A buffer taken from a Python object, released by pg_release if held. */
+typedef struct {
+    Py_buffer view;
+    int held;
+} Buf;
+
+/* A C-contiguous buffer of `count` float64 (int64 if is_int) items, writable if asked; else a ValueError (-1). */
+int pg_get_buffer(PyObject *obj, Buf *b, Py_ssize_t count, int is_int, int writable, const char *name);
+void pg_release(Buf *bufs, int n);
+
+PyObject *pg_contact_frames(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+PyObject *pg_joint_jacobians(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+PyObject *pg_check_numbers(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+
+#endif

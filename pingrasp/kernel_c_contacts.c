@@ -1,0 +1,303 @@
+/* pingrasp.kernel_c, construction (issue 11): the contact frames and adjoints, the contact Jacobians and the
+ * joints' Hessians of a grasp's contacts, and the numbers its construction checks test, each in one call: what
+ * pingrasp.grasp_lean.resolve_common, pingrasp.kinematics.Kinematics.local_jacobians_factored and
+ * pingrasp.grasp_checks.check_grasp_physics compute with numpy, which stays the reference (tests/test_kernel.py).
+ */
+#include "kernel_c.h"
+/* ---- contact frames and contact Jacobians (pingrasp.grasp_lean.resolve_common, Kinematics.local_jacobians) ---- */
+
+/* Contact axes [l, m, n] (columns of R, 3×3 row-major) of a normal, as pingrasp.grasp_lean.contact_axes_list makes
+ * them (the same operations in the same order): n normalised, l the world axis least aligned with n projected on
+ * the tangent plane, m = n × l. Returns 0, or 1 for a normal that is zero, not finite or beyond ±bound. */
+static int contact_axes(const double *nrm, double bound, double *R) {
+    const double x = nrm[0], y = nrm[1], z = nrm[2];
+    if (!(fabs(x) <= bound && fabs(y) <= bound && fabs(z) <= bound)) return 1;
+    const double s = sqrt(x * x + y * y + z * z);
+    if (!(s > 1e-12)) return 1;
+    const double n0 = x / s, n1 = y / s, n2 = z / s, a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
+    double t0, t1, t2;
+    if (a0 <= a1 && a0 <= a2) t0 = 1.0 - n0 * n0, t1 = 0.0 - n0 * n1, t2 = 0.0 - n0 * n2;
+    else if (a1 <= a2) t0 = 0.0 - n1 * n0, t1 = 1.0 - n1 * n1, t2 = 0.0 - n1 * n2;
+    else t0 = 0.0 - n2 * n0, t1 = 0.0 - n2 * n1, t2 = 1.0 - n2 * n2;
+    const double tn = sqrt(t0 * t0 + t1 * t1 + t2 * t2), l0 = t0 / tn, l1 = t1 / tn, l2 = t2 / tn;
+    const double r[9] = {l0, n1 * l2 - n2 * l1, n0, l1, n2 * l0 - n0 * l2, n1, l2, n0 * l1 - n1 * l0, n2};
+    memcpy(R, r, sizeof r);
+    return 0;
+}
+
+/* Ad = [[R, p̂ R], [0, R]] (6×6) with R = R_OPᵀ Rq and p = R_OPᵀ (o − x): the twist map of a frame (rotation Rq,
+ * origin o) into the contact frame P (axes R_OP, origin x) (pingrasp.grasp_contacts.adjoint, eq. 1.4). */
+static void contact_adjoint(const double *R_OP, const double *Rq, int rq_stride, const double *o, const double *x,
+                            double *Ad) {
+    double R[9], p[3], d[3] = {o[0] - x[0], o[1] - x[1], o[2] - x[2]};
+    for (int a = 0; a < 3; a++) {
+        for (int b = 0; b < 3; b++)
+            R[a * 3 + b] = R_OP[0 * 3 + a] * Rq[0 * rq_stride + b] + R_OP[1 * 3 + a] * Rq[1 * rq_stride + b] +
+                           R_OP[2 * 3 + a] * Rq[2 * rq_stride + b];
+        p[a] = R_OP[0 * 3 + a] * d[0] + R_OP[1 * 3 + a] * d[1] + R_OP[2 * 3 + a] * d[2];
+    }
+    memset(Ad, 0, sizeof(double) * 36);
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+            Ad[a * 6 + b] = Ad[(a + 3) * 6 + b + 3] = R[a * 3 + b];
+        }
+    for (int b = 0; b < 3; b++) {   /* p̂ R, p̂ = [[0, −p2, p1], [p2, 0, −p0], [−p1, p0, 0]] */
+        Ad[0 * 6 + 3 + b] = -p[2] * R[3 + b] + p[1] * R[6 + b];
+        Ad[1 * 6 + 3 + b] = p[2] * R[b] - p[0] * R[6 + b];
+        Ad[2 * 6 + 3 + b] = -p[1] * R[b] + p[0] * R[3 + b];
+    }
+}
+
+/* contact_frames(T_j, placements, normals, given, R_B, p_B, bound, out) -> status (0, or 1: a normal to refuse)
+ *
+ * T_j (n,4,4) the contacts' joint placements; placements (n,4,4) their frames on the joints; normals (n,3) and
+ * given (n,) int64 (0: the frame's +z axis); R_B (3,3), p_B (3,) the object pose. out (n·9 + n·3 + 72n): R_OP
+ * (n,3,3), the contact points (n,3), then Ad(X_PB) = ^P_BJ_i (n,6,6) and Ad(X_Fj) (n,6,6). */
+PyObject *pg_contact_frames(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.contact_frames takes 8 arguments");
+        return NULL;
+    }
+    Py_buffer gp;
+    if (PyObject_GetBuffer(args[3], &gp, PyBUF_SIMPLE) != 0) return NULL;
+    const Py_ssize_t n = gp.len / 8;
+    PyBuffer_Release(&gp);
+    const double bound = PyFloat_AsDouble(args[6]);
+    if (PyErr_Occurred()) return NULL;
+    if (n < 1 || n > 4096) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.contact_frames: 1 to 4096 contacts");
+        return NULL;
+    }
+    Buf b[7];
+    memset(b, 0, sizeof b);
+    if (pg_get_buffer(args[0], &b[0], n * 16, 0, 0, "T_j") || pg_get_buffer(args[1], &b[1], n * 16, 0, 0, "placements") ||
+        pg_get_buffer(args[2], &b[2], n * 3, 0, 0, "normals") || pg_get_buffer(args[3], &b[3], n, 1, 0, "given") ||
+        pg_get_buffer(args[4], &b[4], 9, 0, 0, "R_B") || pg_get_buffer(args[5], &b[5], 3, 0, 0, "p_B") ||
+        pg_get_buffer(args[7], &b[6], n * 84, 0, 1, "out")) {
+        pg_release(b, 7);
+        return NULL;
+    }
+    const double *Tj = b[0].view.buf, *Pl = b[1].view.buf, *N = b[2].view.buf, *R_B = b[4].view.buf,
+                 *p_B = b[5].view.buf;
+    const int64_t *given = b[3].view.buf;
+    double *R_OP = b[6].view.buf, *X = R_OP + 9 * n, *AdB = X + 3 * n, *AdF = AdB + 36 * n;
+    int status = 0;
+    for (Py_ssize_t i = 0; i < n && !status; i++) {
+        const double *T = Tj + 16 * i, *L = Pl + 16 * i;
+        double F[16];   /* T_f = T_j · placement */
+        for (int a = 0; a < 4; a++)
+            for (int c = 0; c < 4; c++)
+                F[a * 4 + c] = T[a * 4] * L[c] + T[a * 4 + 1] * L[4 + c] + T[a * 4 + 2] * L[8 + c] +
+                               T[a * 4 + 3] * L[12 + c];
+        const double z[3] = {F[2], F[6], F[10]}, x[3] = {F[3], F[7], F[11]}, o[3] = {T[3], T[7], T[11]};
+        if (contact_axes(given[i] ? N + 3 * i : z, bound, R_OP + 9 * i)) status = 1;
+        memcpy(X + 3 * i, x, sizeof x);
+        if (!status) {
+            contact_adjoint(R_OP + 9 * i, R_B, 3, p_B, x, AdB + 36 * i);
+            contact_adjoint(R_OP + 9 * i, T, 4, o, x, AdF + 36 * i);
+        }
+    }
+    pg_release(b, 7);
+    return PyLong_FromLong(status);
+}
+
+/* joint_jacobians(Jj, hessians, AdF, tv, column_major, J_out, raw_out) -> None
+ *
+ * Jj: a list of n (6, nv) joint Jacobians; hessians: a list of n (6, nv, nv) kinematic Hessians as the binding
+ * returns them (or None); AdF (n,6,6) the frames' joint adjoints; tv (m,) int64 tangent columns. J_out (n,6,m):
+ * J_i = AdF_i Jj_i[:, tv]; raw_out (nv², n, 6): the Hessians in pingrasp.kinematics.JointHessians' layout (row p of
+ * H.reshape(nv², 6) if column_major, else of H.reshape(6, nv²)ᵀ). */
+PyObject *pg_joint_jacobians(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 7 || !PyList_Check(args[0]) || (args[1] != Py_None && !PyList_Check(args[1]))) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.joint_jacobians takes (list, list or None, 5 arrays)");
+        return NULL;
+    }
+    const Py_ssize_t n = PyList_GET_SIZE(args[0]);
+    const int second = args[1] != Py_None, column_major = PyObject_IsTrue(args[4]);
+    Py_buffer tvp;
+    if (column_major < 0 || PyObject_GetBuffer(args[3], &tvp, PyBUF_SIMPLE) != 0) return NULL;
+    const Py_ssize_t m = tvp.len / 8;
+    PyBuffer_Release(&tvp);
+    if (n < 1 || n > 4096 || (second && PyList_GET_SIZE(args[1]) != n)) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.joint_jacobians: 1 to 4096 frames, one Hessian each");
+        return NULL;
+    }
+    Buf b[4], e;
+    memset(b, 0, sizeof b);
+    memset(&e, 0, sizeof e);
+    if (pg_get_buffer(args[2], &b[0], n * 36, 0, 0, "AdF") || pg_get_buffer(args[3], &b[1], m, 1, 0, "tv")) {
+        pg_release(b, 4);
+        return NULL;
+    }
+    /* nv from the first Jacobian's size */
+    if (PyObject_GetBuffer(PyList_GET_ITEM(args[0], 0), &e.view, PyBUF_SIMPLE) != 0) {
+        pg_release(b, 4);
+        return NULL;
+    }
+    const Py_ssize_t nv = e.view.len / 48;
+    PyBuffer_Release(&e.view);
+    const int64_t *tv = b[1].view.buf;
+    int bad = nv < 1 || nv > 4096 || m < 1;
+    for (Py_ssize_t j = 0; j < m && !bad; j++) bad = tv[j] < 0 || tv[j] >= nv;
+    if (bad || pg_get_buffer(args[5], &b[2], n * 6 * m, 0, 1, "J_out") ||
+        (second && pg_get_buffer(args[6], &b[3], nv * nv * n * 6, 0, 1, "raw_out"))) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.joint_jacobians: bad columns");
+        pg_release(b, 4);
+        return NULL;
+    }
+    const double *AdF = b[0].view.buf;
+    double *J = b[2].view.buf, *raw = second ? b[3].view.buf : NULL;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (pg_get_buffer(PyList_GET_ITEM(args[0], i), &e, 6 * nv, 0, 0, "Jj[i]")) {
+            pg_release(&e, 1);
+            pg_release(b, 4);
+            return NULL;
+        }
+        const double *Jq = e.view.buf, *A = AdF + 36 * i;
+        double *Ji = J + 6 * m * i;
+        for (int a = 0; a < 6; a++)
+            for (Py_ssize_t j = 0; j < m; j++) {
+                double s = 0.0;
+                for (int c = 0; c < 6; c++) s += A[a * 6 + c] * Jq[c * nv + tv[j]];
+                Ji[a * m + j] = s;
+            }
+        pg_release(&e, 1);
+        e.held = 0;
+        if (!second) continue;
+        if (pg_get_buffer(PyList_GET_ITEM(args[1], i), &e, 6 * nv * nv, 0, 0, "hessians[i]")) {
+            pg_release(&e, 1);
+            pg_release(b, 4);
+            return NULL;
+        }
+        const double *H = e.view.buf;
+        for (Py_ssize_t p = 0; p < nv * nv; p++)
+            for (int a = 0; a < 6; a++)
+                raw[(p * n + i) * 6 + a] = column_major ? H[p * 6 + a] : H[a * nv * nv + p];
+        pg_release(&e, 1);
+        e.held = 0;
+    }
+    pg_release(b, 4);
+    Py_RETURN_NONE;
+}
+
+
+/* ---- the numbers of the construction checks (pingrasp.grasp_checks.check_grasp_physics) ---- */
+
+/* cond(B) = σ_max/σ_min of an r × c matrix (r, c ≤ 8) by one-sided Jacobi rotations on the columns of B or Bᵀ,
+ * whichever are fewer (their norms converge to the singular values, to high relative accuracy); inf for a zero σ.
+ * A filter only: grasp_checks recomputes with LAPACK whatever comes near its threshold. */
+static double condition_number(const double *B, int r, int c) {
+    const int tall = r >= c, k = tall ? c : r, len = tall ? r : c;   /* k vectors of length len */
+    double V[64];
+    for (int j = 0; j < k; j++)
+        for (int i = 0; i < len; i++) V[j * 8 + i] = tall ? B[i * c + j] : B[j * c + i];
+    for (int sweep = 0; sweep < 30; sweep++) {
+        double off = 0.0;
+        for (int p = 0; p < k - 1; p++)
+            for (int q = p + 1; q < k; q++) {
+                double a = 0.0, bb = 0.0, g = 0.0;
+                for (int i = 0; i < len; i++) {
+                    a += V[p * 8 + i] * V[p * 8 + i];
+                    bb += V[q * 8 + i] * V[q * 8 + i];
+                    g += V[p * 8 + i] * V[q * 8 + i];
+                }
+                if (g == 0.0 || fabs(g) <= 1e-17 * sqrt(a * bb)) continue;
+                off = fmax(off, fabs(g) / sqrt(a * bb));
+                const double zeta = (bb - a) / (2.0 * g);
+                const double t = (zeta >= 0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+                const double cs = 1.0 / sqrt(1.0 + t * t), sn = cs * t;
+                for (int i = 0; i < len; i++) {
+                    const double x = V[p * 8 + i], y = V[q * 8 + i];
+                    V[p * 8 + i] = cs * x - sn * y;
+                    V[q * 8 + i] = sn * x + cs * y;
+                }
+            }
+        if (off < 1e-15) break;
+    }
+    double lo = INFINITY, hi = 0.0;
+    for (int j = 0; j < k; j++) {
+        double ss = 0.0;
+        for (int i = 0; i < len; i++) ss += V[j * 8 + i] * V[j * 8 + i];
+        const double sv = sqrt(ss);
+        lo = fmin(lo, sv);
+        hi = fmax(hi, sv);
+    }
+    return lo > 0.0 ? hi / lo : INFINITY;
+}
+
+/* check_numbers(W, J_B, points, p_B, J, gathers, shapes, values, lo, hi, out) -> None
+ *
+ * W (n,6) wrenches, J_B (n,6,6), points (n,3), p_B (3,): out[0:6] the resultant Σ_i J_B,iᵀ w_i, out[6:12]
+ * Σ_i |w_i| per component, out[12] max_i |p_i − p_B|; values, lo, hi (nv,): out[13] how many values lie outside
+ * [lo, hi] (NaN counts); J (flat) with gathers (int64, concatenated flat indices of each B_k) and shapes (k, 2)
+ * int64 (r, c ≤ 8): out[14 + k] cond(B_k). */
+PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.check_numbers takes 11 arguments");
+        return NULL;
+    }
+    Py_buffer probe[4];
+    Py_ssize_t len[4];
+    const int which[4] = {0, 4, 5, 7};   /* W, J, gathers, values: their sizes set the others' */
+    for (int i = 0; i < 4; i++) {
+        if (PyObject_GetBuffer(args[which[i]], &probe[i], PyBUF_SIMPLE) != 0) return NULL;
+        len[i] = probe[i].len / 8;
+        PyBuffer_Release(&probe[i]);
+    }
+    const Py_ssize_t n = len[0] / 6, nJ = len[1], ng = len[2], nv = len[3];
+    Py_buffer sp;
+    if (PyObject_GetBuffer(args[6], &sp, PyBUF_SIMPLE) != 0) return NULL;
+    const Py_ssize_t k = sp.len / 16;
+    PyBuffer_Release(&sp);
+    Buf b[11];
+    memset(b, 0, sizeof b);
+    if (n < 1 || n > 4096 || pg_get_buffer(args[0], &b[0], 6 * n, 0, 0, "W") ||
+        pg_get_buffer(args[1], &b[1], 36 * n, 0, 0, "J_B") || pg_get_buffer(args[2], &b[2], 3 * n, 0, 0, "points") ||
+        pg_get_buffer(args[3], &b[3], 3, 0, 0, "p_B") || pg_get_buffer(args[4], &b[4], nJ, 0, 0, "J") ||
+        pg_get_buffer(args[5], &b[5], ng, 1, 0, "gathers") || pg_get_buffer(args[6], &b[6], 2 * k, 1, 0, "shapes") ||
+        pg_get_buffer(args[7], &b[7], nv, 0, 0, "values") || pg_get_buffer(args[8], &b[8], nv, 0, 0, "lo") ||
+        pg_get_buffer(args[9], &b[9], nv, 0, 0, "hi") || pg_get_buffer(args[10], &b[10], 14 + k, 0, 1, "out")) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.check_numbers: no contacts");
+        pg_release(b, 11);
+        return NULL;
+    }
+    const double *W = b[0].view.buf, *JB = b[1].view.buf, *X = b[2].view.buf, *pB = b[3].view.buf,
+                 *J = b[4].view.buf, *val = b[7].view.buf, *lo = b[8].view.buf, *hi = b[9].view.buf;
+    const int64_t *gathers = b[5].view.buf, *shapes = b[6].view.buf;
+    double *out = b[10].view.buf;
+    Py_ssize_t used = 0;   /* the gathers must fit: Σ r_k c_k indices, each into J */
+    int bad = 0;
+    for (Py_ssize_t j = 0; j < k && !bad; j++) {
+        bad = shapes[2 * j] < 1 || shapes[2 * j] > 8 || shapes[2 * j + 1] < 1 || shapes[2 * j + 1] > 8;
+        used += bad ? 0 : shapes[2 * j] * shapes[2 * j + 1];
+    }
+    bad = bad || used != ng;
+    for (Py_ssize_t q = 0; q < ng && !bad; q++) bad = gathers[q] < 0 || gathers[q] >= nJ;
+    if (bad) {
+        pg_release(b, 11);
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.check_numbers: gathers and shapes do not match J");
+        return NULL;
+    }
+    memset(out, 0, sizeof(double) * 14);
+    double lever = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *w = W + 6 * i, *A = JB + 36 * i, *x = X + 3 * i;
+        for (int a = 0; a < 6; a++) {
+            for (int c = 0; c < 6; c++) out[c] += w[a] * A[a * 6 + c];
+            out[6 + a] += fabs(w[a]);
+        }
+        const double d0 = x[0] - pB[0], d1 = x[1] - pB[1], d2 = x[2] - pB[2];
+        lever = fmax(lever, sqrt(d0 * d0 + d1 * d1 + d2 * d2));
+    }
+    out[12] = lever;
+    for (Py_ssize_t v = 0; v < nv; v++) out[13] += !(val[v] >= lo[v] && val[v] <= hi[v]);
+    double B[64];
+    for (Py_ssize_t j = 0, q = 0; j < k; j++) {
+        const int r = (int)shapes[2 * j], c = (int)shapes[2 * j + 1];
+        for (int e = 0; e < r * c; e++) B[e] = J[gathers[q++]];
+        out[14 + j] = condition_number(B, r, c);
+    }
+    pg_release(b, 11);
+    Py_RETURN_NONE;
+}
+
