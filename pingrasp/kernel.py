@@ -36,6 +36,8 @@ except ImportError:   # built without a C compiler: the numpy path throughout
 __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_frames",
            "kernel_joint_jacobians", "kernel_check_numbers"]
 
+#: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
+MAX_CONTACTS, MAX_JOINTS = 64, 512
 _STATE = {"enabled": kernel_c is not None and os.environ.get("PINGRASP_KERNEL", "1") != "0"}
 
 
@@ -68,6 +70,8 @@ def kernel_stiffness_parts(grasp, K_theta: np.ndarray, geometric: bool) -> tuple
         return None
     J = d["contact_jacobians"]
     nc, _, m = J.shape
+    if nc > MAX_CONTACTS or m > MAX_JOINTS or grasp.hand.model.nv > MAX_JOINTS:   # the kernel's sizes
+        return None
     T = d.get("_joint_hessians")
     raw = gather = adjoints = dJ = None
     if geometric:
@@ -81,8 +85,11 @@ def kernel_stiffness_parts(grasp, K_theta: np.ndarray, geometric: bool) -> tuple
                 dJ = np.ascontiguousarray(dJ)
     k6 = 6 * nc
     out = np.empty(k6 * k6 + 108 + 6 * m)
-    status = kernel_c.stiffness(nc, m, grasp.hand.model.nv, geometric, J, cs.J_B, cs.wrenches, cs.rows, cs.C,
-                               K_theta, raw, gather, adjoints, dJ, out)
+    try:   # arrays in another layout than the kernel reads (a K_θ given in Fortran order, say): the numpy path
+        status = kernel_c.stiffness(nc, m, grasp.hand.model.nv, geometric, J, cs.J_B, cs.wrenches, cs.rows, cs.C,
+                                    K_theta, raw, gather, adjoints, dJ, out)
+    except (ValueError, BufferError):
+        return None
     if status:
         return None
     q = k6 * k6
@@ -102,9 +109,12 @@ def kernel_contact_frames(T_j: np.ndarray, placements: np.ndarray, normals: list
     N = np.array([(0.0, 0.0, 1.0) if v is None else v for v in normals])
     given = np.array([v is not None for v in normals], dtype=np.int64)
     out = np.empty(84 * n)
-    if kernel_c.contact_frames(T_j, placements, N, given, np.ascontiguousarray(R_B), np.ascontiguousarray(p_B),
-                               MAX_MAGNITUDE, out):
-        return False
+    try:
+        if kernel_c.contact_frames(T_j, placements, N, given, np.ascontiguousarray(R_B), np.ascontiguousarray(p_B),
+                                   MAX_MAGNITUDE, out):
+            return False
+    except (ValueError, BufferError):   # an unexpected layout or size: the numpy path
+        return None
     return out[:9 * n].reshape(n, 3, 3), out[9 * n:12 * n].reshape(n, 3), out[12 * n:].reshape(2, n, 6, 6)
 
 
@@ -119,7 +129,10 @@ def kernel_joint_jacobians(jacobians: list, hessians: list | None, adjoints: np.
     n, nv, m = len(jacobians), jacobians[0].shape[1], tv.size
     J = np.empty((n, 6, m))
     raw = np.empty((nv * nv, n, 6)) if hessians is not None else None
-    kernel_c.joint_jacobians(jacobians, hessians, adjoints, tv, column_major, J, raw)
+    try:
+        kernel_c.joint_jacobians(jacobians, hessians, adjoints, tv, column_major, J, raw)
+    except (ValueError, BufferError, TypeError):   # an unexpected layout from the binding: the numpy path
+        return None
     return J, raw
 
 
@@ -136,7 +149,10 @@ def kernel_check_numbers(cs, p_B: np.ndarray, J: np.ndarray, layout, rigid: tupl
     if not small:   # a B_i with no joint or more than 8 (a finger on an arm): the numpy path
         return None
     out = np.empty(14 + len(rigid))
-    kernel_c.check_numbers(cs.wrenches, cs.J_B, np.ascontiguousarray(cs.points), np.ascontiguousarray(p_B), J, idx,
-                           shapes, np.ascontiguousarray(values), limits[0], limits[1], out)
+    try:
+        kernel_c.check_numbers(cs.wrenches, cs.J_B, np.ascontiguousarray(cs.points), np.ascontiguousarray(p_B), J,
+                               idx, shapes, np.ascontiguousarray(values), limits[0], limits[1], out)
+    except (ValueError, BufferError):
+        return None
     v = out.tolist()
     return v[:6], v[6:12], v[12], int(v[13]), v[14:]

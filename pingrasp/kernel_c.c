@@ -296,8 +296,9 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
         return NULL;
     }
     const long nc = PyLong_AsLong(args[0]), m = PyLong_AsLong(args[1]), nv = PyLong_AsLong(args[2]);
-    const int geometric = PyObject_IsTrue(args[3]);
     if (PyErr_Occurred()) return NULL;
+    const int geometric = PyObject_IsTrue(args[3]);
+    if (geometric < 0) return NULL;
     if (nc < 1 || m < 1 || nv < 1 || nc > 64 || m > 512 || nv > 512) {
         PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: sizes out of range");
         return NULL;
@@ -327,29 +328,34 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     }
     const double *J = b[0].view.buf, *A = b[1].view.buf, *W = b[2].view.buf, *C = b[4].view.buf,
                  *K = b[5].view.buf;
-    const int64_t *rows = b[3].view.buf;
-    for (long r = 0; r < n; r++)
-        if (rows[r] < 0 || rows[r] >= k6) {
-            pg_release(b, 12);
-            PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: a row index is out of range");
-            return NULL;
-        }
-    if (factored) {
-        const int64_t *gather = b[8].view.buf;
-        for (long p = 0; p < m * m; p++)
-            if (gather[p] < 0 || gather[p] >= nv * nv) {
-                pg_release(b, 12);
-                PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: a gather index is out of range");
-                return NULL;
-            }
+    /* the indices are copied before they are checked and used without the GIL: another thread may write to the
+     * caller's arrays meanwhile (garbage numbers at worst, never an index out of range) */
+    int64_t *idx = malloc(sizeof(int64_t) * (size_t)(n + (factored ? m * m : 0)));
+    if (!idx) {
+        pg_release(b, 12);
+        return PyErr_NoMemory();
+    }
+    memcpy(idx, b[3].view.buf, sizeof(int64_t) * n);
+    if (factored) memcpy(idx + n, b[8].view.buf, sizeof(int64_t) * m * m);
+    const char *bad = NULL;
+    for (long r = 0; r < n && !bad; r++)
+        if (idx[r] < 0 || idx[r] >= k6) bad = "pingrasp.kernel_c.stiffness: a row index is out of range";
+    for (long p = 0; factored && p < m * m && !bad; p++)
+        if (idx[n + p] < 0 || idx[n + p] >= nv * nv) bad = "pingrasp.kernel_c.stiffness: a gather index is out of range";
+    if (bad) {
+        free(idx);
+        pg_release(b, 12);
+        PyErr_SetString(PyExc_ValueError, bad);
+        return NULL;
     }
     Problem pb = {nc, m, nv, n, geometric, factored, J, A, W, C, K,
                   factored ? b[7].view.buf : NULL, factored ? b[9].view.buf : NULL,
-                  has_dJ ? b[10].view.buf : NULL, rows, factored ? b[8].view.buf : NULL, b[11].view.buf};
+                  has_dJ ? b[10].view.buf : NULL, idx, factored ? idx + n : NULL, b[11].view.buf};
     int status;
     Py_BEGIN_ALLOW_THREADS
     status = compute(&pb);
     Py_END_ALLOW_THREADS
+    free(idx);
     pg_release(b, 12);
     if (status == ST_NO_MEMORY) return PyErr_NoMemory();
     return PyLong_FromLong(status);

@@ -23,9 +23,29 @@ pytestmark = pytest.mark.skipif(os.environ.get("PINGRASP_KERNEL") == "0", reason
 FIELDS = ("K_p", "K_b", "K_J", "K_e", "joint_motion")
 
 
-def test_the_kernel_is_built():
-    assert kernel.kernel_available(), "pingrasp.kernel_c did not build (a C compiler is needed at install time)"
+@pytest.fixture(autouse=True)
+def _kernel_built():
+    """Every test here needs the kernel: without it they would compare the numpy path with itself."""
+    assert kernel.kernel_available(), ("pingrasp.kernel_c did not build (a C compiler is needed at install time); "
+                                       "PINGRASP_KERNEL=0 runs the suite on the numpy path alone")
     assert kernel.kernel_enabled()
+
+
+def test_sizes_and_layouts_beyond_the_kernel_take_the_numpy_path():
+    """More contacts than the kernel takes, and a K_θ kept in Fortran order (a float32 input converted): the numpy
+    path, the same numbers (found in review: both raised the kernel's ValueError)."""
+    g = allegro_grasp(2, kinds=("soft",) * 4, preload=1.0)
+    K32 = np.asfortranarray(np.array(g.joint_stiffness, dtype=np.float32))
+    gf = g.with_joint_stiffness(K32)
+    assert not gf.joint_stiffness.flags.c_contiguous
+    _assert_same(*_both(gf))
+    previous = kernel.MAX_CONTACTS
+    kernel.MAX_CONTACTS = 3
+    try:
+        assert kernel.kernel_stiffness_parts(g, g.joint_stiffness, True) is None
+        _assert_same(*_both(g))
+    finally:
+        kernel.MAX_CONTACTS = previous
 
 
 def _both(g, **kw):
