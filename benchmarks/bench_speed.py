@@ -51,6 +51,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 
 import pingrasp as pg  # noqa: E402
+from bench_speed_inputs import example_32  # noqa: E402
 from grasps import allegro_grasp, balanced_allegro_grasp  # noqa: E402
 from pingrasp.kernel import kernel_available, set_kernel_enabled  # noqa: E402
 
@@ -72,18 +73,6 @@ def measure(fn, inner: int, repeats: int) -> dict:
         wall.append((time.perf_counter() - t0) / inner * 1e6)
         cpu.append((time.thread_time() - c0) / inner * 1e6)
     return {"wall": statistics.median(wall), "wall_min": min(wall), "cpu": statistics.median(cpu), "cpu_min": min(cpu)}
-
-
-def example_32():
-    """Example 3.2's matrices (A.4.2, misprint fixed; the doctest of pingrasp.grasp_stiffness)."""
-    r = 0.5
-    J1 = np.array([[0, -1, -1], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 1, 1], [-1, 0, 0]], float)
-    A1 = np.array([[0, -1, 0, 0, 0, r], [0, 0, 1, 0, r, 0], [-1, 0, 0, 0, 0, 0],
-                   [0, 0, 0, 0, -1, 0], [0, 0, 0, 0, 0, 1], [0, 0, 0, -1, 0, 0]], float)
-    M = np.diag([-1, 1, 1, 1, -1, -1.0])
-    A2 = np.diag([1, 1, -1, 1, 1, -1.0]) @ A1 @ M
-    J2 = np.diag([1, 1, -1, 1, 1, -1.0]) @ J1 @ np.diag([-1, 1, 1.0])
-    return [J1, J2], [A1, A2], ["point", "point"], np.diag([3, 2, 1, 3, 2, 1.0])
 
 
 def bare_numpy_kb(Js, As, Km, rows=np.array([0, 1, 2, 6, 7, 8])):

@@ -34,7 +34,7 @@ except ImportError:   # built without a C compiler: the numpy path throughout
     kernel_c = None
 
 __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_frames",
-           "kernel_joint_jacobians", "kernel_check_numbers"]
+           "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order", "kernel_certified"]
 
 #: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
 MAX_CONTACTS, MAX_JOINTS = 64, 512
@@ -156,3 +156,36 @@ def kernel_check_numbers(cs, p_B: np.ndarray, J: np.ndarray, layout, rigid: tupl
         return None
     v = out.tolist()
     return v[:6], v[6:12], v[12], int(v[13]), v[14:]
+
+
+def kernel_first_order(B: np.ndarray, D: np.ndarray, C: np.ndarray | None, K_theta: np.ndarray, scatter: np.ndarray,
+                       nd: int):
+    """(K_p (nd × nd), K_b (6 × 6), joint motion (m × 6)) of a matrix grasp from B = H J_θ (n × m), D = H ^P_BJ
+    (n × 6), C̃ (n × n, None: rigid) and K_θ, with K_c's entries at ``scatter`` in K_p (eqs. 3.18–3.22): what
+    :func:`pingrasp.matrix_stiffness.matrix_stiffness_parts` computes, in one call. None when the kernel is off or
+    the arrays are not in its layout; False when K_θ or H C_f Hᵀ is not positive definite (the caller decides)."""
+    if not _STATE["enabled"]:
+        return None
+    m = B.shape[1]
+    out = np.empty(nd * nd + 36 + 6 * m)
+    try:
+        status = kernel_c.first_order(B, D, C, K_theta, scatter, nd, out)
+    except (ValueError, BufferError):
+        return None
+    if status:
+        return False
+    q = nd * nd
+    return out[:q].reshape(nd, nd), out[q:q + 36].reshape(6, 6), out[q + 36:].reshape(m, 6)
+
+
+def kernel_certified(K: np.ndarray) -> bool | None:
+    """K (a C-contiguous float64 square array) finite, exactly symmetric and certified positive definite by the test
+    of :func:`pingrasp.validation.certified_cholesky`, in one call (without keeping the factor, which the kernel's
+    solves do not need); None when the kernel is off, False when this test cannot tell (the caller's own tests
+    decide)."""
+    if not _STATE["enabled"]:
+        return None
+    try:
+        return kernel_c.certified_positive_definite(K)
+    except (ValueError, BufferError):
+        return False

@@ -165,6 +165,27 @@ static void gamma_products(const double *J, const double *A, const double *W, in
 enum { ST_OK = 0, ST_JOINT_NOT_PD = 1, ST_CONTACT_B = 2, ST_GEOMETRIC_NOT_PD = 3, ST_CONTACT_E = 4,
        ST_NOT_FINITE = 5, ST_NO_MEMORY = 6 };
 
+/* ---- K_b (eq. 3.22): Z = K_θ⁻¹ Bᵀ (m × n), S = B Z + C̃, K_c = S⁻¹, y = K_c D, K_b = Dᵀ y (symmetrised); C may be
+ * NULL (rigid). Workspace: LK (m²), S and Ls (n²). Returns ST_OK, ST_JOINT_NOT_PD or ST_CONTACT_B. ---- */
+static int first_order_block(const double *B, const double *D, const double *C, const double *K, long n, long m,
+                             double *LK, double *Z, double *S, double *Ls, double *Kc, double *y, double *Kb) {
+    if (cholesky(K, LK, (int)m)) return ST_JOINT_NOT_PD;
+    for (long i = 0; i < m; i++)
+        for (long r = 0; r < n; r++) Z[i * n + r] = B[r * m + i];
+    cholesky_solve(LK, Z, (int)m, (int)n);
+    gemm_nn(B, Z, S, (int)n, (int)m, (int)n, 0);
+    if (C)
+        for (long p = 0; p < n * n; p++) S[p] += C[p];
+    if (cholesky(S, Ls, (int)n) || !pivots_positive(Ls, S, (int)n)) return ST_CONTACT_B;
+    memset(Kc, 0, sizeof(double) * n * n);
+    for (long r = 0; r < n; r++) Kc[r * n + r] = 1.0;
+    cholesky_solve(Ls, Kc, (int)n, (int)n);
+    gemm_nn(Kc, D, y, (int)n, (int)n, 6, 0);
+    gemm_tn(D, y, Kb, (int)n, 6, 6, 0);
+    symmetrise6(Kb);
+    return ST_OK;
+}
+
 typedef struct {
     long nc, m, nv, n;
     int geometric, factored;
@@ -193,20 +214,8 @@ static int compute(const Problem *pb) {
         memcpy(B + r * m, J + rows[r] * m, sizeof(double) * m);
         memcpy(D + r * 6, A + rows[r] * 6, sizeof(double) * 6);
     }
-    /* ---- K_b (eq. 3.22): Z = K_θ⁻¹ Bᵀ, S = B Z + C̃, K_c = S⁻¹, K_b = Dᵀ K_c D ---- */
-    if (cholesky(K, LK, (int)m)) { status = ST_JOINT_NOT_PD; goto done; }
-    for (long i = 0; i < m; i++)
-        for (long r = 0; r < n; r++) Z[i * n + r] = B[r * m + i];
-    cholesky_solve(LK, Z, (int)m, (int)n);
-    gemm_nn(B, Z, S, (int)n, (int)m, (int)n, 0);
-    for (long p = 0; p < n * n; p++) S[p] += C[p];
-    if (cholesky(S, Ls, (int)n) || !pivots_positive(Ls, S, (int)n)) { status = ST_CONTACT_B; goto done; }
-    memset(Kc, 0, sizeof(double) * n * n);
-    for (long r = 0; r < n; r++) Kc[r * n + r] = 1.0;
-    cholesky_solve(Ls, Kc, (int)n, (int)n);
-    gemm_nn(Kc, D, y, (int)n, (int)n, 6, 0);
-    gemm_tn(D, y, Kb, (int)n, 6, 6, 0);
-    symmetrise6(Kb);
+    status = first_order_block(B, D, C, K, n, m, LK, Z, S, Ls, Kc, y, Kb);
+    if (status) goto done;
     memset(Kp, 0, sizeof(double) * k6 * k6);   /* K_p = Hᵀ K_c H (eq. 3.21) */
     for (long r = 0; r < n; r++)
         for (long c = 0; c < n; c++) Kp[rows[r] * k6 + rows[c]] = Kc[r * n + c];
@@ -362,9 +371,135 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
 }
 
 
+
+/* first_order(B, D, C, K, scatter, nd, out) -> status (0, ST_JOINT_NOT_PD, ST_CONTACT_B)
+ *
+ * The K_b of a matrix grasp (pingrasp.matrix_stiffness.matrix_stiffness_parts): B (n,m) = H J_θ, D (n,6) = H ^P_BJ,
+ * C (n,n) = C̃ or None, K (m,m) K_θ, scatter (n²,) int64 the flat positions of K_c's entries in K_p (nd × nd).
+ * out (nd² + 36 + 6m): K_p, K_b, the joint motion K_θ⁻¹ Bᵀ K_c D (m × 6). */
+static PyObject *first_order(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.first_order takes 7 arguments");
+        return NULL;
+    }
+    const long nd = PyLong_AsLong(args[5]);
+    if (PyErr_Occurred()) return NULL;
+    Py_buffer probe[2];
+    if (PyObject_GetBuffer(args[1], &probe[0], PyBUF_SIMPLE) != 0) return NULL;
+    const long n = (long)(probe[0].len / 48);
+    PyBuffer_Release(&probe[0]);
+    if (PyObject_GetBuffer(args[0], &probe[1], PyBUF_SIMPLE) != 0) return NULL;
+    const long m = n > 0 ? (long)(probe[1].len / 8 / n) : 0;
+    PyBuffer_Release(&probe[1]);
+    if (n < 1 || m < 1 || n > 4096 || m > 4096 || nd < 1 || nd > 4096) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.first_order: sizes out of range");
+        return NULL;
+    }
+    Buf b[6];
+    memset(b, 0, sizeof b);
+    const int has_C = args[2] != Py_None;
+    if (pg_get_buffer(args[0], &b[0], n * m, 0, 0, "B") || pg_get_buffer(args[1], &b[1], n * 6, 0, 0, "D") ||
+        (has_C && pg_get_buffer(args[2], &b[2], n * n, 0, 0, "C")) || pg_get_buffer(args[3], &b[3], m * m, 0, 0, "K") ||
+        pg_get_buffer(args[4], &b[4], n * n, 1, 0, "scatter") ||
+        pg_get_buffer(args[6], &b[5], nd * nd + 36 + 6 * m, 0, 1, "out")) {
+        pg_release(b, 6);
+        return NULL;
+    }
+    const int64_t *scatter = b[4].view.buf;
+    for (long p = 0; p < n * n; p++)
+        if (scatter[p] < 0 || scatter[p] >= nd * nd) {
+            pg_release(b, 6);
+            PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.first_order: a scatter index is out of range");
+            return NULL;
+        }
+    double *w = malloc(sizeof(double) * (size_t)(m * m + m * n + 3 * n * n + n * 6));
+    if (!w) {
+        pg_release(b, 6);
+        return PyErr_NoMemory();
+    }
+    double *LK = w, *Z = LK + m * m, *S = Z + m * n, *Ls = S + n * n, *Kc = Ls + n * n, *y = Kc + n * n;
+    double *Kp = b[5].view.buf, *Kb = Kp + nd * nd, *motion = Kb + 36;
+    int status = first_order_block(b[0].view.buf, b[1].view.buf, has_C ? b[2].view.buf : NULL, b[3].view.buf, n, m,
+                                   LK, Z, S, Ls, Kc, y, Kb);
+    if (!status) {
+        memset(Kp, 0, sizeof(double) * nd * nd);
+        for (long p = 0; p < n * n; p++) Kp[scatter[p]] = Kc[p];
+        gemm_nn(Z, y, motion, (int)m, (int)n, 6, 0);
+    }
+    free(w);
+    pg_release(b, 6);
+    return PyLong_FromLong(status);
+}
+
+
+/* √Σ x² of n entries, scaled by the largest |x| (no overflow or underflow near the ends of the float range: BLAS
+ * dnrm2's purpose, which pingrasp.validation.certified_cholesky uses). */
+static double scaled_norm(const double *x, long n) {
+    double amax = 0.0, ss = 0.0;
+    for (long i = 0; i < n; i++) amax = fmax(amax, fabs(x[i]));
+    if (!(amax > 0.0) || !isfinite(amax)) return amax;
+    for (long i = 0; i < n; i++) ss += (x[i] / amax) * (x[i] / amax);
+    return amax * sqrt(ss);
+}
+
+/* certified_positive_definite(K) -> bool
+ *
+ * K (m,m) finite, exactly symmetric, Σ K² in (0, 1e300), and positive definite by the certificate of
+ * pingrasp.validation.certified_cholesky: ‖L‖_F ‖L⁻¹‖_F < √(0.5e12) proves λ_min > 2e-12 λ_max. False means only
+ * that this test cannot tell (the caller's eigenvalue test decides and words the error). */
+static PyObject *certified_positive_definite(PyObject *Py_UNUSED(self), PyObject *arg) {
+    Py_buffer probe;
+    if (PyObject_GetBuffer(arg, &probe, PyBUF_SIMPLE) != 0) return NULL;
+    const Py_ssize_t count = probe.len / 8;
+    PyBuffer_Release(&probe);
+    long m = (long)sqrt((double)count);
+    while (m * m > count) m--;
+    while ((m + 1) * (m + 1) <= count) m++;
+    if (m < 1 || m * m != count || m > 4096) Py_RETURN_FALSE;
+    Buf b;
+    memset(&b, 0, sizeof b);
+    if (pg_get_buffer(arg, &b, count, 0, 0, "K")) {
+        pg_release(&b, 1);
+        return NULL;
+    }
+    const double *K = b.view.buf;
+    int ok = 1;
+    double ss = 0.0;
+    for (long i = 0; i < m && ok; i++)
+        for (long j = 0; j < m && ok; j++) {
+            ok = isfinite(K[i * m + j]) && K[i * m + j] == K[j * m + i];
+            ss += K[i * m + j] * K[i * m + j];
+        }
+    ok = ok && ss > 0.0 && ss < 1e300;
+    double *L = ok ? malloc(sizeof(double) * 2 * (size_t)(m * m)) : NULL;
+    if (ok && !L) {
+        pg_release(&b, 1);
+        return PyErr_NoMemory();
+    }
+    if (ok && cholesky(K, L, (int)m)) ok = 0;
+    if (ok) {   /* Li = L⁻¹ (lower), column by column: L Li[:, j] = e_j */
+        double *Li = L + m * m;
+        memset(Li, 0, sizeof(double) * m * m);
+        for (long j = 0; j < m; j++)
+            for (long i = j; i < m; i++) {
+                double s = i == j ? 1.0 : 0.0;
+                for (long p = j; p < i; p++) s -= L[i * m + p] * Li[p * m + j];
+                Li[i * m + j] = s / L[i * m + i];
+            }
+        ok = scaled_norm(L, m * m) * scaled_norm(Li, m * m) < 707106.78;
+    }
+    free(L);
+    pg_release(&b, 1);
+    return PyBool_FromLong(ok);
+}
+
 static PyMethodDef methods[] = {
     {"stiffness", (PyCFunction)(void (*)(void))stiffness, METH_FASTCALL,
      "stiffness(nc, m, nv, geometric, J, A, W, rows, C, K, raw, gather, AdF, dJ, out) -> status (0: done)"},
+    {"certified_positive_definite", (PyCFunction)certified_positive_definite, METH_O,
+     "certified_positive_definite(K) -> bool: finite, symmetric and certified positive definite"},
+    {"first_order", (PyCFunction)(void (*)(void))first_order, METH_FASTCALL,
+     "first_order(B, D, C, K, scatter, nd, out) -> status (0: done)"},
     {"contact_frames", (PyCFunction)(void (*)(void))pg_contact_frames, METH_FASTCALL,
      "contact_frames(T_j, placements, normals, given, R_B, p_B, bound, out) -> status (0: done)"},
     {"joint_jacobians", (PyCFunction)(void (*)(void))pg_joint_jacobians, METH_FASTCALL,

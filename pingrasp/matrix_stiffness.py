@@ -35,6 +35,7 @@ import scipy.linalg
 
 from .contacts import CONTACT_KINDS, transmitted_rows
 from .io.arguments import MAX_MAGNITUDE
+from .kernel import kernel_certified, kernel_first_order
 from .results import ReadOnlyState, freeze, read_only_eye
 from .spatial import PLANAR_TWIST_ROWS
 from .validation import certified_cholesky
@@ -207,27 +208,31 @@ class MatrixTerms(ReadOnlyState):
 def quick_positive_definite(K, m: int):
     """(a locked read-only copy of K, its lower Cholesky factor) when K is a float64 (m × m) array, exactly
     symmetric, finite and certified positive definite by its factor
-    (:func:`~pingrasp.validation.certified_cholesky`); None when the quick test cannot tell (then
-    :func:`~pingrasp.validation.check_positive_definite` decides).
+    (:func:`~pingrasp.validation.certified_cholesky`; the factor is None when the compiled kernel made the test,
+    :func:`pingrasp.kernel.kernel_certified`: its solves factor K_θ themselves); None when the quick test cannot
+    tell (then :func:`~pingrasp.validation.check_positive_definite` decides).
 
     Examples
     --------
-    >>> K, L = quick_positive_definite(np.diag([4.0, 1.0]), 2)
-    >>> L.diagonal().tolist(), quick_positive_definite(np.diag([1.0, 1e-13]), 2)
-    ([2.0, 1.0], None)
+    >>> K, L = quick_positive_definite(np.diag([4.0, 1.0]), 2)    # L: None when the compiled kernel certified K
+    >>> K.flags.writeable, quick_positive_definite(np.diag([1.0, 1e-13]), 2)
+    (False, None)
     """
     if not (type(K) is np.ndarray and K.dtype is _F64 and K.shape == (m, m)):
         return None
     data = K.tobytes()
     if data != K.T.tobytes():   # byte-wise symmetry: a −0.0 against a 0.0 also goes the general way
         return None
+    locked = np.frombuffer(data).reshape(m, m)   # results.locked_copy of K, reusing the bytes read above
+    if kernel_certified(locked):   # the same tests in one compiled call; the kernel's solves factor K_θ themselves
+        return locked, None
     kk = _vdot(K, K)   # vdot: no floating-point warning on overflow (inf fails the test below)
     if not 0.0 < kk < 1e300:   # NaN, inf, overflow or zero: the general test
         return None
     L, certified = certified_cholesky(K)
     if not certified:
         return None
-    return np.frombuffer(data).reshape(m, m), L   # results.locked_copy of K, reusing the bytes read above
+    return locked, L
 
 
 def _psd(C: np.ndarray) -> bool:
@@ -333,17 +338,36 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
         factor = quick_positive_definite(joint_stiffness, B.shape[1])
         if factor is None:
             return None
-        L = factor[1]
-    elif terms.K is K_theta:
-        L = terms.L
-    else:   # a grasp from with_joint_stiffness, or built the general way
+        K_theta, L = factor
+    else:
+        L = terms.L if terms.K is K_theta else None   # None: a grasp from with_joint_stiffness, or built the general way
+    nd = lay.d * len(lay.kinds)
+    done = kernel_first_order(B, D, terms.C, K_theta, lay.scatter, nd)   # the same, compiled (None: off)
+    if done is not None:
+        if done is False:   # K_θ or H C_f Hᵀ not positive definite: the general route decides
+            return None
+        Kp, K, motion = done
+    else:
+        parts = _first_order(B, D, terms.C, K_theta, L, lay, nd)
+        if parts is None:
+            return None
+        Kp, K, motion = parts
+    if lay.planar:                                  # the [x, y, θz] block
+        K, motion = K[_PLANAR_BLOCK], motion[:, PLANAR_TWIST_ROWS]
+    return Kp, K, _zeros(K.shape[0]), K, motion, True
+
+
+def _first_order(B, D, C, K_theta, L, lay, nd: int):
+    """(K_p, K_b, joint motion) in numpy, spatial coordinates (the reference of
+    :func:`pingrasp.kernel.kernel_first_order`), or None if K_θ or S = H C_f Hᵀ is not positive definite."""
+    if L is None:
         L, info = _potrf(K_theta, 1, 1)
         if info:
             return None
     Z = _potrs(L, B.T, 1)[0]                        # K_θ⁻¹ Bᵀ
     S = _dot(B, Z)                                  # B C_θ Bᵀ (+ C̃) = H C_f Hᵀ, eqs. 3.18, 3.20
-    if terms.C is not None:
-        S += terms.C
+    if C is not None:
+        S += C
     Ls, info = _potrf(S, 1, 1)
     if info or not min(Ls.diagonal().tolist()) ** 2 > 1e-11 * max(S.diagonal().tolist()):
         return None                                 # StiffnessTerms.solve's tolerance: locking
@@ -353,12 +377,9 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
     K = _dot(D.T, y)                                # Dᵀ K_c D (eq. 3.22)
     K = _add(K, K.T)                                # = K += K.T bit for bit, without the overlap's buffering
     K *= 0.5
-    if lay.planar:                                  # the [x, y, θz] block
-        K, motion = K[_PLANAR_BLOCK], motion[:, PLANAR_TWIST_ROWS]
-    nd = lay.d * len(lay.kinds)
     Kp = np.zeros((nd, nd))                         # Hᵀ K_c H (eq. 3.21)
     Kp.put(lay.scatter, Kc)
-    return Kp, K, _zeros(K.shape[0]), K, motion, True
+    return Kp, K, motion
 
 
 _PLANAR_BLOCK = np.ix_(PLANAR_TWIST_ROWS, PLANAR_TWIST_ROWS)

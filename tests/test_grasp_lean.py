@@ -12,6 +12,7 @@ import pytest
 from scipy.linalg import lapack
 
 import pingrasp as pg
+from pingrasp.kernel import set_kernel_enabled
 import pingrasp.grasp as grasp_module
 import pingrasp.grasp_lean as grasp_lean
 from pingrasp.errors import InvalidGraspError
@@ -132,9 +133,13 @@ def test_layouts_are_per_contact_structure():
 
 
 def test_joint_factor_belongs_to_its_stiffness_array():
-    g = jpl_rivet_grasp()
-    K2 = 2.0 * np.array(g.joint_stiffness)
-    g2 = g.with_joint_stiffness(K2)
+    previous = set_kernel_enabled(False)   # the factor is kept on the numpy path (the kernel factors K_θ itself)
+    try:
+        g = jpl_rivet_grasp()
+        K2 = 2.0 * np.array(g.joint_stiffness)
+        g2 = g.with_joint_stiffness(K2)
+    finally:
+        set_kernel_enabled(previous)
     L = lapack.dpotrf(K2, lower=1, clean=1)[0]
     np.testing.assert_array_equal(g2.joint_factor(g2.joint_stiffness), L)
     assert g2.joint_factor(g.joint_stiffness) is None and g.joint_factor(g2.joint_stiffness) is None

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
+from pingrasp.kernel import set_kernel_enabled
 from grasps import allegro_grasp, five_bar_grasp, hand, jpl_rivet_grasp
 
 
@@ -171,7 +172,11 @@ def test_cached_factor_and_pose_cannot_be_edited_behind_the_grasp():
     """Found in review: K_θ's cached Cholesky factor was handed out writeable (L *= 2 changed every later K_b),
     K_θ itself could be un-frozen (setflags(write=True)) and edited while its factor stayed, and object_pose was
     the grasp's own mutable pin.SE3 (editing it before the contact frames were first read moved them)."""
-    g = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+    previous = set_kernel_enabled(False)   # the factor is kept on the numpy path (the kernel factors K_θ itself)
+    try:
+        g = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+    finally:
+        set_kernel_enabled(previous)
     K_b = pg.grasp_stiffness(g).K_b
     L = g.joint_factor(g.joint_stiffness)
     assert L is not None and not L.flags.writeable

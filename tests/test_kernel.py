@@ -254,3 +254,59 @@ def test_near_singular_fingers_warn_as_before():
     contacts = [pg.Contact(finger="f1", kind="point", normal=[0, 1, 0], force=[0, 0, 1.0])]
     (a, wa), (b, wb) = _built(False, h, q, None, contacts, np.eye(3)), _built(True, h, q, None, contacts, np.eye(3))
     assert wa == wb and any("near a singular configuration" in w for w in wb)
+
+
+def test_matrix_grasps_match_the_numpy_path():
+    """Example 3.2 (eq. 3.39's printed diagonal) and random matrix grasps of every kind, rigid and compliant, spatial
+    and planar, with and without another K_θ: the kernel's first_order against the numpy path."""
+    from bench_speed_inputs import example_32
+
+    Js, As, kinds, Km = example_32()
+    g = pg.Grasp.from_matrices(Js, As, kinds, Km)
+    ref, out, nudged = _both(g, geometric=False)
+    _assert_same(ref, out, nudged)
+    assert out.K_b.round(9).diagonal().tolist() == [6.0, 2.0, 6.0, 0.0, 1.5, 0.5]
+    rng = np.random.default_rng(4)
+    for trial in range(40):
+        planar = trial % 4 == 3
+        d, kind_set = (3, ("frictionless", "point", "soft")) if planar else (6, ("frictionless", "point", "soft", "complete"))
+        nc = int(rng.integers(1, 4))
+        m_i = [int(rng.integers(3, 6)) for _ in range(nc)]
+        J = [rng.normal(size=(d, k)) for k in m_i]
+        A = [np.linalg.qr(rng.normal(size=(d, d)))[0] for _ in range(nc)]
+        ks = [kind_set[int(rng.integers(len(kind_set)))] for _ in range(nc)]
+        M = rng.normal(size=(sum(m_i),) * 2)
+        K = M @ M.T + np.eye(sum(m_i))
+        Cs = [np.diag(rng.uniform(1e-3, 1e-2, d)) for _ in range(nc)] if trial % 2 else None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", pg.GraspWarning)
+            g = pg.Grasp.from_matrices(J, A, ks, K, structural_compliance=Cs)
+            try:
+                ref, out, nudged = _both(g, geometric=False)
+            except pg.SingularConfigurationError:   # locked: both paths must refuse it
+                with pytest.raises(pg.SingularConfigurationError):
+                    pg.grasp_stiffness(g, geometric=False)
+                continue
+        _assert_same(ref, out, nudged)
+
+
+@pytest.mark.parametrize("cond", [1.0, 1e3, 1e9, 1e11, 4e11, 6e11, 0.9e12, 1.1e12, 1e14, -1.0])
+def test_certificate_decides_as_the_numpy_one(cond):
+    """The kernel's positive-definiteness certificate against validation.certified_cholesky's (LAPACK): the same
+    verdict away from its bound (cond ≈ 5e11), and never a certificate for a matrix the eigenvalue test refuses."""
+    from pingrasp.validation import certified_cholesky, check_positive_definite
+
+    rng = np.random.default_rng(7)
+    for m in (1, 3, 8, 16):
+        Q, _ = np.linalg.qr(rng.normal(size=(m, m)))
+        ev = np.geomspace(1.0, 1.0 / cond, m) if cond > 0 else np.r_[np.ones(m - 1), -0.5]
+        K = (Q * ev) @ Q.T
+        K = 0.5 * (K + K.T)
+        ours, (_, theirs) = kernel.kernel_certified(K), certified_cholesky(K)
+        if ours:
+            check_positive_definite(K, "K")              # raises if the certificate were wrong
+        if m > 1 and not 3e11 < cond < 8e11:
+            assert ours == theirs
+    for bad in (np.full((3, 3), np.nan), np.triu(np.ones((3, 3))) + np.eye(3), np.zeros((2, 2)), np.eye(3) * 1e200,
+                np.eye(3)[:, :2].copy(), np.ones(5)):
+        assert kernel.kernel_certified(bad) is False

@@ -16,6 +16,7 @@ import pytest
 import scipy.linalg
 
 import pingrasp as pg
+from pingrasp.kernel import set_kernel_enabled
 
 # transmitted components of each kind (thesis eq. 3.6), in the inputs' contact coordinates: independent of pingrasp
 SPATIAL = {"frictionless": [2], "point": [0, 1, 2], "soft": [0, 1, 2, 5], "complete": [0, 1, 2, 3, 4, 5]}
@@ -81,8 +82,15 @@ def test_quick_path_against_general_route_and_textbook(seed, planar, compliance)
     args = random_matrix_grasp(seed, planar, compliance, forces=seed % 2 == 1)
     g = pg.Grasp.from_matrices(**args)
     assert "matrix_terms" in g.__dict__ and "_contact_set" not in g.__dict__   # the quick path, nothing built yet
-    s = pg.grasp_stiffness(g, geometric=False)
-    assert s == pg.grasp_stiffness(g)                     # no derivatives: geometric=True gives K_b too
+    compiled = pg.grasp_stiffness(g, geometric=False)    # pingrasp.kernel's first_order (tests/test_kernel.py)
+    previous = set_kernel_enabled(False)                 # the quick path's numpy code against the general route
+    try:
+        s = pg.grasp_stiffness(g, geometric=False)
+        assert s == pg.grasp_stiffness(g)                 # no derivatives: geometric=True gives K_b too
+    finally:
+        set_kernel_enabled(previous)
+    for f in ("K_p", "K_b", "joint_motion"):              # the kernel: the same to rounding
+        _close(getattr(compiled, f), getattr(s, f), 1e-12)
     # the general route: StiffnessTerms on the grasp's contact matrices
     t = pg.stiffness_terms(g, second_order=False)
     K, motion, Kc, ok = t.solve(g.joint_stiffness, geometric=False)
