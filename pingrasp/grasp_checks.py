@@ -23,7 +23,7 @@ from .errors import GraspWarning
 from .hand_tables import hand_tables
 from .kernel import kernel_check_numbers
 
-__all__ = ["check_grasp_physics", "BALANCE_RTOL", "FAR_CONTACT", "CONDITION_WARN"]
+__all__ = ["check_grasp_physics", "graspwarnings_ignored", "BALANCE_RTOL", "FAR_CONTACT", "CONDITION_WARN"]
 
 #: A resultant above this fraction of the sum of the contact force magnitudes counts as unbalanced (forces
 #: typed into a grasp file with three digits are a few per mille off; a wrong normal is tens of per cent off).
@@ -34,7 +34,29 @@ FAR_CONTACT = (0.05, 0.5)
 CONDITION_WARN = 1e4
 
 
-def _warn(message: str) -> None:
+def graspwarnings_ignored() -> bool:
+    """The warnings filters in force ignore every GraspWarning (e.g. ``warnings.simplefilter("ignore",
+    pg.GraspWarning)`` in a planner that scores thousands of candidates): the first filter whose category covers
+    GraspWarning says "ignore" and tests neither the message nor the module. False whenever that is not certain.
+
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", GraspWarning)
+    ...     graspwarnings_ignored()
+    True
+    """
+    for action, message, category, module, lineno in warnings.filters:
+        if issubclass(GraspWarning, category):
+            return action == "ignore" and message is None and module is None and not lineno
+    return False
+
+
+def _warn(message) -> None:
+    """Raise a GraspWarning; ``message`` a string, or a function that makes it (not called when the filters ignore
+    GraspWarnings: wording a doubtful grasp's warnings costs more than building it)."""
+    if callable(message):
+        if graspwarnings_ignored():
+            return
+        message = message()
     warnings.warn(message, GraspWarning, stacklevel=4)
 
 
@@ -50,12 +72,12 @@ def check_friction(contacts, wrenches=None) -> None:
     for c, w in zip(contacts, wrenches):   # a few scalar tests per contact, on Python floats
         fn, ft = w[2], math.hypot(w[0], w[1])
         if fn < 0:
-            _warn(f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it sticks")
+            _warn(lambda: f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it sticks")
         elif c.kind != "complete" and c.mu is not None and ft > c.mu * fn * (1 + 1e-9):
-            _warn(f"contact {c.label}: tangential force {ft:.4g} exceeds mu*f_n = {c.mu * fn:.4g} "
+            _warn(lambda: f"contact {c.label}: tangential force {ft:.4g} exceeds mu*f_n = {c.mu * fn:.4g} "
                   "(outside the friction cone; it would slide)")
         if c.kind == "soft" and c.m_max is not None and abs(w[5]) > c.m_max * (1 + 1e-9):
-            _warn(f"contact {c.label}: torsion {abs(w[5]):.4g} exceeds m_max = {c.m_max:.4g}")
+            _warn(lambda: f"contact {c.label}: torsion {abs(w[5]):.4g} exceeds m_max = {c.m_max:.4g}")
 
 
 def check_balance(resultant, wrenches, lever: float, summed: bool = False) -> None:
@@ -73,7 +95,7 @@ def check_balance(resultant, wrenches, lever: float, summed: bool = False) -> No
     r = resultant.tolist() if isinstance(resultant, np.ndarray) else list(resultant)
     size = sum(abs(x) for x in r[:3]) + sum(abs(x) for x in r[3:]) / lever
     if size > BALANCE_RTOL * scale:
-        _warn(f"the contact forces do not balance: their resultant on the object is {[round(x, 4) for x in r]} "
+        _warn(lambda: f"the contact forces do not balance: their resultant on the object is {[round(x, 4) for x in r]} "
               "(B axes, [f; m]); the grasp assumes an external load balances it. Check the contact normals (the "
               "default is the frame's +z axis) and forces")
 
@@ -82,7 +104,7 @@ def check_far_contacts(labels, offsets: np.ndarray, reaches: np.ndarray) -> None
     """Contact points farther from their frame than :data:`FAR_CONTACT` allows."""
     limit = np.maximum(FAR_CONTACT[0], FAR_CONTACT[1] * reaches)
     for i in np.flatnonzero(offsets > limit):
-        _warn(f"contact {labels[i]}: the contact point is {offsets[i]:.3g} m from its frame's origin (the finger "
+        _warn(lambda: f"contact {labels[i]}: the contact point is {offsets[i]:.3g} m from its frame's origin (the finger "
               f"reaches {reaches[i]:.3g} m); check the point and the frame")
 
 
@@ -90,7 +112,7 @@ def check_conditioning(conditions: dict, rigid: dict) -> None:
     """Fingers near a singular configuration (cond(B_i) > :data:`CONDITION_WARN`) at rigid contacts."""
     for label, cond in conditions.items():
         if cond > CONDITION_WARN and rigid[label]:
-            _warn(f"contact {label} is near a singular configuration (cond(B) = {cond:.3g}): its stiffness grows "
+            _warn(lambda: f"contact {label} is near a singular configuration (cond(B) = {cond:.3g}): its stiffness grows "
                   "like 1/σ_min² and holds only for very small motions")
 
 
@@ -106,13 +128,13 @@ def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:
         bounds = (low, up)
     vals = values.tolist()   # a few comparisons on Python floats
     out = [v for v, (x, a, b) in enumerate(zip(vals, bounds[0].tolist(), bounds[1].tolist())) if x < a or x > b]
-    if not out:
+    if not out or graspwarnings_ignored():
         return
     position = hand_tables(hand).memo("grasp_checks.actuated_position",
                                       lambda: {v: k for k, v in enumerate(hand.actuated_v.tolist())})
     lo, hi = lo.tolist(), hi.tolist()
     for k, v in sorted((position[v], v) for v in out)[:5]:
-        _warn(f"joint {hand.actuated_joint_names[k]!r} = {vals[v]:.4g} is outside its URDF limits "
+        _warn(lambda: f"joint {hand.actuated_joint_names[k]!r} = {vals[v]:.4g} is outside its URDF limits "
               f"[{lo[v]:.4g}, {hi[v]:.4g}]")
 
 

@@ -22,7 +22,7 @@ from .errors import InvalidGraspError
 from .grasp_contacts import ContactSet, adjoint
 from .hand_tables import hand_tables
 from .io.arguments import MAX_MAGNITUDE
-from .kernel import kernel_contact_frames
+from .kernel import kernel_contact_frames, kernel_contact_inputs
 from .validation import check_array
 
 __all__ = ["resolve_common", "contact_axes_list", "bounded", "as_se3", "pose_parts", "configuration"]
@@ -126,27 +126,26 @@ def resolve_common(lay, oMi, object_pose, contacts):
     the kinematic state; ``object_pose``: (pin.SE3, R_B, p_B), the object pose and its rotation and translation."""
     if not all(lay.chains):
         return None
-    normals = []
-    for c in contacts:
-        if c.point is not None or c.tangent is not None:
-            return None
-        if c.normal is None:
-            normals.append(None)
-        elif _plain(c.normal, (3,)):
-            normals.append(c.normal.tolist())
-        else:
-            return None
-    forces = _forces(contacts, lay.kinds.bounds_list)
-    Cs = _compliances(contacts) if forces is not False else False
-    if Cs is False:
+    inputs = kernel_contact_inputs(contacts, lay.kinds.bounds)   # read in one compiled call (None: kernel off)
+    if inputs is False:
         return None
+    if inputs is None:
+        given = _given_inputs(contacts, lay.kinds.bounds_list)
+        if given is None:
+            return None
+        normals, forces, Cs = given
+    else:
+        N, given_mask, forces, Cs = inputs
     jids = lay.joint_ids
     T_j = np.array([oMi[j].homogeneous for j in jids])
     pose, R_B, p_B = object_pose
-    frames = kernel_contact_frames(T_j, lay.placements, normals, R_B, p_B)   # the same, compiled (None: off)
-    if frames is False:
-        return None
-    R_OP, points, Ad = frames if frames is not None else _contact_frames(T_j, lay.placements, normals, R_B, p_B)
+    if inputs is None:
+        R_OP, points, Ad = _contact_frames(T_j, lay.placements, normals, R_B, p_B)
+    else:   # the same, compiled
+        frames = kernel_contact_frames(T_j, lay.placements, N, given_mask, R_B, p_B)
+        if not frames:   # a normal to refuse, or an unexpected layout: the general path
+            return None
+        R_OP, points, Ad = frames
     if R_OP is None:
         return None
     n_c = len(contacts)
@@ -158,6 +157,25 @@ def resolve_common(lay, oMi, object_pose, contacts):
         d, b = cs.C.diagonal().tolist(), lay.kinds.bounds_list
         cs.given_rigid = tuple(not any(d[b[i]:b[i + 1]]) for i in range(n_c))
     return cs
+
+
+def _given_inputs(contacts, bounds: list) -> tuple | None:
+    """(normals (3-lists, None for the frame's +z), forces or None, C_s,i (n_c, 6, 6) or None) of contacts that give
+    no point and no tangent and plain float arrays (the numpy reading of :func:`resolve_common`, the reference of
+    :func:`pingrasp.kernel.kernel_contact_inputs`); None for the general path."""
+    normals = []
+    for c in contacts:
+        if c.point is not None or c.tangent is not None:
+            return None
+        if c.normal is None:
+            normals.append(None)
+        elif _plain(c.normal, (3,)):
+            normals.append(c.normal.tolist())
+        else:
+            return None
+    forces = _forces(contacts, bounds)
+    Cs = _compliances(contacts) if forces is not False else False
+    return None if Cs is False else (normals, forces, Cs)
 
 
 def _contact_frames(T_j, placements, normals, R_B, p_B) -> tuple:

@@ -33,8 +33,9 @@ try:
 except ImportError:   # built without a C compiler: the numpy path throughout
     kernel_c = None
 
-__all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_frames",
-           "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order", "kernel_certified"]
+__all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_inputs",
+           "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order",
+           "kernel_certified"]
 
 #: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
 MAX_CONTACTS, MAX_JOINTS = 64, 512
@@ -97,21 +98,41 @@ def kernel_stiffness_parts(grasp, K_theta: np.ndarray, geometric: bool) -> tuple
             out[q + 72:q + 108].reshape(6, 6), out[q + 108:].reshape(m, 6), True)
 
 
-def kernel_contact_frames(T_j: np.ndarray, placements: np.ndarray, normals: list, R_B: np.ndarray, p_B: np.ndarray):
-    """The contact axes R_OP (n, 3, 3), the contact points (n, 3) and the adjoints [^P_BJ_i, Ad(X_Fj)] (2, n, 6, 6)
-    of contacts at the origins of frames ``placements`` (n, 4, 4) on joints placed at ``T_j`` (n, 4, 4), with normals
-    (3-lists, None for the frame's +z axis), for an object at (R_B, p_B): what
-    :func:`pingrasp.grasp_lean.resolve_common` computes, in one call. None when the kernel is off; False for a
-    normal that is zero, not finite or beyond ±MAX_MAGNITUDE (the general path words the error)."""
+def kernel_contact_inputs(contacts, bounds: np.ndarray):
+    """(normals (n_c, 3), given (n_c,) int64, forces (n,) or None, C_s,i (n_c, 6, 6) or None) of contacts that give
+    no point and no tangent, and normals, forces and structural compliances (diagonal, non-negative) as plain float64
+    arrays within ±MAX_MAGNITUDE, read in one call (``bounds``: the contacts' transmitted-row bounds); what
+    :func:`pingrasp.grasp_lean.resolve_common` reads in numpy. None when the kernel is off, False for the general
+    path (which words every error)."""
     if not _STATE["enabled"]:
         return None
-    n = len(normals)
-    N = np.array([(0.0, 0.0, 1.0) if v is None else v for v in normals])
-    given = np.array([v is not None for v in normals], dtype=np.int64)
+    n_c = len(contacts)
+    N, given, Cs = np.empty((n_c, 3)), np.empty(n_c, dtype=np.int64), np.empty((n_c, 6, 6))
+    forces = np.empty(int(bounds[-1]))
+    try:
+        flags = kernel_c.contact_inputs(tuple(contacts), np.ndarray, bounds, MAX_MAGNITUDE, N, given, forces, Cs)
+    except (ValueError, BufferError, TypeError):
+        return False
+    if flags < 0:
+        return False
+    return N, given, (forces if flags & 1 else None), (Cs if flags & 2 else None)
+
+
+def kernel_contact_frames(T_j: np.ndarray, placements: np.ndarray, normals: np.ndarray, given: np.ndarray,
+                          R_B: np.ndarray, p_B: np.ndarray):
+    """The contact axes R_OP (n, 3, 3), the contact points (n, 3) and the adjoints [^P_BJ_i, Ad(X_Fj)] (2, n, 6, 6)
+    of contacts at the origins of frames ``placements`` (n, 4, 4) on joints placed at ``T_j`` (n, 4, 4), with
+    ``normals`` (n, 3) where ``given`` (n,) int64 is non-zero, else the frame's +z axis, for an object at (R_B, p_B):
+    what :func:`pingrasp.grasp_lean.resolve_common` computes, in one call. None when the kernel is off or an array
+    is not in its layout; False for a normal that is zero, not finite or beyond ±MAX_MAGNITUDE (the general path
+    words the error)."""
+    if not _STATE["enabled"]:
+        return None
+    n = len(given)
     out = np.empty(84 * n)
     try:
-        if kernel_c.contact_frames(T_j, placements, N, given, np.ascontiguousarray(R_B), np.ascontiguousarray(p_B),
-                                   MAX_MAGNITUDE, out):
+        if kernel_c.contact_frames(T_j, placements, normals, given, np.ascontiguousarray(R_B),
+                                   np.ascontiguousarray(p_B), MAX_MAGNITUDE, out):
             return False
     except (ValueError, BufferError):   # an unexpected layout or size: the numpy path
         return None

@@ -500,6 +500,8 @@ static PyMethodDef methods[] = {
      "certified_positive_definite(K) -> bool: finite, symmetric and certified positive definite"},
     {"first_order", (PyCFunction)(void (*)(void))first_order, METH_FASTCALL,
      "first_order(B, D, C, K, scatter, nd, out) -> status (0: done)"},
+    {"contact_inputs", (PyCFunction)(void (*)(void))pg_contact_inputs, METH_FASTCALL,
+     "contact_inputs(contacts, ndarray, bounds, bound, normals, given, forces, Cs) -> int (-1: the general path)"},
     {"contact_frames", (PyCFunction)(void (*)(void))pg_contact_frames, METH_FASTCALL,
      "contact_frames(T_j, placements, normals, given, R_B, p_B, bound, out) -> status (0: done)"},
     {"joint_jacobians", (PyCFunction)(void (*)(void))pg_joint_jacobians, METH_FASTCALL,

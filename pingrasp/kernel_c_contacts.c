@@ -301,3 +301,112 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     Py_RETURN_NONE;
 }
 
+
+/* ---- the contacts' given arrays (pingrasp.grasp_lean's bulk reading of normals, forces and compliances) ---- */
+
+/* A float64 C-contiguous array of exactly this type and shape (a "plain" input of grasp_lean), copied to out;
+ * returns 1 if so (0: not such an array; the caller takes the general path). */
+static int plain_copy(PyObject *obj, PyTypeObject *ndarray, int ndim, const Py_ssize_t *shape, double *out) {
+    if (Py_TYPE(obj) != ndarray) return 0;
+    Py_buffer v;
+    if (PyObject_GetBuffer(obj, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+        PyErr_Clear();
+        return 0;
+    }
+    const char *f = v.format ? v.format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    int ok = *f == 'd' && f[1] == '\0' && v.ndim == ndim && v.itemsize == 8;
+    for (int d = 0; d < ndim && ok; d++) ok = v.shape[d] == shape[d];
+    if (ok) memcpy(out, v.buf, (size_t)v.len);
+    PyBuffer_Release(&v);
+    return ok;
+}
+
+static int bounded(const double *x, Py_ssize_t n, double bound) {
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (!(fabs(x[i]) <= bound)) return 0;   /* NaN fails */
+    return 1;
+}
+
+/* The given arrays of one contact; returns 0 (general path), else 1, with missing/compliant set. */
+static int one_contact(PyObject *c, PyTypeObject *ndarray, Py_ssize_t size, double bound, double *normal,
+                       int64_t *given, double *force, int *missing, double *C, int *compliant) {
+    static const Py_ssize_t three[1] = {3}, six[2] = {6, 6};
+    const Py_ssize_t fshape[1] = {size};
+    PyObject *point = PyObject_GetAttrString(c, "point"), *tangent = PyObject_GetAttrString(c, "tangent"),
+             *nrm = PyObject_GetAttrString(c, "normal"), *f = PyObject_GetAttrString(c, "force"),
+             *Cs = PyObject_GetAttrString(c, "structural_compliance");
+    int ok = point && tangent && nrm && f && Cs && point == Py_None && tangent == Py_None;
+    if (ok) {
+        *given = nrm != Py_None;
+        ok = nrm == Py_None || plain_copy(nrm, ndarray, 1, three, normal);
+    }
+    if (ok) {
+        *missing = f == Py_None;
+        ok = f == Py_None || (plain_copy(f, ndarray, 1, fshape, force) && bounded(force, size, bound));
+    }
+    if (ok && Cs != Py_None) {   /* diagonal, non-negative, bounded: symmetric PSD by inspection */
+        *compliant = 1;
+        ok = plain_copy(Cs, ndarray, 2, six, C) && bounded(C, 36, bound);
+        for (int a = 0; a < 6 && ok; a++)
+            for (int b = 0; b < 6 && ok; b++) ok = a == b ? C[a * 6 + b] >= 0.0 : C[a * 6 + b] == 0.0;
+    }
+    Py_XDECREF(point);
+    Py_XDECREF(tangent);
+    Py_XDECREF(nrm);
+    Py_XDECREF(f);
+    Py_XDECREF(Cs);
+    PyErr_Clear();   /* a missing attribute: not a plain contact, the general path words it */
+    return ok;
+}
+
+/* contact_inputs(contacts, ndarray, bounds, bound, normals, given, forces, Cs) -> int
+ *
+ * contacts: a tuple of pingrasp.Contact; ndarray: numpy.ndarray (the exact type a plain input has); bounds (n_c+1,)
+ * int64 the contacts' transmitted-row bounds. Fills normals (n_c,3) and given (n_c,) int64 (0: the frame's +z),
+ * forces (n,) and Cs (n_c,6,6) (zeros for rigid contacts). Returns −1 when a contact gives a point or a tangent, an
+ * array that is not a float64 one of its shape, a value beyond ±bound or NaN, a compliance that is not diagonal and
+ * non-negative, or forces for some contacts only (the general path handles and words these); else
+ * 1·(forces given) + 2·(a compliance given). */
+PyObject *pg_contact_inputs(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 8 || !PyTuple_Check(args[0]) || !PyType_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.contact_inputs takes (tuple, type, 6 arrays/numbers)");
+        return NULL;
+    }
+    const Py_ssize_t nc = PyTuple_GET_SIZE(args[0]);
+    const double bound = PyFloat_AsDouble(args[3]);
+    if (PyErr_Occurred()) return NULL;
+    if (nc < 1 || nc > 4096) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.contact_inputs: 1 to 4096 contacts");
+        return NULL;
+    }
+    Buf b[5];
+    memset(b, 0, sizeof b);
+    if (pg_get_buffer(args[2], &b[0], nc + 1, 1, 0, "bounds")) {
+        pg_release(b, 5);
+        return NULL;
+    }
+    const int64_t *bd = b[0].view.buf;
+    int bad = bd[0] != 0;
+    for (Py_ssize_t i = 0; i < nc && !bad; i++) bad = bd[i + 1] - bd[i] < 1 || bd[i + 1] - bd[i] > 6;
+    if (bad || pg_get_buffer(args[4], &b[1], 3 * nc, 0, 1, "normals") ||
+        pg_get_buffer(args[5], &b[2], nc, 1, 1, "given") || pg_get_buffer(args[6], &b[3], bd[nc], 0, 1, "forces") ||
+        pg_get_buffer(args[7], &b[4], 36 * nc, 0, 1, "Cs")) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.contact_inputs: bad bounds");
+        pg_release(b, 5);
+        return NULL;
+    }
+    double *N = b[1].view.buf, *F = b[3].view.buf, *Cs = b[4].view.buf;
+    int64_t *given = b[2].view.buf;
+    memset(Cs, 0, sizeof(double) * 36 * nc);
+    int missing = 0, compliant = 0, ok = 1;
+    for (Py_ssize_t i = 0; i < nc && ok; i++) {
+        int miss = 0;
+        ok = one_contact(PyTuple_GET_ITEM(args[0], i), (PyTypeObject *)args[1], bd[i + 1] - bd[i], bound, N + 3 * i,
+                         given + i, F + bd[i], &miss, Cs + 36 * i, &compliant);
+        missing += miss;
+    }
+    pg_release(b, 5);
+    if (!ok || (missing && missing != nc)) return PyLong_FromLong(-1);
+    return PyLong_FromLong((missing ? 0 : 1) + (compliant ? 2 : 0));
+}

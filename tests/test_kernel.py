@@ -6,6 +6,7 @@ where it hands the case back (buckling, locking), and bad input to the extension
 Set ``PINGRASP_KERNEL=0`` to run the suite on the numpy path alone; then these tests skip. Otherwise a missing
 kernel (the package built without a C compiler) fails here rather than passing untested."""
 
+import dataclasses
 import os
 import threading
 import warnings
@@ -310,3 +311,79 @@ def test_certificate_decides_as_the_numpy_one(cond):
     for bad in (np.full((3, 3), np.nan), np.triu(np.ones((3, 3))) + np.eye(3), np.zeros((2, 2)), np.eye(3) * 1e200,
                 np.eye(3)[:, :2].copy(), np.ones(5)):
         assert kernel.kernel_certified(bad) is False
+
+
+def test_ignored_graspwarnings_are_not_worded():
+    """Under warnings.simplefilter("ignore", GraspWarning) the checks skip the wording (a planner's doubtful
+    candidates cost no message formatting); with any other filter the warnings come as before, word for word."""
+    from pingrasp.grasp_checks import graspwarnings_ignored
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g0 = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)   # unbalanced, three joints beyond their limits
+    args = _inputs(g0)
+    _, words = _built(True, *args)
+    assert len(words) == 4
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pg.GraspWarning)
+        assert graspwarnings_ignored()
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("ignore", pg.GraspWarning)
+            pg.Grasp(*args)
+        assert caught == []
+    for spec in (dict(action="ignore", message="joint"), dict(action="ignore", module="pingrasp"),
+                 dict(action="error"), dict(action="default")):
+        with warnings.catch_warnings():
+            warnings.filterwarnings(category=pg.GraspWarning, **spec)
+            assert not graspwarnings_ignored()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", pg.GraspWarning)
+        with pytest.raises(pg.GraspWarning, match="do not balance"):
+            pg.Grasp(*args)
+
+
+def _outcome(flag, *args):
+    """What a construction gives with the kernel on or off: the stacked contact arrays and the warnings, or the
+    exception's type and words."""
+    try:
+        g, words = _built(flag, *args)
+    except pg.PingraspError as exc:
+        return type(exc).__name__, str(exc)
+    cs = g.stacked_contacts
+    return words, [np.asarray(a).round(12).tolist() for a in (cs.J_B, cs.forces, cs.C, g.contact_jacobians)]
+
+
+def test_contact_inputs_of_every_form_match_the_numpy_path():
+    """Normals, forces and compliances as plain arrays, lists, non-contiguous views, 2-D arrays, with NaN, beyond
+    the magnitude bound, non-diagonal or negative compliances, forces on some contacts only, points and tangents:
+    the same grasp, or the same error in the same words, with the kernel on and off."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g0 = allegro_grasp(1, kinds=("soft", "point", "soft", "frictionless"), preload=1.0, compliance="all")
+    hand, q, X, contacts, K = _inputs(g0)
+    c0 = contacts[0]
+    pad = np.diag([1e-4, 1e-4, 2e-4, 1e-2, 1e-2, 2e-2])
+    wide = np.zeros((3, 2))
+    wide[:, 0] = c0.normal
+    variants = {
+        "as given": {},
+        "list normal": dict(normal=list(c0.normal)),
+        "strided normal": dict(normal=wide[:, 0]),
+        "no normal": dict(normal=None),
+        "zero normal": dict(normal=np.zeros(3)),
+        "NaN normal": dict(normal=np.array([np.nan, 0, 1.0])),
+        "2-D force": dict(force=np.asarray(c0.force)[None]),
+        "NaN force": dict(force=np.array([0, 0, np.nan, 0])),
+        "huge force": dict(force=np.array([0, 0, 1e101, 0])),
+        "no force here": dict(force=None),
+        "list compliance": dict(structural_compliance=pad.tolist()),
+        "negative compliance": dict(structural_compliance=-pad),
+        "coupled compliance": dict(structural_compliance=pad + 1e-5 * (np.ones((6, 6)) - np.eye(6))),
+        "a point": dict(point=g0.contacts[0].X_OP.translation),
+        "a tangent": dict(tangent=g0.contacts[0].X_OP.rotation[:, 0]),
+    }
+    for name, change in variants.items():
+        cts = [dataclasses.replace(c0, **change)] + contacts[1:]
+        assert _outcome(False, hand, q, X, cts, K) == _outcome(True, hand, q, X, cts, K), name
+    no_forces = [dataclasses.replace(c, force=None) for c in contacts]
+    assert _outcome(False, hand, q, X, no_forces, K) == _outcome(True, hand, q, X, no_forces, K)
