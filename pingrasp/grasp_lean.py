@@ -139,10 +139,11 @@ def resolve_common(lay, oMi, object_pose, contacts):
     jids = lay.joint_ids
     T_j = np.array([oMi[j].homogeneous for j in jids])
     pose, R_B, p_B = object_pose
+    T_f = T_j @ lay.placements   # numpy's product on both paths: the default normals (+z) tie-break alike
     if inputs is None:
-        R_OP, points, Ad = _contact_frames(T_j, lay.placements, normals, R_B, p_B)
+        R_OP, points, Ad = _contact_frames(T_j, T_f, normals, R_B, p_B)
     else:   # the same, compiled
-        frames = kernel_contact_frames(T_j, lay.placements, N, given_mask, R_B, p_B)
+        frames = kernel_contact_frames(T_j, T_f, N, given_mask, R_B, p_B)
         if not frames:   # a normal to refuse, or an unexpected layout: the general path
             return None
         R_OP, points, Ad = frames
@@ -178,10 +179,10 @@ def _given_inputs(contacts, bounds: list) -> tuple | None:
     return None if Cs is False else (normals, forces, Cs)
 
 
-def _contact_frames(T_j, placements, normals, R_B, p_B) -> tuple:
-    """(R_OP, points, [Ad(X_PB), Ad(X_Fj)]) of :func:`resolve_common` in numpy (the reference of
-    :func:`pingrasp.kernel.kernel_contact_frames`); (None, None, None) for a normal to refuse."""
-    T_f = T_j @ placements
+def _contact_frames(T_j, T_f, normals, R_B, p_B) -> tuple:
+    """(R_OP, points, [Ad(X_PB), Ad(X_Fj)]) of :func:`resolve_common` in numpy for joints at T_j and contact frames at
+    T_f (the reference of :func:`pingrasp.kernel.kernel_contact_frames`); (None, None, None) for a normal to
+    refuse."""
     if None in normals:   # the frame's +z axis
         z = T_f[:, :3, 2].tolist()
         normals = [z[i] if v is None else v for i, v in enumerate(normals)]

@@ -118,10 +118,10 @@ def kernel_contact_inputs(contacts, bounds: np.ndarray):
     return N, given, (forces if flags & 1 else None), (Cs if flags & 2 else None)
 
 
-def kernel_contact_frames(T_j: np.ndarray, placements: np.ndarray, normals: np.ndarray, given: np.ndarray,
+def kernel_contact_frames(T_j: np.ndarray, T_f: np.ndarray, normals: np.ndarray, given: np.ndarray,
                           R_B: np.ndarray, p_B: np.ndarray):
     """The contact axes R_OP (n, 3, 3), the contact points (n, 3) and the adjoints [^P_BJ_i, Ad(X_Fj)] (2, n, 6, 6)
-    of contacts at the origins of frames ``placements`` (n, 4, 4) on joints placed at ``T_j`` (n, 4, 4), with
+    of contacts at the origins of frames placed at ``T_f`` (n, 4, 4) on joints placed at ``T_j`` (n, 4, 4), with
     ``normals`` (n, 3) where ``given`` (n,) int64 is non-zero, else the frame's +z axis, for an object at (R_B, p_B):
     what :func:`pingrasp.grasp_lean.resolve_common` computes, in one call. None when the kernel is off or an array
     is not in its layout; False for a normal that is zero, not finite or beyond ±MAX_MAGNITUDE (the general path
@@ -131,7 +131,7 @@ def kernel_contact_frames(T_j: np.ndarray, placements: np.ndarray, normals: np.n
     n = len(given)
     out = np.empty(84 * n)
     try:
-        if kernel_c.contact_frames(T_j, placements, normals, given, np.ascontiguousarray(R_B),
+        if kernel_c.contact_frames(T_j, T_f, normals, given, np.ascontiguousarray(R_B),
                                    np.ascontiguousarray(p_B), MAX_MAGNITUDE, out):
             return False
     except (ValueError, BufferError):   # an unexpected layout or size: the numpy path

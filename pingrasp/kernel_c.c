@@ -405,18 +405,21 @@ static PyObject *first_order(PyObject *Py_UNUSED(self), PyObject *const *args, P
         pg_release(b, 6);
         return NULL;
     }
-    const int64_t *scatter = b[4].view.buf;
-    for (long p = 0; p < n * n; p++)
-        if (scatter[p] < 0 || scatter[p] >= nd * nd) {
-            pg_release(b, 6);
-            PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.first_order: a scatter index is out of range");
-            return NULL;
-        }
-    double *w = malloc(sizeof(double) * (size_t)(m * m + m * n + 3 * n * n + n * 6));
+    /* workspace, and a private copy of scatter, checked once and used (out may overlap the caller's array) */
+    double *w = malloc(sizeof(double) * (size_t)(m * m + m * n + 3 * n * n + n * 6) + sizeof(int64_t) * n * n);
     if (!w) {
         pg_release(b, 6);
         return PyErr_NoMemory();
     }
+    int64_t *scatter = (int64_t *)(w + m * m + m * n + 3 * n * n + n * 6);
+    memcpy(scatter, b[4].view.buf, sizeof(int64_t) * n * n);
+    for (long p = 0; p < n * n; p++)
+        if (scatter[p] < 0 || scatter[p] >= nd * nd) {
+            free(w);
+            pg_release(b, 6);
+            PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.first_order: a scatter index is out of range");
+            return NULL;
+        }
     double *LK = w, *Z = LK + m * m, *S = Z + m * n, *Ls = S + n * n, *Kc = Ls + n * n, *y = Kc + n * n;
     double *Kp = b[5].view.buf, *Kb = Kp + nd * nd, *motion = Kb + 36;
     int status = first_order_block(b[0].view.buf, b[1].view.buf, has_C ? b[2].view.buf : NULL, b[3].view.buf, n, m,
@@ -503,7 +506,7 @@ static PyMethodDef methods[] = {
     {"contact_inputs", (PyCFunction)(void (*)(void))pg_contact_inputs, METH_FASTCALL,
      "contact_inputs(contacts, ndarray, bounds, bound, normals, given, forces, Cs) -> int (-1: the general path)"},
     {"contact_frames", (PyCFunction)(void (*)(void))pg_contact_frames, METH_FASTCALL,
-     "contact_frames(T_j, placements, normals, given, R_B, p_B, bound, out) -> status (0: done)"},
+     "contact_frames(T_j, T_f, normals, given, R_B, p_B, bound, out) -> status (0: done)"},
     {"joint_jacobians", (PyCFunction)(void (*)(void))pg_joint_jacobians, METH_FASTCALL,
      "joint_jacobians(Jj, hessians, AdF, tv, column_major, J_out, raw_out) -> None"},
     {"check_numbers", (PyCFunction)(void (*)(void))pg_check_numbers, METH_FASTCALL,

@@ -48,9 +48,11 @@ static void contact_adjoint(const double *R_OP, const double *Rq, int rq_stride,
     }
 }
 
-/* contact_frames(T_j, placements, normals, given, R_B, p_B, bound, out) -> status (0, or 1: a normal to refuse)
+/* contact_frames(T_j, T_f, normals, given, R_B, p_B, bound, out) -> status (0, or 1: a normal to refuse)
  *
- * T_j (n,4,4) the contacts' joint placements; placements (n,4,4) their frames on the joints; normals (n,3) and
+ * T_j (n,4,4) the contacts' joint placements; T_f (n,4,4) their frames' (T_j · placement, by the caller's numpy:
+ * the default normal is the frame's +z axis, whose least-aligned world axis must tie-break as on the numpy path,
+ * bit for bit); normals (n,3) and
  * given (n,) int64 (0: the frame's +z axis); R_B (3,3), p_B (3,) the object pose. out (n·9 + n·3 + 72n): R_OP
  * (n,3,3), the contact points (n,3), then Ad(X_PB) = ^P_BJ_i (n,6,6) and Ad(X_Fj) (n,6,6). */
 PyObject *pg_contact_frames(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
@@ -70,25 +72,20 @@ PyObject *pg_contact_frames(PyObject *Py_UNUSED(self), PyObject *const *args, Py
     }
     Buf b[7];
     memset(b, 0, sizeof b);
-    if (pg_get_buffer(args[0], &b[0], n * 16, 0, 0, "T_j") || pg_get_buffer(args[1], &b[1], n * 16, 0, 0, "placements") ||
+    if (pg_get_buffer(args[0], &b[0], n * 16, 0, 0, "T_j") || pg_get_buffer(args[1], &b[1], n * 16, 0, 0, "T_f") ||
         pg_get_buffer(args[2], &b[2], n * 3, 0, 0, "normals") || pg_get_buffer(args[3], &b[3], n, 1, 0, "given") ||
         pg_get_buffer(args[4], &b[4], 9, 0, 0, "R_B") || pg_get_buffer(args[5], &b[5], 3, 0, 0, "p_B") ||
         pg_get_buffer(args[7], &b[6], n * 84, 0, 1, "out")) {
         pg_release(b, 7);
         return NULL;
     }
-    const double *Tj = b[0].view.buf, *Pl = b[1].view.buf, *N = b[2].view.buf, *R_B = b[4].view.buf,
+    const double *Tj = b[0].view.buf, *Tf = b[1].view.buf, *N = b[2].view.buf, *R_B = b[4].view.buf,
                  *p_B = b[5].view.buf;
     const int64_t *given = b[3].view.buf;
     double *R_OP = b[6].view.buf, *X = R_OP + 9 * n, *AdB = X + 3 * n, *AdF = AdB + 36 * n;
     int status = 0;
     for (Py_ssize_t i = 0; i < n && !status; i++) {
-        const double *T = Tj + 16 * i, *L = Pl + 16 * i;
-        double F[16];   /* T_f = T_j · placement */
-        for (int a = 0; a < 4; a++)
-            for (int c = 0; c < 4; c++)
-                F[a * 4 + c] = T[a * 4] * L[c] + T[a * 4 + 1] * L[4 + c] + T[a * 4 + 2] * L[8 + c] +
-                               T[a * 4 + 3] * L[12 + c];
+        const double *T = Tj + 16 * i, *F = Tf + 16 * i;
         const double z[3] = {F[2], F[6], F[10]}, x[3] = {F[3], F[7], F[11]}, o[3] = {T[3], T[7], T[11]};
         if (contact_axes(given[i] ? N + 3 * i : z, bound, R_OP + 9 * i)) status = 1;
         memcpy(X + 3 * i, x, sizeof x);
@@ -112,47 +109,49 @@ PyObject *pg_joint_jacobians(PyObject *Py_UNUSED(self), PyObject *const *args, P
         PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.joint_jacobians takes (list, list or None, 5 arrays)");
         return NULL;
     }
-    const Py_ssize_t n = PyList_GET_SIZE(args[0]);
-    const int second = args[1] != Py_None, column_major = PyObject_IsTrue(args[4]);
-    Py_buffer tvp;
-    if (column_major < 0 || PyObject_GetBuffer(args[3], &tvp, PyBUF_SIMPLE) != 0) return NULL;
-    const Py_ssize_t m = tvp.len / 8;
-    PyBuffer_Release(&tvp);
-    if (n < 1 || n > 4096 || (second && PyList_GET_SIZE(args[1]) != n)) {
-        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.joint_jacobians: 1 to 4096 frames, one Hessian each");
-        return NULL;
-    }
+    const int column_major = PyObject_IsTrue(args[4]);   /* first: it may run Python code */
+    if (column_major < 0) return NULL;
+    const int second = args[1] != Py_None;
+    /* tuples of the lists' items (owned references: the lists may change while we read them) */
+    PyObject *jac = PyList_AsTuple(args[0]), *hes = second ? PyList_AsTuple(args[1]) : NULL;
     Buf b[4], e;
     memset(b, 0, sizeof b);
     memset(&e, 0, sizeof e);
-    if (pg_get_buffer(args[2], &b[0], n * 36, 0, 0, "AdF") || pg_get_buffer(args[3], &b[1], m, 1, 0, "tv")) {
-        pg_release(b, 4);
-        return NULL;
+    int64_t *tv = NULL;
+    PyObject *result = NULL;
+    if (!jac || (second && !hes)) goto done;
+    const Py_ssize_t n = PyTuple_GET_SIZE(jac);
+    if (n < 1 || n > 4096 || (second && PyTuple_GET_SIZE(hes) != n)) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.joint_jacobians: 1 to 4096 frames, one Hessian each");
+        goto done;
     }
-    /* nv from the first Jacobian's size */
-    if (PyObject_GetBuffer(PyList_GET_ITEM(args[0], 0), &e.view, PyBUF_SIMPLE) != 0) {
-        pg_release(b, 4);
-        return NULL;
+    Py_buffer probe;
+    if (PyObject_GetBuffer(args[3], &probe, PyBUF_SIMPLE) != 0) goto done;
+    const Py_ssize_t m = probe.len / 8;
+    PyBuffer_Release(&probe);
+    if (PyObject_GetBuffer(PyTuple_GET_ITEM(jac, 0), &probe, PyBUF_SIMPLE) != 0) goto done;   /* nv from J_0 */
+    const Py_ssize_t nv = probe.len / 48;
+    PyBuffer_Release(&probe);
+    if (pg_get_buffer(args[2], &b[0], n * 36, 0, 0, "AdF") || pg_get_buffer(args[3], &b[1], m, 1, 0, "tv")) goto done;
+    tv = malloc(sizeof(int64_t) * (size_t)(m > 0 ? m : 1));   /* a private copy, checked once and used */
+    if (!tv) {
+        PyErr_NoMemory();
+        goto done;
     }
-    const Py_ssize_t nv = e.view.len / 48;
-    PyBuffer_Release(&e.view);
-    const int64_t *tv = b[1].view.buf;
+    memcpy(tv, b[1].view.buf, sizeof(int64_t) * (size_t)m);
     int bad = nv < 1 || nv > 4096 || m < 1;
     for (Py_ssize_t j = 0; j < m && !bad; j++) bad = tv[j] < 0 || tv[j] >= nv;
-    if (bad || pg_get_buffer(args[5], &b[2], n * 6 * m, 0, 1, "J_out") ||
-        (second && pg_get_buffer(args[6], &b[3], nv * nv * n * 6, 0, 1, "raw_out"))) {
-        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.joint_jacobians: bad columns");
-        pg_release(b, 4);
-        return NULL;
+    if (bad) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.joint_jacobians: bad columns");
+        goto done;
     }
+    if (pg_get_buffer(args[5], &b[2], n * 6 * m, 0, 1, "J_out") ||
+        (second && pg_get_buffer(args[6], &b[3], nv * nv * n * 6, 0, 1, "raw_out")))
+        goto done;
     const double *AdF = b[0].view.buf;
     double *J = b[2].view.buf, *raw = second ? b[3].view.buf : NULL;
     for (Py_ssize_t i = 0; i < n; i++) {
-        if (pg_get_buffer(PyList_GET_ITEM(args[0], i), &e, 6 * nv, 0, 0, "Jj[i]")) {
-            pg_release(&e, 1);
-            pg_release(b, 4);
-            return NULL;
-        }
+        if (pg_get_buffer(PyTuple_GET_ITEM(jac, i), &e, 6 * nv, 0, 0, "Jj[i]")) goto done;
         const double *Jq = e.view.buf, *A = AdF + 36 * i;
         double *Ji = J + 6 * m * i;
         for (int a = 0; a < 6; a++)
@@ -164,11 +163,7 @@ PyObject *pg_joint_jacobians(PyObject *Py_UNUSED(self), PyObject *const *args, P
         pg_release(&e, 1);
         e.held = 0;
         if (!second) continue;
-        if (pg_get_buffer(PyList_GET_ITEM(args[1], i), &e, 6 * nv * nv, 0, 0, "hessians[i]")) {
-            pg_release(&e, 1);
-            pg_release(b, 4);
-            return NULL;
-        }
+        if (pg_get_buffer(PyTuple_GET_ITEM(hes, i), &e, 6 * nv * nv, 0, 0, "hessians[i]")) goto done;
         const double *H = e.view.buf;
         for (Py_ssize_t p = 0; p < nv * nv; p++)
             for (int a = 0; a < 6; a++)
@@ -176,10 +171,16 @@ PyObject *pg_joint_jacobians(PyObject *Py_UNUSED(self), PyObject *const *args, P
         pg_release(&e, 1);
         e.held = 0;
     }
+    Py_INCREF(Py_None);
+    result = Py_None;
+done:
+    pg_release(&e, 1);
     pg_release(b, 4);
-    Py_RETURN_NONE;
+    free(tv);
+    Py_XDECREF(jac);
+    Py_XDECREF(hes);
+    return result;
 }
-
 
 /* ---- the numbers of the construction checks (pingrasp.grasp_checks.check_grasp_physics) ---- */
 
@@ -188,9 +189,11 @@ PyObject *pg_joint_jacobians(PyObject *Py_UNUSED(self), PyObject *const *args, P
  * A filter only: grasp_checks recomputes with LAPACK whatever comes near its threshold. */
 static double condition_number(const double *B, int r, int c) {
     const int tall = r >= c, k = tall ? c : r, len = tall ? r : c;   /* k vectors of length len */
-    double V[64];
-    for (int j = 0; j < k; j++)
-        for (int i = 0; i < len; i++) V[j * 8 + i] = tall ? B[i * c + j] : B[j * c + i];
+    double V[64], amax = 0.0;
+    for (int e = 0; e < r * c; e++) amax = fmax(amax, fabs(B[e]));
+    if (!(amax > 0.0) || !isfinite(amax)) return INFINITY;   /* zero or not finite: LAPACK decides */
+    for (int j = 0; j < k; j++)   /* scaled by the largest entry (cond does not change): no overflow in the sums */
+        for (int i = 0; i < len; i++) V[j * 8 + i] = (tall ? B[i * c + j] : B[j * c + i]) / amax;
     for (int sweep = 0; sweep < 30; sweep++) {
         double off = 0.0;
         for (int p = 0; p < k - 1; p++)
@@ -222,7 +225,7 @@ static double condition_number(const double *B, int r, int c) {
         lo = fmin(lo, sv);
         hi = fmax(hi, sv);
     }
-    return lo > 0.0 ? hi / lo : INFINITY;
+    return lo > 0.0 && isfinite(hi / lo) ? hi / lo : INFINITY;
 }
 
 /* check_numbers(W, J_B, points, p_B, J, gathers, shapes, values, lo, hi, out) -> None
@@ -263,7 +266,15 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     }
     const double *W = b[0].view.buf, *JB = b[1].view.buf, *X = b[2].view.buf, *pB = b[3].view.buf,
                  *J = b[4].view.buf, *val = b[7].view.buf, *lo = b[8].view.buf, *hi = b[9].view.buf;
-    const int64_t *gathers = b[5].view.buf, *shapes = b[6].view.buf;
+    /* private copies of the indices, checked once and used (out may overlap the caller's index arrays) */
+    int64_t *idx = malloc(sizeof(int64_t) * (size_t)(ng + 2 * k + 1));
+    if (!idx) {
+        pg_release(b, 11);
+        return PyErr_NoMemory();
+    }
+    memcpy(idx, b[5].view.buf, sizeof(int64_t) * (size_t)ng);
+    memcpy(idx + ng, b[6].view.buf, sizeof(int64_t) * (size_t)(2 * k));
+    const int64_t *gathers = idx, *shapes = idx + ng;
     double *out = b[10].view.buf;
     Py_ssize_t used = 0;   /* the gathers must fit: Σ r_k c_k indices, each into J */
     int bad = 0;
@@ -274,6 +285,7 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     bad = bad || used != ng;
     for (Py_ssize_t q = 0; q < ng && !bad; q++) bad = gathers[q] < 0 || gathers[q] >= nJ;
     if (bad) {
+        free(idx);
         pg_release(b, 11);
         PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.check_numbers: gathers and shapes do not match J");
         return NULL;
@@ -297,6 +309,7 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
         for (int e = 0; e < r * c; e++) B[e] = J[gathers[q++]];
         out[14 + j] = condition_number(B, r, c);
     }
+    free(idx);
     pg_release(b, 11);
     Py_RETURN_NONE;
 }

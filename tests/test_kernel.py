@@ -387,3 +387,48 @@ def test_contact_inputs_of_every_form_match_the_numpy_path():
         assert _outcome(False, hand, q, X, cts, K) == _outcome(True, hand, q, X, cts, K), name
     no_forces = [dataclasses.replace(c, force=None) for c in contacts]
     assert _outcome(False, hand, q, X, no_forces, K) == _outcome(True, hand, q, X, no_forces, K)
+
+
+def test_default_normals_tie_break_as_the_numpy_path():
+    """Frames whose +z axis has round-off-sized components that tie (π/2 rotations of a URDF): the default contact
+    axes are the numpy path's bit for bit (found in review: the kernel's own T_j · placement rounded otherwise and
+    picked another tangent, K_e off by more than its size)."""
+    from pingrasp.grasp_lean import _contact_frames
+
+    rng = np.random.default_rng(3)
+    n = 200
+    T_j = np.tile(np.eye(4), (n, 1, 1))
+    T_f = np.tile(np.eye(4), (n, 1, 1))
+    for i in range(n):
+        a, b = rng.integers(0, 4, 2) * (np.pi / 2)
+        Rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        Rz = np.array([[np.cos(b), -np.sin(b), 0], [np.sin(b), np.cos(b), 0], [0, 0, 1]])
+        T_f[i, :3, :3] = Rz @ Rx                      # entries like 6e-17 and 1e-33 where a 0 should be
+        T_f[i, :3, 3] = rng.normal(size=3)
+    R_B, p_B = np.eye(3), np.zeros(3)
+    R_ref, x_ref, Ad_ref = _contact_frames(T_j, T_f, [None] * n, R_B, p_B)
+    R_k, x_k, Ad_k = kernel.kernel_contact_frames(T_j, T_f, np.zeros((n, 3)), np.zeros(n, dtype=np.int64), R_B, p_B)
+    assert np.array_equal(R_ref, R_k) and np.array_equal(x_ref, x_k)
+    assert np.abs(Ad_ref - Ad_k).max() <= 1e-15 * max(np.abs(Ad_ref).max(), 1.0)
+
+
+def test_index_arrays_that_alias_outputs_do_not_crash():
+    """Index arrays sharing memory with an output (direct calls only: the library never does this): the indices are
+    copied before they are checked, so the outputs' writes cannot turn them into out-of-range ones (found in
+    review: out-of-bounds reads and writes)."""
+    from pingrasp import kernel_c
+
+    n, m, nd = 3, 3, 3
+    out = np.zeros(nd * nd + 36 + 6 * m)
+    scatter = out[nd * nd:nd * nd + n * n].view(np.int64)   # the K_b block of out
+    scatter[:] = np.arange(n * n)
+    assert kernel_c.first_order(np.eye(n) * 1e-3, np.eye(n, 6) * 1e5, None, np.eye(m), scatter, nd, out) == 0
+    buf = np.zeros(2 * 6 * m)
+    tv = buf[:m].view(np.int64)                               # J_out's first entries
+    tv[:] = [0, 1, 2]
+    kernel_c.joint_jacobians([np.ones((6, 1000))] * 2, None, np.ones((2, 6, 6)) * 1e300, tv, True, buf, None)
+    out = np.zeros(16)
+    gathers = out[:2].view(np.int64)                          # the resultant's entries
+    gathers[:] = [0, 1]
+    kernel_c.check_numbers(np.ones((1, 6)), np.eye(6)[None], np.zeros((1, 3)), np.zeros(3), np.ones(2), gathers,
+                           np.array([[1, 2]]), np.zeros(1), np.zeros(1), np.ones(1), out)
