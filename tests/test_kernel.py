@@ -427,7 +427,7 @@ def test_index_arrays_that_alias_outputs_do_not_crash():
     tv = buf[:m].view(np.int64)                               # J_out's first entries
     tv[:] = [0, 1, 2]
     kernel_c.joint_jacobians([np.ones((6, 1000))] * 2, None, np.ones((2, 6, 6)) * 1e300, tv, True, buf, None)
-    out = np.zeros(16)
+    out = np.zeros(15)
     gathers = out[:2].view(np.int64)                          # the resultant's entries
     gathers[:] = [0, 1]
     kernel_c.check_numbers(np.ones((1, 6)), np.eye(6)[None], np.zeros((1, 3)), np.zeros(3), np.ones(2), gathers,
