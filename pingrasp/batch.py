@@ -39,6 +39,7 @@ from .errors import GraspWarning
 from .grasp_contacts import adjoint, contact_frames
 from .grasp_matrices import gamma_matrices
 from .hand_tables import hand_tables
+from .kernel import kernel_solve_batch
 from .results import Result
 from .threads import single_threaded_blas
 from .spatial import PLANAR_TWIST_ROWS
@@ -222,6 +223,10 @@ def _solve(t: _Terms, C: np.ndarray, K: np.ndarray, geometric: bool, assembled: 
     With W = L Lᵀ and V = L⁻¹ [Bᵀ N₁]: S = C̃ + V_Bᵀ V_B, u = V_Bᵀ V_N + D, K_e = W_xx − V_Nᵀ V_N + uᵀ S⁻¹ u and the
     joint motion −L⁻ᵀ (V_N − V_B S⁻¹u): one forward substitution serves S, u and N₁ᵀ W⁻¹ N₁."""
     N, n, m = t.B.shape
+    second = geometric and t.G is not None
+    done = kernel_solve_batch(t.B, t.D, C, K, *((t.G, t.W_tx, t.W_xx) if second else ()))   # compiled (None: off)
+    if done is not None:
+        return _kernel_results(done, t, C, K, second, assembled)
     K_b, motion = np.full((N, 6, 6), np.nan), np.full((N, m, 6), np.nan)
     well_posed = np.ones(N, dtype=bool)
     Bt = t.B.swapaxes(1, 2)
@@ -258,6 +263,26 @@ def _solve(t: _Terms, C: np.ndarray, K: np.ndarray, geometric: bool, assembled: 
             K_e[i], motion[i], well_posed[i], ok[i] = _dense(Wtt[i], t.B[i], C, t.W_tx[i], t.D[i], t.W_xx[i])
     K_b = 0.5 * (K_b + K_b.swapaxes(1, 2))
     K_e = K_b if K_e is K_b else 0.5 * (K_e + K_e.swapaxes(1, 2))
+    singular = ~ok
+    for a in (K_b, K_e, motion):
+        a[singular] = np.nan
+    return K_b, K_e, motion, well_posed & ok, singular
+
+
+def _kernel_results(done: tuple, t: _Terms, C: np.ndarray, K: np.ndarray, second: bool, assembled: np.ndarray):
+    """:func:`_solve`'s results from :func:`pingrasp.kernel.kernel_solve_batch`'s (the same block elimination per
+    grasp): the dense KKT route for the grasps whose K_θ + G is not positive definite, NaN for those without a
+    stiffness."""
+    K_b, K_e, motion, status = done
+    ok = assembled & ((status == 0) | (status == 3))
+    well_posed = np.ones(status.size, dtype=bool)
+    if not second:
+        K_e = K_b
+    else:
+        for i in np.flatnonzero(ok & (status == 3)):   # K_θ + G indefinite: inertia of 𝒦 and a dense solve
+            Wtt = (K if K.ndim == 2 else K[i]) + t.G[i]
+            K_e[i], motion[i], well_posed[i], ok[i] = _dense(Wtt, t.B[i], C, t.W_tx[i], t.D[i], t.W_xx[i])
+            K_e[i] = 0.5 * (K_e[i] + K_e[i].T)
     singular = ~ok
     for a in (K_b, K_e, motion):
         a[singular] = np.nan

@@ -35,7 +35,7 @@ except ImportError:   # built without a C compiler: the numpy path throughout
 
 __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_inputs",
            "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order",
-           "kernel_certified"]
+           "kernel_certified", "kernel_solve_batch"]
 
 #: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
 MAX_CONTACTS, MAX_JOINTS = 64, 512
@@ -210,3 +210,23 @@ def kernel_certified(K: np.ndarray) -> bool | None:
         return kernel_c.certified_positive_definite(K)
     except (ValueError, BufferError):
         return False
+
+
+def kernel_solve_batch(B: np.ndarray, D: np.ndarray, C: np.ndarray, K: np.ndarray, G=None, W_tx=None, W_xx=None):
+    """(K_b (N, 6, 6), K_e (N, 6, 6), joint motion (N, m, 6), status (N,) int64) of N grasps by
+    :mod:`pingrasp.batch`'s block elimination, grasp by grasp in one call: B (N, n, m), D (N, n, 6), C̃ (n, n) or
+    (N, n, n), K_θ (m, m) or (N, m, m), and for the second order G (N, m, m), W_θx (N, m, 6), W_xx (N, 6, 6).
+    status per grasp: 0 done, 1 K_θ, 2 or 4 H C_f Hᵀ not positive definite (no stiffness), 3 K_θ + G not positive
+    definite (K_b done, K_e the caller's dense route). None when the kernel is off or the arrays do not fit it."""
+    if not _STATE["enabled"]:
+        return None
+    N, n, m = B.shape
+    Kb, Ke, motion = np.empty((N, 6, 6)), np.empty((N, 6, 6)), np.empty((N, m, 6))
+    status = np.empty(N, dtype=np.int64)
+    c = np.ascontiguousarray
+    second = (c(G), c(W_tx), c(W_xx)) if G is not None else (None, None, None)
+    try:
+        kernel_c.solve_batch(N, n, m, c(B), c(D), c(C), c(K), *second, Kb, Ke, motion, status)
+    except (ValueError, BufferError, TypeError):
+        return None
+    return Kb, Ke, motion, status

@@ -12,7 +12,7 @@
  * Arrays are C-contiguous float64 (int64 for indices), row-major; the caller (pingrasp/kernel.py) checks shapes.
  * No BLAS: m, n ≤ a few tens, where the loops beat the call overhead of a BLAS routine.
  */
-#include "kernel_c.h"
+#include "kernel_c_linalg.h"
 
 /* A C-contiguous buffer of `count` float64 (or int64, if is_int) items, writable if asked; else a ValueError. */
 int pg_get_buffer(PyObject *obj, Buf *b, Py_ssize_t count, int is_int, int writable, const char *name) {
@@ -33,105 +33,6 @@ int pg_get_buffer(PyObject *obj, Buf *b, Py_ssize_t count, int is_int, int writa
 void pg_release(Buf *bufs, int n) {
     for (int i = 0; i < n; i++)
         if (bufs[i].held) PyBuffer_Release(&bufs[i].view);
-}
-
-/* Σ a_q b_q in four interleaved sums: a single running sum is one long chain of dependent additions, which
- * costs more than every other loop here (the compiler may not reorder floating-point sums itself). */
-static double dot(const double *a, const double *b, long n) {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    long q = 0;
-    for (; q + 4 <= n; q += 4) {
-        s0 += a[q] * b[q];
-        s1 += a[q + 1] * b[q + 1];
-        s2 += a[q + 2] * b[q + 2];
-        s3 += a[q + 3] * b[q + 3];
-    }
-    for (; q < n; q++) s0 += a[q] * b[q];
-    return (s0 + s1) + (s2 + s3);
-}
-
-/* Lower Cholesky factor of the symmetric n×n matrix A (its lower triangle is read), in place in L (may be A).
- * Returns 0, or k + 1 if the k-th pivot is not positive (LAPACK potrf's info; NaN fails too). */
-static int cholesky(const double *A, double *L, int n) {
-    for (int j = 0; j < n; j++) {
-        double d = A[j * n + j] - dot(L + j * n, L + j * n, j);
-        if (!(d > 0.0)) return j + 1;
-        d = sqrt(d);
-        L[j * n + j] = d;
-        for (int i = j + 1; i < n; i++) {
-            L[i * n + j] = (A[i * n + j] - dot(L + i * n, L + j * n, j)) / d;
-        }
-        for (int i = 0; i < j; i++) L[i * n + j] = 0.0;   /* the upper triangle zeroed (LAPACK's clean=1) */
-    }
-    return 0;
-}
-
-/* X ← (L Lᵀ)⁻¹ X for X (n × k), in place. */
-static void cholesky_solve(const double *L, double *X, int n, int k) {
-    for (int i = 0; i < n; i++) {
-        double *restrict xi = X + (size_t)i * k;
-        for (int p = 0; p < i; p++) {
-            const double l = L[i * n + p], *restrict xp = X + (size_t)p * k;
-            for (int c = 0; c < k; c++) xi[c] -= l * xp[c];
-        }
-        const double d = L[i * n + i];
-        for (int c = 0; c < k; c++) xi[c] /= d;
-    }
-    for (int i = n - 1; i >= 0; i--) {
-        double *restrict xi = X + (size_t)i * k;
-        for (int p = i + 1; p < n; p++) {
-            const double l = L[p * n + i], *restrict xp = X + (size_t)p * k;
-            for (int c = 0; c < k; c++) xi[c] -= l * xp[c];
-        }
-        const double d = L[i * n + i];
-        for (int c = 0; c < k; c++) xi[c] /= d;
-    }
-}
-
-/* pingrasp.stiffness._pivots_positive: every squared pivot above 1e-11 × M's largest diagonal entry. */
-static int pivots_positive(const double *L, const double *M, int n) {
-    double lo = INFINITY, hi = -INFINITY;
-    for (int i = 0; i < n; i++) {
-        if (L[i * n + i] < lo) lo = L[i * n + i];
-        if (M[i * n + i] > hi) hi = M[i * n + i];
-    }
-    return n == 0 || lo * lo > 1e-11 * hi;
-}
-
-/* C (r × c) = Aᵀ B for A (k × r), B (k × c), added to C if add. */
-static void gemm_tn(const double *restrict A, const double *restrict B, double *restrict C, int k, int r, int c, int add) {
-    if (!add) memset(C, 0, sizeof(double) * (size_t)r * c);
-    for (int p = 0; p < k; p++)
-        for (int i = 0; i < r; i++) {
-            const double a = A[(size_t)p * r + i];
-            if (a == 0.0) continue;
-            const double *b = B + (size_t)p * c;
-            double *ci = C + (size_t)i * c;
-            for (int j = 0; j < c; j++) ci[j] += a * b[j];
-        }
-}
-
-/* C (r × c) = A B for A (r × k), B (k × c), added to C if add. */
-static void gemm_nn(const double *restrict A, const double *restrict B, double *restrict C, int r, int k, int c, int add) {
-    if (!add) memset(C, 0, sizeof(double) * (size_t)r * c);
-    for (int i = 0; i < r; i++) {
-        double *ci = C + (size_t)i * c;
-        for (int p = 0; p < k; p++) {
-            const double a = A[(size_t)i * k + p];
-            if (a == 0.0) continue;
-            const double *b = B + (size_t)p * c;
-            for (int j = 0; j < c; j++) ci[j] += a * b[j];
-        }
-    }
-}
-
-/* K ← ½ (K + Kᵀ) for a 6×6 K. */
-static void symmetrise6(double *K) {
-    for (int i = 0; i < 6; i++)
-        for (int j = 0; j < i; j++) {
-            const double s = 0.5 * (K[i * 6 + j] + K[j * 6 + i]);
-            K[i * 6 + j] = K[j * 6 + i] = s;
-        }
 }
 
 /* Σ_i Q_iᵀ Γ(w_i) Q_i ((m+6)²) with Q_i = [J_i, −A_i] (6 × (m+6)) and Γ(w) = [[0, f̂], [0, ½ m̂]] (docs §0):
@@ -162,8 +63,6 @@ static void gamma_products(const double *J, const double *A, const double *W, in
     }
 }
 
-enum { ST_OK = 0, ST_JOINT_NOT_PD = 1, ST_CONTACT_B = 2, ST_GEOMETRIC_NOT_PD = 3, ST_CONTACT_E = 4,
-       ST_NOT_FINITE = 5, ST_NO_MEMORY = 6 };
 
 /* ---- K_b (eq. 3.22): Z = K_θ⁻¹ Bᵀ (m × n), S = B Z + C̃, K_c = S⁻¹, y = K_c D, K_b = Dᵀ y (symmetrised); C may be
  * NULL (rigid). Workspace: LK (m²), S and Ls (n²). Returns ST_OK, ST_JOINT_NOT_PD or ST_CONTACT_B. ---- */
@@ -183,6 +82,43 @@ static int first_order_block(const double *B, const double *D, const double *C, 
     gemm_nn(Kc, D, y, (int)n, (int)n, 6, 0);
     gemm_tn(D, y, Kb, (int)n, 6, 6, 0);
     symmetrise6(Kb);
+    return ST_OK;
+}
+
+/* ---- K_e (docs §6) for W = K_θ + G ≻ 0: Z = W⁻¹ [Bᵀ, W_θx] (m × (n+6)), S = C̃ + B W⁻¹ Bᵀ ≻ 0,
+ * y = S⁻¹ (B W⁻¹ W_θx + D), motion = W⁻¹Bᵀ y − W⁻¹W_θx, K_e = W_θxᵀ motion + W_xx + Dᵀ y (symmetrised). C may be
+ * NULL. Workspace: LK (m²), Z (m(n+6)), BZ (n(n+6)), S, Ls (n²), y, rhs (6n). Returns ST_OK,
+ * ST_GEOMETRIC_NOT_PD or ST_CONTACT_E. ---- */
+static int second_order_block(const double *B, const double *D, const double *C, const double *K, const double *G,
+                              const double *Wtx, const double *Wxx, long n, long m, double *LK, double *Z, double *BZ,
+                              double *S, double *Ls, double *y, double *rhs, double *motion, double *Ke) {
+    const long nr = n + 6;
+    for (long p = 0; p < m * m; p++) LK[p] = K[p] + G[p];
+    if (cholesky(LK, LK, (int)m)) return ST_GEOMETRIC_NOT_PD;
+    for (long i = 0; i < m; i++) {
+        for (long r = 0; r < n; r++) Z[i * nr + r] = B[r * m + i];
+        for (long j = 0; j < 6; j++) Z[i * nr + n + j] = Wtx[i * 6 + j];
+    }
+    cholesky_solve(LK, Z, (int)m, (int)nr);
+    gemm_nn(B, Z, BZ, (int)n, (int)m, (int)nr, 0);   /* [B W⁻¹Bᵀ, B W⁻¹W_θx] */
+    for (long r = 0; r < n; r++) {
+        for (long c = 0; c < n; c++) S[r * n + c] = BZ[r * nr + c] + (C ? C[r * n + c] : 0.0);
+        for (long j = 0; j < 6; j++) rhs[r * 6 + j] = BZ[r * nr + n + j] + D[r * 6 + j];
+    }
+    if (cholesky(S, Ls, (int)n) || !pivots_positive(Ls, S, (int)n)) return ST_CONTACT_E;
+    memcpy(y, rhs, sizeof(double) * n * 6);
+    cholesky_solve(Ls, y, (int)n, 6);
+    for (long i = 0; i < m; i++) {   /* motion = W⁻¹Bᵀ y − W⁻¹W_θx */
+        double *mi = motion + i * 6;
+        const double *zi = Z + i * nr;
+        for (long j = 0; j < 6; j++) mi[j] = -zi[n + j];
+        for (long r = 0; r < n; r++)
+            for (long j = 0; j < 6; j++) mi[j] += zi[r] * y[r * 6 + j];
+    }
+    gemm_tn(Wtx, motion, Ke, (int)m, 6, 6, 0);
+    for (long p = 0; p < 36; p++) Ke[p] += Wxx[p];
+    gemm_tn(D, y, Ke, (int)n, 6, 6, 1);
+    symmetrise6(Ke);
     return ST_OK;
 }
 
@@ -251,32 +187,8 @@ static int compute(const Problem *pb) {
         for (long j = 0; j < 6; j++) Wxx[i * 6 + j] = 0.5 * (P[(m + i) * k + m + j] + P[(m + j) * k + m + i]);
     /* ---- K_e (docs §6): W = K_θ + G ≻ 0, Z = W⁻¹ [Bᵀ, W_θx], S = C̃ + B W⁻¹ Bᵀ ≻ 0, y = S⁻¹ (B W⁻¹ W_θx + D),
      *      motion = W⁻¹Bᵀ y − W⁻¹W_θx, K_e = W_θxᵀ motion + W_xx + Dᵀ y ---- */
-    for (long p = 0; p < m * m; p++) LK[p] = K[p] + G[p];
-    if (cholesky(LK, LK, (int)m)) { status = ST_GEOMETRIC_NOT_PD; goto done; }
-    for (long i = 0; i < m; i++) {
-        for (long r = 0; r < n; r++) Z[i * nr + r] = B[r * m + i];
-        for (long j = 0; j < 6; j++) Z[i * nr + n + j] = Wtx[i * 6 + j];
-    }
-    cholesky_solve(LK, Z, (int)m, (int)nr);
-    gemm_nn(B, Z, BZ, (int)n, (int)m, (int)nr, 0);   /* [B W⁻¹Bᵀ, B W⁻¹W_θx] */
-    for (long r = 0; r < n; r++) {
-        for (long c = 0; c < n; c++) S[r * n + c] = BZ[r * nr + c] + C[r * n + c];
-        for (long j = 0; j < 6; j++) rhs[r * 6 + j] = BZ[r * nr + n + j] + D[r * 6 + j];
-    }
-    if (cholesky(S, Ls, (int)n) || !pivots_positive(Ls, S, (int)n)) { status = ST_CONTACT_E; goto done; }
-    memcpy(y, rhs, sizeof(double) * n * 6);
-    cholesky_solve(Ls, y, (int)n, 6);
-    for (long i = 0; i < m; i++) {   /* motion = W⁻¹Bᵀ y − W⁻¹W_θx */
-        double *mi = motion + i * 6;
-        const double *zi = Z + i * nr;
-        for (long j = 0; j < 6; j++) mi[j] = -zi[n + j];
-        for (long r = 0; r < n; r++)
-            for (long j = 0; j < 6; j++) mi[j] += zi[r] * y[r * 6 + j];
-    }
-    gemm_tn(Wtx, motion, Ke, (int)m, 6, 6, 0);
-    for (long p = 0; p < 36; p++) Ke[p] += Wxx[p];
-    gemm_tn(D, y, Ke, (int)n, 6, 6, 1);
-    symmetrise6(Ke);
+    status = second_order_block(B, D, C, K, G, Wtx, Wxx, n, m, LK, Z, BZ, S, Ls, y, rhs, motion, Ke);
+    if (status) goto done;
     for (long p = 0; p < 36; p++) KJ[p] = Ke[p] - Kb[p];
 finite: {
         double s = 0.0;
@@ -435,72 +347,87 @@ static PyObject *first_order(PyObject *Py_UNUSED(self), PyObject *const *args, P
 }
 
 
-/* √Σ x² of n entries, scaled by the largest |x| (no overflow or underflow near the ends of the float range: BLAS
- * dnrm2's purpose, which pingrasp.validation.certified_cholesky uses). */
-static double scaled_norm(const double *x, long n) {
-    double amax = 0.0, ss = 0.0;
-    for (long i = 0; i < n; i++) amax = fmax(amax, fabs(x[i]));
-    if (!(amax > 0.0) || !isfinite(amax)) return amax;
-    for (long i = 0; i < n; i++) ss += (x[i] / amax) * (x[i] / amax);
-    return amax * sqrt(ss);
-}
-
-/* certified_positive_definite(K) -> bool
+/* solve_batch(N, n, m, B, D, C, K, G, Wtx, Wxx, Kb, Ke, motion, status) -> None
  *
- * K (m,m) finite, exactly symmetric, Σ K² in (0, 1e300), and positive definite by the certificate of
- * pingrasp.validation.certified_cholesky: ‖L‖_F ‖L⁻¹‖_F < √(0.5e12) proves λ_min > 2e-12 λ_max. False means only
- * that this test cannot tell (the caller's eigenvalue test decides and words the error). */
-static PyObject *certified_positive_definite(PyObject *Py_UNUSED(self), PyObject *arg) {
-    Py_buffer probe;
-    if (PyObject_GetBuffer(arg, &probe, PyBUF_SIMPLE) != 0) return NULL;
-    const Py_ssize_t count = probe.len / 8;
-    PyBuffer_Release(&probe);
-    long m = (long)sqrt((double)count);
-    while (m * m > count) m--;
-    while ((m + 1) * (m + 1) <= count) m++;
-    if (m < 1 || m * m != count || m > 4096) Py_RETURN_FALSE;
-    Buf b;
-    memset(&b, 0, sizeof b);
-    if (pg_get_buffer(arg, &b, count, 0, 0, "K")) {
-        pg_release(&b, 1);
+ * pingrasp.batch's block elimination, grasp by grasp: B (N,n,m), D (N,n,6), C (n,n) or (N,n,n), K (m,m) or (N,m,m);
+ * the second order, or all three None: G (N,m,m), Wtx (N,m,6), Wxx (N,6,6). Writes K_b, K_e (N,6,6), the joint
+ * motion (N,m,6) and status (N,) int64 per grasp: 0, ST_JOINT_NOT_PD, ST_CONTACT_B, ST_GEOMETRIC_NOT_PD (K_e is
+ * the caller's: its dense route) or ST_CONTACT_E. Without the GIL: the inputs are the caller's own arrays. */
+static PyObject *solve_batch(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 14) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.solve_batch takes 14 arguments");
         return NULL;
     }
-    const double *K = b.view.buf;
-    int ok = 1;
-    double ss = 0.0;
-    for (long i = 0; i < m && ok; i++)
-        for (long j = 0; j < m && ok; j++) {
-            ok = isfinite(K[i * m + j]) && K[i * m + j] == K[j * m + i];
-            ss += K[i * m + j] * K[i * m + j];
-        }
-    ok = ok && ss > 0.0 && ss < 1e300;
-    double *L = ok ? malloc(sizeof(double) * 2 * (size_t)(m * m)) : NULL;
-    if (ok && !L) {
-        pg_release(&b, 1);
+    const long N = PyLong_AsLong(args[0]), n = PyLong_AsLong(args[1]), m = PyLong_AsLong(args[2]);
+    if (PyErr_Occurred()) return NULL;
+    if (N < 1 || n < 1 || m < 1 || N > 10000000 || n > 4096 || m > 4096) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.solve_batch: sizes out of range");
+        return NULL;
+    }
+    Py_buffer probe;
+    Py_ssize_t nC, nK;
+    if (PyObject_GetBuffer(args[5], &probe, PyBUF_SIMPLE) != 0) return NULL;
+    nC = probe.len / 8;
+    PyBuffer_Release(&probe);
+    if (PyObject_GetBuffer(args[6], &probe, PyBUF_SIMPLE) != 0) return NULL;
+    nK = probe.len / 8;
+    PyBuffer_Release(&probe);
+    const int perC = nC != n * n, perK = nK != m * m, second = args[7] != Py_None;
+    Buf b[11];
+    memset(b, 0, sizeof b);
+    if (pg_get_buffer(args[3], &b[0], N * n * m, 0, 0, "B") || pg_get_buffer(args[4], &b[1], N * n * 6, 0, 0, "D") ||
+        pg_get_buffer(args[5], &b[2], perC ? N * n * n : n * n, 0, 0, "C") ||
+        pg_get_buffer(args[6], &b[3], perK ? N * m * m : m * m, 0, 0, "K") ||
+        (second && (pg_get_buffer(args[7], &b[4], N * m * m, 0, 0, "G") ||
+                    pg_get_buffer(args[8], &b[5], N * m * 6, 0, 0, "Wtx") ||
+                    pg_get_buffer(args[9], &b[6], N * 36, 0, 0, "Wxx"))) ||
+        pg_get_buffer(args[10], &b[7], N * 36, 0, 1, "Kb") || pg_get_buffer(args[11], &b[8], N * 36, 0, 1, "Ke") ||
+        pg_get_buffer(args[12], &b[9], N * m * 6, 0, 1, "motion") ||
+        pg_get_buffer(args[13], &b[10], N, 1, 1, "status")) {
+        pg_release(b, 11);
+        return NULL;
+    }
+    const long nr = n + 6;
+    double *w = malloc(sizeof(double) * (size_t)(m * m + m * nr + n * nr + 3 * n * n + 2 * n * 6));
+    if (!w) {
+        pg_release(b, 11);
         return PyErr_NoMemory();
     }
-    if (ok && cholesky(K, L, (int)m)) ok = 0;
-    if (ok) {   /* Li = L⁻¹ (lower), column by column: L Li[:, j] = e_j */
-        double *Li = L + m * m;
-        memset(Li, 0, sizeof(double) * m * m);
-        for (long j = 0; j < m; j++)
-            for (long i = j; i < m; i++) {
-                double s = i == j ? 1.0 : 0.0;
-                for (long p = j; p < i; p++) s -= L[i * m + p] * Li[p * m + j];
-                Li[i * m + j] = s / L[i * m + i];
-            }
-        ok = scaled_norm(L, m * m) * scaled_norm(Li, m * m) < 707106.78;
+    double *LK = w, *Z = LK + m * m, *BZ = Z + m * nr, *S = BZ + n * nr, *Ls = S + n * n, *Kc = Ls + n * n,
+           *y = Kc + n * n, *rhs = y + n * 6;
+    const double *B = b[0].view.buf, *D = b[1].view.buf, *C = b[2].view.buf, *K = b[3].view.buf;
+    double *Kb = b[7].view.buf, *Ke = b[8].view.buf, *motion = b[9].view.buf;
+    int64_t *status = b[10].view.buf;
+    Py_BEGIN_ALLOW_THREADS
+    for (long g = 0; g < N; g++) {
+        const double *Bg = B + g * n * m, *Dg = D + g * n * 6, *Cg = perC ? C + g * n * n : C,
+                     *Kg = perK ? K + g * m * m : K;
+        double *mg = motion + g * m * 6;
+        int st = first_order_block(Bg, Dg, Cg, Kg, n, m, LK, Z, S, Ls, Kc, y, Kb + 36 * g);
+        if (!st && !second) {   /* K_e = K_b; the joint motion −x = K_θ⁻¹ Bᵀ y */
+            memcpy(Ke + 36 * g, Kb + 36 * g, sizeof(double) * 36);
+            gemm_nn(Z, y, mg, (int)m, (int)n, 6, 0);
+        } else if (!st) {
+            const double *Gg = (const double *)b[4].view.buf + g * m * m;
+            st = second_order_block(Bg, Dg, Cg, Kg, Gg, (const double *)b[5].view.buf + g * m * 6,
+                                    (const double *)b[6].view.buf + g * 36, n, m, LK, Z, BZ, S, Ls, y, rhs, mg,
+                                    Ke + 36 * g);
+        }
+        status[g] = st;
     }
-    free(L);
-    pg_release(&b, 1);
-    return PyBool_FromLong(ok);
+    Py_END_ALLOW_THREADS
+    free(w);
+    pg_release(b, 11);
+    Py_RETURN_NONE;
 }
 
 static PyMethodDef methods[] = {
     {"stiffness", (PyCFunction)(void (*)(void))stiffness, METH_FASTCALL,
      "stiffness(nc, m, nv, geometric, J, A, W, rows, C, K, raw, gather, AdF, dJ, out) -> status (0: done)"},
-    {"certified_positive_definite", (PyCFunction)certified_positive_definite, METH_O,
+    {"certified_positive_definite", (PyCFunction)pg_certified_positive_definite, METH_O,
      "certified_positive_definite(K) -> bool: finite, symmetric and certified positive definite"},
+    {"solve_batch", (PyCFunction)(void (*)(void))solve_batch, METH_FASTCALL,
+     "solve_batch(N, n, m, B, D, C, K, G, Wtx, Wxx, Kb, Ke, motion, status) -> None"},
     {"first_order", (PyCFunction)(void (*)(void))first_order, METH_FASTCALL,
      "first_order(B, D, C, K, scatter, nd, out) -> status (0: done)"},
     {"contact_inputs", (PyCFunction)(void (*)(void))pg_contact_inputs, METH_FASTCALL,

@@ -1,5 +1,5 @@
-/* pingrasp.kernel_c: what its two source files share (kernel_c.c: the module and the stiffness; kernel_c_contacts.c:
- * the construction). */
+/* pingrasp.kernel_c: what its source files share (kernel_c.c: the module and the stiffness; kernel_c_construct.c:
+ * the construction; kernel_c_linalg.h: the dense linear algebra). */
 #ifndef PINGRASP_KERNEL_C_H
 #define PINGRASP_KERNEL_C_H
 #define PY_SSIZE_T_CLEAN
@@ -23,5 +23,10 @@ PyObject *pg_contact_frames(PyObject *self, PyObject *const *args, Py_ssize_t na
 PyObject *pg_joint_jacobians(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *pg_check_numbers(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *pg_contact_inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+PyObject *pg_certified_positive_definite(PyObject *self, PyObject *arg);
+
+/* the statuses of the stiffness routines */
+enum { ST_OK = 0, ST_JOINT_NOT_PD = 1, ST_CONTACT_B = 2, ST_GEOMETRIC_NOT_PD = 3, ST_CONTACT_E = 4,
+       ST_NOT_FINITE = 5, ST_NO_MEMORY = 6 };
 
 #endif

@@ -432,3 +432,50 @@ def test_index_arrays_that_alias_outputs_do_not_crash():
     gathers[:] = [0, 1]
     kernel_c.check_numbers(np.ones((1, 6)), np.eye(6)[None], np.zeros((1, 3)), np.zeros(3), np.ones(2), gathers,
                            np.array([[1, 2]]), np.zeros(1), np.zeros(1), np.ones(1), out)
+
+
+def test_batch_stiffness_matches_the_numpy_path():
+    """batch_stiffness through kernel_c.solve_batch against its numpy block elimination: 200 Allegro grasps (the
+    fingertips pressing towards their centroid) with one K_θ and with one K_θ per grasp, first and second order, a
+    buckling grasp (the dense route) and a locked one among them."""
+    rng = np.random.default_rng(5)
+    hand = pg.Hand.load("allegro_right_hand")
+    fingers = ("index", "middle", "ring", "thumb")
+    contacts = [pg.Contact(finger=f, kind="soft", mu=0.8,
+                           structural_compliance=np.diag([2e-4] * 3 + [2e-2] * 3) if i % 2 == 0 else None)
+                for i, f in enumerate(fingers)]
+    N = 200
+    Q = rng.uniform(0.25, 0.9, (N, 16))
+    Q[:, hand.actuated_joint_names.index("joint_12.0")] = rng.uniform(1.0, 1.3, N)
+    tips = np.array([[hand.kinematics(Q[k], second_order=False).data.oMf[hand.finger_frame_id(f)].translation
+                      for f in fingers] for k in range(N)])
+    center = tips.mean(axis=1)
+    X = np.tile(np.eye(4), (N, 1, 1))
+    X[:, :3, 3] = center
+    normals = center[:, None] - tips
+    F = np.zeros((N, 4, 4))
+    F[:, :, 2] = rng.uniform(0.5, 1.5, (N, 4))
+    F[0, :, 2] = 2000.0                                   # a large preload: K_θ + G indefinite (buckling)
+    A = rng.normal(size=(N, 16, 16)) * 0.3
+    Ks = A @ A.transpose(0, 2, 1) + np.eye(16)
+    for K in (Ks[0], Ks):
+        for geometric in (True, False):
+            kw = dict(normals=normals, forces=F.reshape(N, 16), geometric=geometric)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", pg.GraspWarning)
+                previous = kernel.set_kernel_enabled(False)
+                try:
+                    ref = pg.batch_stiffness(hand, Q, contacts, 0.05 * K, X, **kw)
+                finally:
+                    kernel.set_kernel_enabled(previous)
+                out = pg.batch_stiffness(hand, Q, contacts, 0.05 * K, X, **kw)
+            assert np.array_equal(ref.well_posed, out.well_posed) and np.array_equal(ref.singular, out.singular)
+            assert (~out.singular).sum() > 150
+            for f in ("K_b", "K_e", "joint_motion"):
+                a, b = getattr(ref, f), getattr(out, f)
+                assert np.array_equal(np.isnan(a), np.isnan(b)), f
+                good = ~out.singular
+                scale = np.abs(ref.K_e[good]).max(axis=(1, 2))[:, None, None]
+                assert (np.abs(a[good] - b[good]) / scale).max() <= 1e-9, f
+            if geometric:   # grasp 0 went the dense route (a saddle), the others the block elimination
+                assert not out.well_posed[0] and not out.singular[0] and out.well_posed[1:].sum() > 150

@@ -3,7 +3,7 @@
  * pingrasp.grasp_lean.resolve_common, pingrasp.kinematics.Kinematics.local_jacobians_factored and
  * pingrasp.grasp_checks.check_grasp_physics compute with numpy, which stays the reference (tests/test_kernel.py).
  */
-#include "kernel_c.h"
+#include "kernel_c_linalg.h"
 /* ---- contact frames and contact Jacobians (pingrasp.grasp_lean.resolve_common, Kinematics.local_jacobians) ---- */
 
 /* Contact axes [l, m, n] (columns of R, 3×3 row-major) of a normal, as pingrasp.grasp_lean.contact_axes_list makes
@@ -422,4 +422,66 @@ PyObject *pg_contact_inputs(PyObject *Py_UNUSED(self), PyObject *const *args, Py
     pg_release(b, 5);
     if (!ok || (missing && missing != nc)) return PyLong_FromLong(-1);
     return PyLong_FromLong((missing ? 0 : 1) + (compliant ? 2 : 0));
+}
+
+/* ---- K_θ's validation (pingrasp.validation.certified_cholesky's test) ---- */
+/* √Σ x² of n entries, scaled by the largest |x| (no overflow or underflow near the ends of the float range: BLAS
+ * dnrm2's purpose, which pingrasp.validation.certified_cholesky uses). */
+static double scaled_norm(const double *x, long n) {
+    double amax = 0.0, ss = 0.0;
+    for (long i = 0; i < n; i++) amax = fmax(amax, fabs(x[i]));
+    if (!(amax > 0.0) || !isfinite(amax)) return amax;
+    for (long i = 0; i < n; i++) ss += (x[i] / amax) * (x[i] / amax);
+    return amax * sqrt(ss);
+}
+
+/* certified_positive_definite(K) -> bool
+ *
+ * K (m,m) finite, exactly symmetric, Σ K² in (0, 1e300), and positive definite by the certificate of
+ * pingrasp.validation.certified_cholesky: ‖L‖_F ‖L⁻¹‖_F < √(0.5e12) proves λ_min > 2e-12 λ_max. False means only
+ * that this test cannot tell (the caller's eigenvalue test decides and words the error). */
+PyObject *pg_certified_positive_definite(PyObject *Py_UNUSED(self), PyObject *arg) {
+    Py_buffer probe;
+    if (PyObject_GetBuffer(arg, &probe, PyBUF_SIMPLE) != 0) return NULL;
+    const Py_ssize_t count = probe.len / 8;
+    PyBuffer_Release(&probe);
+    long m = (long)sqrt((double)count);
+    while (m * m > count) m--;
+    while ((m + 1) * (m + 1) <= count) m++;
+    if (m < 1 || m * m != count || m > 4096) Py_RETURN_FALSE;
+    Buf b;
+    memset(&b, 0, sizeof b);
+    if (pg_get_buffer(arg, &b, count, 0, 0, "K")) {
+        pg_release(&b, 1);
+        return NULL;
+    }
+    const double *K = b.view.buf;
+    int ok = 1;
+    double ss = 0.0;
+    for (long i = 0; i < m && ok; i++)
+        for (long j = 0; j < m && ok; j++) {
+            ok = isfinite(K[i * m + j]) && K[i * m + j] == K[j * m + i];
+            ss += K[i * m + j] * K[i * m + j];
+        }
+    ok = ok && ss > 0.0 && ss < 1e300;
+    double *L = ok ? malloc(sizeof(double) * 2 * (size_t)(m * m)) : NULL;
+    if (ok && !L) {
+        pg_release(&b, 1);
+        return PyErr_NoMemory();
+    }
+    if (ok && cholesky(K, L, (int)m)) ok = 0;
+    if (ok) {   /* Li = L⁻¹ (lower), column by column: L Li[:, j] = e_j */
+        double *Li = L + m * m;
+        memset(Li, 0, sizeof(double) * m * m);
+        for (long j = 0; j < m; j++)
+            for (long i = j; i < m; i++) {
+                double s = i == j ? 1.0 : 0.0;
+                for (long p = j; p < i; p++) s -= L[i * m + p] * Li[p * m + j];
+                Li[i * m + j] = s / L[i * m + i];
+            }
+        ok = scaled_norm(L, m * m) * scaled_norm(Li, m * m) < 707106.78;
+    }
+    free(L);
+    pg_release(&b, 1);
+    return PyBool_FromLong(ok);
 }
