@@ -1,12 +1,17 @@
-"""The compiled stiffness kernel (issue 11): K_p, K_b, K_J, K_e and the joint motion of a spatial URDF grasp in one
-call of ``pingrasp.kernel_c`` (C, built with the package when a C compiler is at hand; optional).
+"""The compiled kernel (issue 11): ``pingrasp.kernel_c``, C built with the package when a C compiler is at hand
+(optional), and the Python side of each of its calls.
 
-:func:`pingrasp.grasp_stiffness` takes this path when it can and the numpy path of
-:class:`pingrasp.stiffness.StiffnessTerms` otherwise; the numpy path stays the reference (``tests/test_kernel.py``
-compares the two on many grasps) and handles every case the kernel hands back: a K_θ + G or a contact compliance
-that is not positive definite (buckling, kinematic locking, with their warnings and errors), non-finite results,
-planar hands, matrix and actuated grasps. Both evaluate the same formulas in the same order (eqs. 3.21, 3.22, 3.35;
-docs/exact-stiffness.md §0 and §6); their results differ by rounding only.
+One call each for: K_p, K_b, K_J, K_e and the joint motion of a spatial URDF grasp (:func:`kernel_stiffness_parts`,
+:func:`pingrasp.grasp_stiffness`), a matrix grasp's K_b (:func:`kernel_first_order`), the block elimination of a batch
+(:func:`kernel_solve_batch`, :func:`pingrasp.batch_stiffness`), and a grasp's construction: its contacts' given
+arrays, frames and Jacobians, the numbers of its checks and K_θ's certificate (:func:`kernel_contact_inputs`,
+:func:`kernel_contact_frames`, :func:`kernel_joint_jacobians`, :func:`kernel_check_numbers`,
+:func:`kernel_certified`). Each replaces one numpy stage, which stays the reference (``tests/test_kernel.py``
+compares the two on many grasps) and takes every case the kernel hands back: a K_θ + G or a contact compliance that
+is not positive definite (buckling, kinematic locking, with their warnings and errors), non-finite results,
+planar hands, actuated grasps, sizes or memory layouts the kernel does not take. Both evaluate the same formulas in
+the same order (eqs. 1.4, 3.2, 3.21, 3.22, 3.35; docs/exact-stiffness.md §0 and §6); their results differ by
+rounding only (docs/performance.md §6).
 
 Set the environment variable ``PINGRASP_KERNEL=0`` (before import) or call :func:`set_kernel_enabled` to use the numpy
 path throughout.

@@ -1,4 +1,5 @@
-/* pingrasp.kernel_c: the exact stiffness of one spatial grasp in one call (issue 11).
+/* pingrasp.kernel_c: the exact stiffness of one spatial grasp in one call (issue 11); also a matrix grasp's K_b
+ * (first_order) and batch_stiffness's block elimination grasp by grasp (solve_batch), from the same two blocks.
  *
  * What pingrasp.stiffness computes with ~40 numpy and LAPACK calls (each costing microseconds, more than the
  * arithmetic at these sizes) is done here in plain loops: the geometric terms G, W_θx, W_xx (docs/exact-stiffness.md

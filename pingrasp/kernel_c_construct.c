@@ -1,7 +1,8 @@
-/* pingrasp.kernel_c, construction (issue 11): the contact frames and adjoints, the contact Jacobians and the
- * joints' Hessians of a grasp's contacts, and the numbers its construction checks test, each in one call: what
- * pingrasp.grasp_lean.resolve_common, pingrasp.kinematics.Kinematics.local_jacobians_factored and
- * pingrasp.grasp_checks.check_grasp_physics compute with numpy, which stays the reference (tests/test_kernel.py).
+/* pingrasp.kernel_c, construction (issue 11): the contacts' given arrays, their frames and adjoints, the contact
+ * Jacobians and the joints' Hessians, the numbers the construction checks test, and K_θ's positive-definiteness
+ * certificate, each in one call: what pingrasp.grasp_lean, pingrasp.kinematics.Kinematics.local_jacobians_factored,
+ * pingrasp.grasp_checks.check_grasp_physics and pingrasp.validation.certified_cholesky compute with numpy, which
+ * stays the reference (tests/test_kernel.py).
  */
 #include "kernel_c_linalg.h"
 /* ---- contact frames and contact Jacobians (pingrasp.grasp_lean.resolve_common, Kinematics.local_jacobians) ---- */
