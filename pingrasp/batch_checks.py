@@ -13,6 +13,7 @@ import numpy as np
 
 from .grasp_checks import BALANCE_RTOL, CONDITION_WARN, FAR_CONTACT
 from .hand_tables import hand_tables, kinds_layout
+from .kernel import kernel_condition_numbers
 
 __all__ = ["batch_checks", "friction_flags", "balance_flags", "condition_numbers"]
 
@@ -52,7 +53,8 @@ def balance_flags(W: np.ndarray, J_B: np.ndarray, P: np.ndarray, p_B: np.ndarray
 
 def condition_numbers(J: np.ndarray, kinds, chain_lengths) -> np.ndarray:
     """cond(B_i) (N, n_c) of B_i = H_i J_θ,i on each contact's transmitted rows and own joints, for J (N, n_c, 6, k)
-    (contacts of one shape share one batched singular-value call)."""
+    (contacts of one shape share one call: the compiled Jacobi filter, LAPACK within 2× of CONDITION_WARN; all
+    LAPACK when the kernel is off)."""
     N, n_c = J.shape[:2]
     b, rows = kinds.bounds_list, (kinds.rows % 6).tolist()
     groups: dict = {}
@@ -60,11 +62,25 @@ def condition_numbers(J: np.ndarray, kinds, chain_lengths) -> np.ndarray:
         groups.setdefault((tuple(rows[b[i]:b[i + 1]]), chain_lengths[i]), []).append(i)
     out = np.empty((N, n_c))
     for (r, k), idx in groups.items():
-        sv = np.linalg.svd(J[:, idx][:, :, list(r), :k], compute_uv=False)
-        with np.errstate(all="ignore"):
-            cond = sv[..., 0] / sv[..., -1]
-        out[:, idx] = np.where(np.isnan(cond), np.inf, cond)
+        Bs = J[:, idx][:, :, list(r), :k]
+        cond = kernel_condition_numbers(Bs.reshape(-1, len(r), k))   # the compiled Jacobi filter (None: off)
+        if cond is None:
+            out[:, idx] = _lapack_conditions(Bs)
+            continue
+        cond = cond.reshape(N, len(idx))
+        near = cond > 0.5 * CONDITION_WARN   # LAPACK decides whatever comes within 2× of the bound
+        if near.any():
+            cond[near] = _lapack_conditions(Bs[near])
+        out[:, idx] = cond
     return out
+
+
+def _lapack_conditions(B: np.ndarray) -> np.ndarray:
+    """cond of a stack of matrices (..., r, c) from LAPACK's singular values (``inf`` where σ_min = 0)."""
+    sv = np.linalg.svd(B, compute_uv=False)
+    with np.errstate(all="ignore"):
+        cond = sv[..., 0] / sv[..., -1]
+    return np.where(np.isnan(cond), np.inf, cond)
 
 
 def _rigid_kinds(kinds, rigid: np.ndarray):

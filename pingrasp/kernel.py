@@ -40,7 +40,7 @@ except ImportError:   # built without a C compiler: the numpy path throughout
 
 __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_inputs",
            "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order",
-           "kernel_certified", "kernel_solve_batch"]
+           "kernel_certified", "kernel_solve_batch", "kernel_condition_numbers"]
 
 #: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
 MAX_CONTACTS, MAX_JOINTS = 64, 512
@@ -235,3 +235,20 @@ def kernel_solve_batch(B: np.ndarray, D: np.ndarray, C: np.ndarray, K: np.ndarra
     except (ValueError, BufferError, TypeError):
         return None
     return Kb, Ke, motion, status
+
+
+def kernel_condition_numbers(B: np.ndarray) -> np.ndarray | None:
+    """cond(B_k) (K,) of a stack of matrices B (K, r, c), 1 ≤ r, c ≤ 8, by Jacobi rotations (a filter: a caller
+    confirms values near its bound with LAPACK; ``inf`` for a rank-deficient or non-finite B_k); None when the
+    kernel is off or the shapes do not fit it."""
+    if not _STATE["enabled"] or B.ndim != 3 or not (1 <= B.shape[1] <= 8 and 1 <= B.shape[2] <= 8) or not B.shape[0]:
+        return None
+    K, r, c = B.shape
+    out = np.empty(K)
+    shapes = np.empty((K, 2), dtype=np.int64)
+    shapes[:] = (r, c)
+    try:
+        kernel_c.condition_numbers(np.ascontiguousarray(B), np.arange(K * r * c, dtype=np.int64), shapes, out)
+    except (ValueError, BufferError):
+        return None
+    return out

@@ -431,6 +431,8 @@ static PyMethodDef methods[] = {
      "solve_batch(N, n, m, B, D, C, K, G, Wtx, Wxx, Kb, Ke, motion, status) -> None"},
     {"first_order", (PyCFunction)(void (*)(void))first_order, METH_FASTCALL,
      "first_order(B, D, C, K, scatter, nd, out) -> status (0: done)"},
+    {"condition_numbers", (PyCFunction)(void (*)(void))pg_condition_numbers, METH_FASTCALL,
+     "condition_numbers(J, gathers, shapes, out) -> None"},
     {"contact_inputs", (PyCFunction)(void (*)(void))pg_contact_inputs, METH_FASTCALL,
      "contact_inputs(contacts, ndarray, bounds, bound, normals, given, forces, Cs) -> int (-1: the general path)"},
     {"contact_frames", (PyCFunction)(void (*)(void))pg_contact_frames, METH_FASTCALL,

@@ -316,6 +316,66 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
 }
 
 
+/* condition_numbers(J, gathers, shapes, out) -> None
+ *
+ * cond(B_k) (the Jacobi filter of check_numbers) of K matrices gathered from J (flat): gathers (Σ r_k c_k,) int64,
+ * shapes (K, 2) int64 (1 ≤ r, c ≤ 8), out (K,). pingrasp.batch_checks confirms any value near its bound with
+ * LAPACK. */
+PyObject *pg_condition_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.condition_numbers takes 4 arguments");
+        return NULL;
+    }
+    Py_buffer probe;
+    Py_ssize_t len[3];
+    for (int i = 0; i < 3; i++) {
+        if (PyObject_GetBuffer(args[i], &probe, PyBUF_SIMPLE) != 0) return NULL;
+        len[i] = probe.len / 8;
+        PyBuffer_Release(&probe);
+    }
+    const Py_ssize_t nJ = len[0], ng = len[1], k = len[2] / 2;
+    Buf b[4];
+    memset(b, 0, sizeof b);
+    if (k < 1 || pg_get_buffer(args[0], &b[0], nJ, 0, 0, "J") || pg_get_buffer(args[1], &b[1], ng, 1, 0, "gathers") ||
+        pg_get_buffer(args[2], &b[2], 2 * k, 1, 0, "shapes") || pg_get_buffer(args[3], &b[3], k, 0, 1, "out")) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.condition_numbers: no matrices");
+        pg_release(b, 4);
+        return NULL;
+    }
+    int64_t *idx = malloc(sizeof(int64_t) * (size_t)(ng + 2 * k));   /* private copies, checked once and used */
+    if (!idx) {
+        pg_release(b, 4);
+        return PyErr_NoMemory();
+    }
+    memcpy(idx, b[1].view.buf, sizeof(int64_t) * (size_t)ng);
+    memcpy(idx + ng, b[2].view.buf, sizeof(int64_t) * (size_t)(2 * k));
+    const int64_t *gathers = idx, *shapes = idx + ng;
+    Py_ssize_t used = 0;
+    int bad = 0;
+    for (Py_ssize_t j = 0; j < k && !bad; j++) {
+        bad = shapes[2 * j] < 1 || shapes[2 * j] > 8 || shapes[2 * j + 1] < 1 || shapes[2 * j + 1] > 8;
+        used += bad ? 0 : shapes[2 * j] * shapes[2 * j + 1];
+    }
+    bad = bad || used != ng;
+    for (Py_ssize_t q = 0; q < ng && !bad; q++) bad = gathers[q] < 0 || gathers[q] >= nJ;
+    if (bad) {
+        free(idx);
+        pg_release(b, 4);
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.condition_numbers: gathers and shapes do not match J");
+        return NULL;
+    }
+    const double *J = b[0].view.buf;
+    double *out = b[3].view.buf, B[64];
+    for (Py_ssize_t j = 0, q = 0; j < k; j++) {
+        const int r = (int)shapes[2 * j], c = (int)shapes[2 * j + 1];
+        for (int e = 0; e < r * c; e++) B[e] = J[gathers[q++]];
+        out[j] = condition_number(B, r, c);
+    }
+    free(idx);
+    pg_release(b, 4);
+    Py_RETURN_NONE;
+}
+
 /* ---- the contacts' given arrays (pingrasp.grasp_lean's bulk reading of normals, forces and compliances) ---- */
 
 /* A float64 C-contiguous array of exactly this type and shape (a "plain" input of grasp_lean), copied to out;

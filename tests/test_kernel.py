@@ -479,3 +479,23 @@ def test_batch_stiffness_matches_the_numpy_path():
                 assert (np.abs(a[good] - b[good]) / scale).max() <= 1e-9, f
             if geometric:   # grasp 0 went the dense route (a saddle), the others the block elimination
                 assert not out.well_posed[0] and not out.singular[0] and out.well_posed[1:].sum() > 150
+
+
+def test_batch_condition_numbers_decide_as_lapack():
+    """batch_checks.condition_numbers through the Jacobi filter: the same flags as LAPACK's singular values on
+    matrices from well conditioned to singular (values within 2× of the bound are LAPACK's own)."""
+    from pingrasp.batch_checks import _lapack_conditions
+    from pingrasp.grasp_checks import CONDITION_WARN
+
+    rng = np.random.default_rng(2)
+    U = np.linalg.qr(rng.normal(size=(500, 4, 4)))[0]
+    V = np.linalg.qr(rng.normal(size=(500, 4, 4)))[0]
+    conds = 10.0 ** rng.uniform(0, 8, 500)
+    conds[::50] = np.inf
+    sv = np.stack([np.ones(500), conds ** -0.3, conds ** -0.7, 1.0 / conds], axis=1)
+    B = (U * sv[:, None, :]) @ V.transpose(0, 2, 1)
+    ours = kernel.kernel_condition_numbers(B)
+    ref = _lapack_conditions(B)
+    assert np.array_equal(ours > 0.5 * CONDITION_WARN, ref > 0.5 * CONDITION_WARN)
+    fine = ref < 1e6
+    assert np.abs(ours[fine] / ref[fine] - 1).max() < 1e-8
