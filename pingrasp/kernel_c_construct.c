@@ -229,6 +229,42 @@ static double condition_number(const double *B, int r, int c) {
     return lo > 0.0 && isfinite(hi / lo) ? hi / lo : INFINITY;
 }
 
+/* cond(B_k) into out[0..k) of the k matrices gathered from J (nJ entries) by the flat indices `gathers` (ng) and
+ * their shapes (k × 2, 1 ≤ r, c ≤ 8): the indices are copied before they are checked and used (out may overlap
+ * the caller's index arrays). Returns 0, or −1 with a ValueError or MemoryError set. */
+static int gathered_conditions(const double *J, Py_ssize_t nJ, const int64_t *gathers_in, Py_ssize_t ng,
+                               const int64_t *shapes_in, Py_ssize_t k, double *out, const char *who) {
+    int64_t *idx = malloc(sizeof(int64_t) * (size_t)(ng + 2 * k + 1));
+    if (!idx) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    memcpy(idx, gathers_in, sizeof(int64_t) * (size_t)ng);
+    memcpy(idx + ng, shapes_in, sizeof(int64_t) * (size_t)(2 * k));
+    const int64_t *gathers = idx, *shapes = idx + ng;
+    Py_ssize_t used = 0;   /* the gathers must fit: Σ r_k c_k indices, each into J */
+    int bad = 0;
+    for (Py_ssize_t j = 0; j < k && !bad; j++) {
+        bad = shapes[2 * j] < 1 || shapes[2 * j] > 8 || shapes[2 * j + 1] < 1 || shapes[2 * j + 1] > 8;
+        used += bad ? 0 : shapes[2 * j] * shapes[2 * j + 1];
+    }
+    bad = bad || used != ng;
+    for (Py_ssize_t q = 0; q < ng && !bad; q++) bad = gathers[q] < 0 || gathers[q] >= nJ;
+    if (bad) {
+        free(idx);
+        PyErr_Format(PyExc_ValueError, "pingrasp.kernel_c.%s: gathers and shapes do not match J", who);
+        return -1;
+    }
+    double B[64];
+    for (Py_ssize_t j = 0, q = 0; j < k; j++) {
+        const int r = (int)shapes[2 * j], c = (int)shapes[2 * j + 1];
+        for (int e = 0; e < r * c; e++) B[e] = J[gathers[q++]];
+        out[j] = condition_number(B, r, c);
+    }
+    free(idx);
+    return 0;
+}
+
 /* check_numbers(W, J_B, points, p_B, J, gathers, shapes, values, lo, hi, out) -> None
  *
  * W (n,6) wrenches, J_B (n,6,6), points (n,3), p_B (3,): out[0:6] the resultant Σ_i J_B,iᵀ w_i, out[6:12]
@@ -267,28 +303,13 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     }
     const double *W = b[0].view.buf, *JB = b[1].view.buf, *X = b[2].view.buf, *pB = b[3].view.buf,
                  *J = b[4].view.buf, *val = b[7].view.buf, *lo = b[8].view.buf, *hi = b[9].view.buf;
-    /* private copies of the indices, checked once and used (out may overlap the caller's index arrays) */
-    int64_t *idx = malloc(sizeof(int64_t) * (size_t)(ng + 2 * k + 1));
-    if (!idx) {
-        pg_release(b, 11);
-        return PyErr_NoMemory();
-    }
-    memcpy(idx, b[5].view.buf, sizeof(int64_t) * (size_t)ng);
-    memcpy(idx + ng, b[6].view.buf, sizeof(int64_t) * (size_t)(2 * k));
-    const int64_t *gathers = idx, *shapes = idx + ng;
     double *out = b[10].view.buf;
-    Py_ssize_t used = 0;   /* the gathers must fit: Σ r_k c_k indices, each into J */
-    int bad = 0;
-    for (Py_ssize_t j = 0; j < k && !bad; j++) {
-        bad = shapes[2 * j] < 1 || shapes[2 * j] > 8 || shapes[2 * j + 1] < 1 || shapes[2 * j + 1] > 8;
-        used += bad ? 0 : shapes[2 * j] * shapes[2 * j + 1];
-    }
-    bad = bad || used != ng;
-    for (Py_ssize_t q = 0; q < ng && !bad; q++) bad = gathers[q] < 0 || gathers[q] >= nJ;
-    if (bad) {
-        free(idx);
+    /* the conditions first: they check the indices, and out may overlap the caller's index arrays */
+    double *conds = malloc(sizeof(double) * (size_t)(k + 1));
+    if (!conds || gathered_conditions(J, nJ, b[5].view.buf, ng, b[6].view.buf, k, conds, "check_numbers")) {
+        if (!conds) PyErr_NoMemory();
+        free(conds);
         pg_release(b, 11);
-        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.check_numbers: gathers and shapes do not match J");
         return NULL;
     }
     memset(out, 0, sizeof(double) * 14);
@@ -304,13 +325,8 @@ PyObject *pg_check_numbers(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     }
     out[12] = lever;
     for (Py_ssize_t v = 0; v < nv; v++) out[13] += !(val[v] >= lo[v] && val[v] <= hi[v]);
-    double B[64];
-    for (Py_ssize_t j = 0, q = 0; j < k; j++) {
-        const int r = (int)shapes[2 * j], c = (int)shapes[2 * j + 1];
-        for (int e = 0; e < r * c; e++) B[e] = J[gathers[q++]];
-        out[14 + j] = condition_number(B, r, c);
-    }
-    free(idx);
+    memcpy(out + 14, conds, sizeof(double) * (size_t)k);
+    free(conds);
     pg_release(b, 11);
     Py_RETURN_NONE;
 }
@@ -342,37 +358,10 @@ PyObject *pg_condition_numbers(PyObject *Py_UNUSED(self), PyObject *const *args,
         pg_release(b, 4);
         return NULL;
     }
-    int64_t *idx = malloc(sizeof(int64_t) * (size_t)(ng + 2 * k));   /* private copies, checked once and used */
-    if (!idx) {
-        pg_release(b, 4);
-        return PyErr_NoMemory();
-    }
-    memcpy(idx, b[1].view.buf, sizeof(int64_t) * (size_t)ng);
-    memcpy(idx + ng, b[2].view.buf, sizeof(int64_t) * (size_t)(2 * k));
-    const int64_t *gathers = idx, *shapes = idx + ng;
-    Py_ssize_t used = 0;
-    int bad = 0;
-    for (Py_ssize_t j = 0; j < k && !bad; j++) {
-        bad = shapes[2 * j] < 1 || shapes[2 * j] > 8 || shapes[2 * j + 1] < 1 || shapes[2 * j + 1] > 8;
-        used += bad ? 0 : shapes[2 * j] * shapes[2 * j + 1];
-    }
-    bad = bad || used != ng;
-    for (Py_ssize_t q = 0; q < ng && !bad; q++) bad = gathers[q] < 0 || gathers[q] >= nJ;
-    if (bad) {
-        free(idx);
-        pg_release(b, 4);
-        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.condition_numbers: gathers and shapes do not match J");
-        return NULL;
-    }
-    const double *J = b[0].view.buf;
-    double *out = b[3].view.buf, B[64];
-    for (Py_ssize_t j = 0, q = 0; j < k; j++) {
-        const int r = (int)shapes[2 * j], c = (int)shapes[2 * j + 1];
-        for (int e = 0; e < r * c; e++) B[e] = J[gathers[q++]];
-        out[j] = condition_number(B, r, c);
-    }
-    free(idx);
+    const int err = gathered_conditions(b[0].view.buf, nJ, b[1].view.buf, ng, b[2].view.buf, k, b[3].view.buf,
+                                        "condition_numbers");
     pg_release(b, 4);
+    if (err) return NULL;
     Py_RETURN_NONE;
 }
 

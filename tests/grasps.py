@@ -133,6 +133,15 @@ def balanced_allegro_grasp(seed=0) -> pg.Grasp:
     return pg.Grasp(h, q, X, contacts(f.reshape(4, 4)), K)
 
 
+def locked_allegro_grasp() -> pg.Grasp:
+    """An Allegro grasp whose index finger has a rigid complete contact: 6 rigid rows on its 4 joints, kinematically
+    locked (docs/exact-stiffness.md §11; grasp_stiffness raises SingularConfigurationError naming finger 'index')."""
+    g0 = allegro_grasp(0, kinds=("point",) * 4, compliance="none")
+    contacts = [pg.Contact(finger="index", kind="complete", normal=g0.contacts[0].X_OP.rotation[:, 2])]
+    return pg.Grasp(g0.hand, g0.joint_values, g0.object_pose, contacts + [s.contact for s in g0.contacts[1:]],
+                    g0.joint_stiffness)
+
+
 def five_bar_grasp(kind="point", preload=1.0, compliance=True, seed=0) -> pg.Grasp:
     """Both five-bar fingers pressing on a block between their fingertips (planar)."""
     rng = np.random.default_rng(seed)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from grasps import allegro_grasp, five_bar_grasp, hand, jpl_rivet_grasp
+from grasps import allegro_grasp, five_bar_grasp, hand, jpl_rivet_grasp, locked_allegro_grasp
 
 _LINK = '<link name="{0}"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
 
@@ -157,10 +157,7 @@ def test_unassemblable_five_bar_configuration():
 
 def test_rigid_contacts_that_lock_the_fingers():
     # a rigid complete contact on a 4-joint finger: 6 rigid rows, 4 joints (docs/exact-stiffness.md §11)
-    g0 = allegro_grasp(0, kinds=("point",) * 4, compliance="none")
-    contacts = [pg.Contact(finger="index", kind="complete", normal=g0.contacts[0].X_OP.rotation[:, 2])]
-    g = pg.Grasp(g0.hand, g0.joint_values, g0.object_pose, contacts + [s.contact for s in g0.contacts[1:]],
-                 g0.joint_stiffness)
+    g = locked_allegro_grasp()
     with pytest.raises(pg.SingularConfigurationError, match="lock the fingers.*finger 'index'"):
         pg.grasp_stiffness(g)
     # a rigid soft contact on a 2-joint planar five-bar finger (3 rows, 2 joints)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from grasps import allegro_grasp, jpl_rivet_grasp
+from grasps import allegro_grasp, jpl_rivet_grasp, locked_allegro_grasp
 from pingrasp import kernel
 from pingrasp.placement import fingertip_grasp, mid_configuration
 from pingrasp.stiffness import StiffnessTerms
@@ -131,10 +131,7 @@ def test_buckling_and_locking_are_handed_back():
     with pytest.warns(pg.GraspWarning, match="buckling"):
         s = pg.grasp_stiffness(soft)
     assert not s.well_posed and np.all(np.isfinite(s.K_e))
-    g0 = allegro_grasp(0, kinds=("point",) * 4, compliance="none")
-    contacts = [pg.Contact(finger="index", kind="complete", normal=g0.contacts[0].X_OP.rotation[:, 2])]
-    locked = pg.Grasp(g0.hand, g0.joint_values, g0.object_pose, contacts + [s.contact for s in g0.contacts[1:]],
-                      g0.joint_stiffness)
+    locked = locked_allegro_grasp()
     with pytest.raises(pg.SingularConfigurationError, match="lock the fingers.*finger 'index'"):
         pg.grasp_stiffness(locked)
 
