@@ -22,7 +22,7 @@ from .errors import InvalidGraspError
 from .grasp_contacts import ContactSet, adjoint
 from .hand_tables import hand_tables
 from .io.arguments import MAX_MAGNITUDE
-from .kernel import kernel_contact_frames, kernel_contact_inputs
+from .kernel import kernel_contact_frames, kernel_contact_inputs, kernel_rigid_pose
 from .validation import check_array
 
 __all__ = ["resolve_common", "contact_axes_list", "bounded", "as_se3", "pose_parts", "configuration"]
@@ -222,6 +222,13 @@ def pose_parts(pose, name: str = "object_pose") -> tuple:
     use); anything else, or a rotation whose orthonormality error is near the re-orthonormalisation threshold, takes
     :func:`_as_se3` (which words the errors)."""
     if type(pose) is np.ndarray and pose.dtype.char == "d" and pose.shape == (4, 4):
+        verdict = kernel_rigid_pose(pose)   # the same test, compiled (None: off)
+        if verdict is not None:
+            if verdict == 1 or (verdict == 2 and float(np.abs(pose[:3, :3].T @ pose[:3, :3] - _EYE3).max()) <= 4e-16):
+                R, t = pose[:3, :3], pose[:3, 3]
+                return pin.SE3(R, t), R, t
+            M = _as_se3(pose, name)
+            return M, M.rotation, M.translation
         (a, b, c, x), (d, e, f, y), (g, h, i, z), bottom = rows = pose.tolist()
         if math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])) and bottom == [0.0, 0.0, 0.0, 1.0] \
                 and max(abs(x), abs(y), abs(z)) <= MAX_MAGNITUDE \

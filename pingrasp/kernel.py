@@ -40,7 +40,7 @@ except ImportError:   # built without a C compiler: the numpy path throughout
 
 __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts", "kernel_contact_inputs",
            "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order",
-           "kernel_certified", "kernel_solve_batch", "kernel_condition_numbers"]
+           "kernel_certified", "kernel_solve_batch", "kernel_condition_numbers", "kernel_rigid_pose"]
 
 #: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
 MAX_CONTACTS, MAX_JOINTS = 64, 512
@@ -252,3 +252,15 @@ def kernel_condition_numbers(B: np.ndarray) -> np.ndarray | None:
     except (ValueError, BufferError):
         return None
     return out
+
+
+def kernel_rigid_pose(M: np.ndarray) -> int | None:
+    """The verdict of :func:`pingrasp.grasp_lean.pose_parts`' test on a float64 4×4 array, in one call: 1 a rigid
+    transform to round-off, 2 numpy's orthonormality error decides, 0 the general path; None when the kernel is off
+    or M is not C-contiguous."""
+    if not _STATE["enabled"]:
+        return None
+    try:
+        return kernel_c.rigid_pose(M, MAX_MAGNITUDE)
+    except (ValueError, BufferError):
+        return None

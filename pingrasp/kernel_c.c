@@ -433,6 +433,8 @@ static PyMethodDef methods[] = {
      "first_order(B, D, C, K, scatter, nd, out) -> status (0: done)"},
     {"condition_numbers", (PyCFunction)(void (*)(void))pg_condition_numbers, METH_FASTCALL,
      "condition_numbers(J, gathers, shapes, out) -> None"},
+    {"rigid_pose", (PyCFunction)(void (*)(void))pg_rigid_pose, METH_FASTCALL,
+     "rigid_pose(M, bound) -> int (1: rigid to round-off, 2: numpy decides, 0: the general path)"},
     {"contact_inputs", (PyCFunction)(void (*)(void))pg_contact_inputs, METH_FASTCALL,
      "contact_inputs(contacts, ndarray, bounds, bound, normals, given, forces, Cs) -> int (-1: the general path)"},
     {"contact_frames", (PyCFunction)(void (*)(void))pg_contact_frames, METH_FASTCALL,

@@ -23,6 +23,7 @@ PyObject *pg_contact_frames(PyObject *self, PyObject *const *args, Py_ssize_t na
 PyObject *pg_joint_jacobians(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *pg_check_numbers(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *pg_condition_numbers(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+PyObject *pg_rigid_pose(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *pg_contact_inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *pg_certified_positive_definite(PyObject *self, PyObject *arg);
 

@@ -474,6 +474,43 @@ PyObject *pg_contact_inputs(PyObject *Py_UNUSED(self), PyObject *const *args, Py
     return PyLong_FromLong((missing ? 0 : 1) + (compliant ? 2 : 0));
 }
 
+/* ---- the object pose (pingrasp.grasp_lean.pose_parts' test, the same operations in the same order) ---- */
+
+/* rigid_pose(M, bound) -> int: for a float64 4×4 M, 1 if it is a rigid transform to round-off (finite, bottom row
+ * [0, 0, 0, 1], |t| ≤ bound, det R ≥ 0, max |RᵀR − I| < 1.5e-16 in these sums), 2 if that error is below 7e-16
+ * (numpy's own error decides), 0 otherwise (the general path words the error). */
+PyObject *pg_rigid_pose(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.rigid_pose takes 2 arguments");
+        return NULL;
+    }
+    const double bound = PyFloat_AsDouble(args[1]);
+    if (PyErr_Occurred()) return NULL;
+    Buf b;
+    memset(&b, 0, sizeof b);
+    if (pg_get_buffer(args[0], &b, 16, 0, 0, "M")) {
+        pg_release(&b, 1);
+        return NULL;
+    }
+    double M[16];
+    memcpy(M, b.view.buf, sizeof M);
+    pg_release(&b, 1);
+    const double a = M[0], bb = M[1], c = M[2], x = M[3], d = M[4], e = M[5], f = M[6], y = M[7], g = M[8], h = M[9],
+                 i = M[10], z = M[11];
+    int finite = 1;
+    for (int k = 0; k < 12; k++) finite = finite && isfinite(M[k]);
+    if (!finite || M[12] != 0.0 || M[13] != 0.0 || M[14] != 0.0 || M[15] != 1.0 ||
+        !(fmax(fmax(fabs(x), fabs(y)), fabs(z)) <= bound) ||
+        !(a * (e * i - f * h) - bb * (d * i - f * g) + c * (d * h - e * g) >= 0))
+        return PyLong_FromLong(0);
+    const double err[6] = {fabs(a * a + d * d + g * g - 1.0), fabs(bb * bb + e * e + h * h - 1.0),
+                           fabs(c * c + f * f + i * i - 1.0), fabs(a * bb + d * e + g * h), fabs(a * c + d * f + g * i),
+                           fabs(bb * c + e * f + h * i)};
+    double worst = 0.0;
+    for (int k = 0; k < 6; k++) worst = fmax(worst, err[k]);
+    return PyLong_FromLong(worst < 1.5e-16 ? 1 : worst < 7e-16 ? 2 : 0);
+}
+
 /* ---- K_θ's validation (pingrasp.validation.certified_cholesky's test) ---- */
 /* √Σ x² of n entries, scaled by the largest |x| (no overflow or underflow near the ends of the float range: BLAS
  * dnrm2's purpose, which pingrasp.validation.certified_cholesky uses). */

@@ -496,3 +496,34 @@ def test_batch_condition_numbers_decide_as_lapack():
     assert np.array_equal(ours > 0.5 * CONDITION_WARN, ref > 0.5 * CONDITION_WARN)
     fine = ref < 1e6
     assert np.abs(ours[fine] / ref[fine] - 1).max() < 1e-8
+
+
+def test_pose_test_decides_as_the_python_one():
+    """grasp_lean.pose_parts with the compiled rigid_pose test and with its Python-float test: the same SE(3), bit
+    for bit, on rotations exact, near the re-orthonormalisation threshold, printed, improper, and on bad poses."""
+    import pinocchio as pin
+
+    from pingrasp import grasp_lean
+
+    rng = np.random.default_rng(11)
+    poses = []
+    for k in range(600):
+        X = np.eye(4)
+        X[:3, :3] = pin.exp3(rng.normal(size=3))
+        X[:3, 3] = rng.normal(size=3) * 10.0 ** rng.integers(-3, 4)
+        X[:3, :3] += rng.normal(scale=[0, 1e-16, 3e-16, 6e-16, 1e-12][k % 5], size=(3, 3))
+        poses.append(X)
+    poses += [np.diag([1.0, 1.0, -1.0, 1.0]), np.full((4, 4), np.nan), np.eye(4) * 2, np.eye(4)]
+    poses[-1][:3, 3] = 1e101
+    for X in poses:
+        outcome = []
+        for flag in (False, True):
+            previous = kernel.set_kernel_enabled(flag)
+            try:
+                M, R, t = grasp_lean.pose_parts(X.copy())
+                outcome.append((M.homogeneous.tolist(), np.array(R).tolist(), np.array(t).tolist()))
+            except pg.InvalidGraspError as exc:
+                outcome.append(str(exc))
+            finally:
+                kernel.set_kernel_enabled(previous)
+        assert outcome[0] == outcome[1]
