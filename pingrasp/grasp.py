@@ -31,7 +31,7 @@ from .grasp_matrices import ContactMatrices, cached_attribute, stacked_contact_m
 from .hand import Hand
 from .hand_tables import hand_tables, kinds_layout
 from .io.arguments import check_bounded_array, is_bounded
-from .kernel import kernel_certified
+from .kernel import kernel_certified, kernel_enabled
 from .kinematics import Kinematics
 from .matrix_stiffness import MatrixTerms, matrix_layout, matrix_terms_of, quick_matrix_terms
 from .results import ReadOnlyState, freeze, locked_copy
@@ -159,7 +159,8 @@ class Grasp(ReadOnlyState):
         ``_joint_factor`` (that array and its locked Cholesky factor, for :meth:`joint_factor`). With the compiled
         kernel on, a float64 array that its certificate passes is taken as it is (the kernel factors K_θ itself)."""
         m = len(self.joint_names)
-        if type(joint_stiffness) is np.ndarray and joint_stiffness.dtype.char == "d" and joint_stiffness.shape == (m, m):
+        if kernel_enabled() and type(joint_stiffness) is np.ndarray and joint_stiffness.dtype.char == "d" \
+                and joint_stiffness.shape == (m, m):
             K = np.frombuffer(joint_stiffness.tobytes(), dtype=float).reshape(m, m)   # locked_copy, C order
             if kernel_certified(K):
                 return {"joint_stiffness": K}

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 
 import numpy as np
@@ -44,6 +45,8 @@ def graspwarnings_ignored() -> bool:
     ...     graspwarnings_ignored()
     True
     """
+    if getattr(sys.flags, "context_aware_warnings", False):   # Python ≥ 3.14: filters may live in a context
+        return False
     for action, message, category, module, lineno in warnings.filters:
         if issubclass(GraspWarning, category):
             return action == "ignore" and message is None and module is None and not lineno
@@ -170,10 +173,9 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
     numbers = None
     if layout is not None and p_B is not None and cs.points is not None:   # the numbers in one compiled call
         numbers = kernel_check_numbers(cs, p_B, grasp.contact_jacobians, layout, rigid, values, limits)
-    if numbers is None:
-        _check_balance_of(grasp, cs, p_B)
-    elif len(contacts) > 1:
-        check_balance(numbers[0], numbers[1], max(numbers[2], 1e-3), summed=True)
+    if len(contacts) > 1:   # called from here on both paths: the warning names the same caller (stacklevel)
+        resultant, sums, lever = _balance_numbers(grasp, cs, p_B) if numbers is None else numbers[:3]
+        check_balance(resultant, sums, max(lever, 1e-3), summed=True)
     if reaches is not None:   # some contact point is farther than FAR_CONTACT[0] from its frame
         check_far_contacts([c.label for c in contacts], offsets, reaches)
     # the kernel's cond(B_i) filter: LAPACK's values decide (and are printed) wherever it comes within 2× of the bound
@@ -188,11 +190,11 @@ def check_grasp_physics(grasp, cs, offsets: np.ndarray | None, reaches: np.ndarr
         check_joint_limits(hand, values, limits)
 
 
-def _check_balance_of(grasp, cs, p_B) -> None:
-    """:func:`check_balance` of a grasp's contact set (several contacts; the numpy path of
-    :func:`check_grasp_physics`)."""
-    if len(cs.contacts) > 1:
-        p_B = (grasp.object_pose.translation if p_B is None else p_B).tolist()
-        lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
-        resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
-        check_balance(resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), max(lever, 1e-3), summed=True)
+def _balance_numbers(grasp, cs, p_B) -> tuple:
+    """(resultant Σ_i ^P_BJ_iᵀ w_i, Σ_i |w_i| per component, max_i |p_i − p_B|) of a contact set: what
+    :func:`pingrasp.kernel.kernel_check_numbers` gives, in numpy (the path of :func:`check_grasp_physics` without
+    the kernel)."""
+    p_B = (grasp.object_pose.translation if p_B is None else p_B).tolist()
+    lever = max(math.dist(p, p_B) for p in cs.points.tolist())   # |p_BP|: rotations keep lengths
+    resultant = cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6)   # Σ_i ^P_BJ_iᵀ w_i, spatial also when planar
+    return resultant, np.abs(cs.wrenches).sum(axis=0).tolist(), lever

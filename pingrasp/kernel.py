@@ -3,18 +3,20 @@
 
 One call each for: K_p, K_b, K_J, K_e and the joint motion of a spatial URDF grasp (:func:`kernel_stiffness_parts`,
 :func:`pingrasp.grasp_stiffness`), a matrix grasp's K_b (:func:`kernel_first_order`), the block elimination of a batch
-(:func:`kernel_solve_batch`, :func:`pingrasp.batch_stiffness`), and a grasp's construction: its contacts' given
-arrays, frames and Jacobians, the numbers of its checks and K_θ's certificate (:func:`kernel_contact_inputs`,
+and its cond(B_i) (:func:`kernel_solve_batch`, :func:`kernel_condition_numbers`, :func:`pingrasp.batch_stiffness`),
+and a grasp's construction: its object pose's test, its contacts' given arrays, frames and Jacobians, the numbers of
+its checks and K_θ's certificate (:func:`kernel_rigid_pose`, :func:`kernel_contact_inputs`,
 :func:`kernel_contact_frames`, :func:`kernel_joint_jacobians`, :func:`kernel_check_numbers`,
 :func:`kernel_certified`). Each replaces one numpy stage, which stays the reference (``tests/test_kernel.py``
 compares the two on many grasps) and takes every case the kernel hands back: a K_θ + G or a contact compliance that
 is not positive definite (buckling, kinematic locking, with their warnings and errors), non-finite results,
-planar hands, actuated grasps, sizes or memory layouts the kernel does not take. Both evaluate the same formulas in
-the same order (eqs. 1.4, 3.2, 3.21, 3.22, 3.35; docs/exact-stiffness.md §0 and §6); their results differ by
-rounding only (docs/performance.md §6).
+planar hands, actuated grasps, sizes or memory layouts the kernel does not take. Both evaluate the same formulas
+(eqs. 1.4, 3.2, 3.21, 3.22, 3.35; docs/exact-stiffness.md §0 and §6) with the same tests; the sums are ordered
+differently (BLAS against plain loops), so the results differ by rounding, except the contact axes and the pose test,
+which are the numpy path's bit for bit (docs/performance.md §6).
 
 Set the environment variable ``PINGRASP_KERNEL=0`` (before import) or call :func:`set_kernel_enabled` to use the numpy
-path throughout.
+path throughout (one setting for the whole process, every thread).
 
 Examples
 --------
@@ -42,9 +44,11 @@ __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_s
            "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order",
            "kernel_certified", "kernel_solve_batch", "kernel_condition_numbers", "kernel_rigid_pose"]
 
-#: The sizes pingrasp.kernel_c.stiffness takes (larger grasps take the numpy path).
-MAX_CONTACTS, MAX_JOINTS = 64, 512
-_STATE = {"enabled": kernel_c is not None and os.environ.get("PINGRASP_KERNEL", "1") != "0"}
+#: The sizes pingrasp.kernel_c.stiffness takes (kernel_c.h; larger grasps take the numpy path).
+MAX_CONTACTS, MAX_JOINTS = (kernel_c.MAX_CONTACTS, kernel_c.MAX_JOINTS) if kernel_c is not None else (0, 0)
+#: Process-wide (every thread sees one setting): PINGRASP_KERNEL=0 (or false, no, off) at import turns the kernel off.
+_STATE = {"enabled": kernel_c is not None
+          and os.environ.get("PINGRASP_KERNEL", "1").strip().lower() not in ("0", "false", "no", "off")}
 
 
 def kernel_available() -> bool:
@@ -168,7 +172,7 @@ def kernel_check_numbers(cs, p_B: np.ndarray, J: np.ndarray, layout, rigid: tupl
     (6-list), Σ_i |w_i| per component (6-list), max_i |p_i − p_B|, how many joint values lie outside ``limits``
     (lower, upper), [cond(B_i) of the contacts at indices ``rigid``]), or None when the kernel is off. The condition
     numbers come from Jacobi rotations: a filter, which the checks confirm with LAPACK near their threshold. None too
-    when a B_i is empty or has more than 8 columns."""
+    when a B_i is empty or has more than 8 rows or columns."""
     if not _STATE["enabled"]:
         return None
     idx, shapes, small = layout.stacked_condition_gathers(rigid)
@@ -219,8 +223,8 @@ def kernel_certified(K: np.ndarray) -> bool | None:
 
 def kernel_solve_batch(B: np.ndarray, D: np.ndarray, C: np.ndarray, K: np.ndarray, G=None, W_tx=None, W_xx=None):
     """(K_b (N, 6, 6), K_e (N, 6, 6), joint motion (N, m, 6), status (N,) int64) of N grasps by
-    :mod:`pingrasp.batch`'s block elimination, grasp by grasp in one call: B (N, n, m), D (N, n, 6), C̃ (n, n) or
-    (N, n, n), K_θ (m, m) or (N, m, m), and for the second order G (N, m, m), W_θx (N, m, 6), W_xx (N, 6, 6).
+    :mod:`pingrasp.batch`'s block elimination, grasp by grasp in one call: B (N, n, m), D (N, n, 6), C̃ (n, n) (one
+    for all grasps), K_θ (m, m) or (N, m, m), and for the second order G (N, m, m), W_θx (N, m, 6), W_xx (N, 6, 6).
     status per grasp: 0 done, 1 K_θ, 2 or 4 H C_f Hᵀ not positive definite (no stiffness), 3 K_θ + G not positive
     definite (K_b done, K_e the caller's dense route). None when the kernel is off or the arrays do not fit it."""
     if not _STATE["enabled"]:

@@ -10,7 +10,8 @@
  * contact compliance that is not positive definite (buckling, locking), non-finite results — returns a status and
  * the caller takes the numpy path, which words the errors and warnings.
  *
- * Arrays are C-contiguous float64 (int64 for indices), row-major; the caller (pingrasp/kernel.py) checks shapes.
+ * Arrays are C-contiguous float64 (int64 for indices), row-major, checked here by their entry counts (their shapes
+ * are the caller's, pingrasp/kernel.py).
  * No BLAS: m, n ≤ a few tens, where the loops beat the call overhead of a BLAS routine.
  */
 #include "kernel_c_linalg.h"
@@ -221,7 +222,7 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     if (PyErr_Occurred()) return NULL;
     const int geometric = PyObject_IsTrue(args[3]);
     if (geometric < 0) return NULL;
-    if (nc < 1 || m < 1 || nv < 1 || nc > 64 || m > 512 || nv > 512) {
+    if (nc < 1 || m < 1 || nv < 1 || nc > PG_MAX_CONTACTS || m > PG_MAX_JOINTS || nv > PG_MAX_JOINTS) {
         PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.stiffness: sizes out of range");
         return NULL;
     }
@@ -350,10 +351,11 @@ static PyObject *first_order(PyObject *Py_UNUSED(self), PyObject *const *args, P
 
 /* solve_batch(N, n, m, B, D, C, K, G, Wtx, Wxx, Kb, Ke, motion, status) -> None
  *
- * pingrasp.batch's block elimination, grasp by grasp: B (N,n,m), D (N,n,6), C (n,n) or (N,n,n), K (m,m) or (N,m,m);
+ * pingrasp.batch's block elimination, grasp by grasp: B (N,n,m), D (N,n,6), C (n,n), K (m,m) or (N,m,m);
  * the second order, or all three None: G (N,m,m), Wtx (N,m,6), Wxx (N,6,6). Writes K_b, K_e (N,6,6), the joint
  * motion (N,m,6) and status (N,) int64 per grasp: 0, ST_JOINT_NOT_PD, ST_CONTACT_B, ST_GEOMETRIC_NOT_PD (K_e is
- * the caller's: its dense route) or ST_CONTACT_E. Without the GIL: the inputs are the caller's own arrays. */
+ * the caller's: its dense route) or ST_CONTACT_E. Without the GIL: there are no indices, so a concurrent write to the
+ * inputs gives garbage numbers, never an access out of range. */
 static PyObject *solve_batch(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 14) {
         PyErr_SetString(PyExc_TypeError, "pingrasp.kernel_c.solve_batch takes 14 arguments");
@@ -373,11 +375,15 @@ static PyObject *solve_batch(PyObject *Py_UNUSED(self), PyObject *const *args, P
     if (PyObject_GetBuffer(args[6], &probe, PyBUF_SIMPLE) != 0) return NULL;
     nK = probe.len / 8;
     PyBuffer_Release(&probe);
-    const int perC = nC != n * n, perK = nK != m * m, second = args[7] != Py_None;
+    const int perK = nK != m * m, second = args[7] != Py_None;
+    if (nC != n * n) {
+        PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.solve_batch: C must be n × n (one for all grasps)");
+        return NULL;
+    }
     Buf b[11];
     memset(b, 0, sizeof b);
     if (pg_get_buffer(args[3], &b[0], N * n * m, 0, 0, "B") || pg_get_buffer(args[4], &b[1], N * n * 6, 0, 0, "D") ||
-        pg_get_buffer(args[5], &b[2], perC ? N * n * n : n * n, 0, 0, "C") ||
+        pg_get_buffer(args[5], &b[2], n * n, 0, 0, "C") ||
         pg_get_buffer(args[6], &b[3], perK ? N * m * m : m * m, 0, 0, "K") ||
         (second && (pg_get_buffer(args[7], &b[4], N * m * m, 0, 0, "G") ||
                     pg_get_buffer(args[8], &b[5], N * m * 6, 0, 0, "Wtx") ||
@@ -401,7 +407,7 @@ static PyObject *solve_batch(PyObject *Py_UNUSED(self), PyObject *const *args, P
     int64_t *status = b[10].view.buf;
     Py_BEGIN_ALLOW_THREADS
     for (long g = 0; g < N; g++) {
-        const double *Bg = B + g * n * m, *Dg = D + g * n * 6, *Cg = perC ? C + g * n * n : C,
+        const double *Bg = B + g * n * m, *Dg = D + g * n * 6, *Cg = C,
                      *Kg = perK ? K + g * m * m : K;
         double *mg = motion + g * m * 6;
         int st = first_order_block(Bg, Dg, Cg, Kg, n, m, LK, Z, S, Ls, Kc, y, Kb + 36 * g);
@@ -446,7 +452,15 @@ static PyMethodDef methods[] = {
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "kernel_c",
-                                    "The exact stiffness of one spatial grasp in one call (pingrasp.kernel).", -1,
+                                    "The compiled kernel of pingrasp (see pingrasp.kernel).", -1,
                                     methods, NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit_kernel_c(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit_kernel_c(void) {
+    PyObject *mod = PyModule_Create(&module);
+    if (mod && (PyModule_AddIntConstant(mod, "MAX_CONTACTS", PG_MAX_CONTACTS) ||
+                PyModule_AddIntConstant(mod, "MAX_JOINTS", PG_MAX_JOINTS))) {
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -9,6 +9,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The sizes the stiffness routines take (pingrasp.kernel reads them as MAX_CONTACTS, MAX_JOINTS; larger grasps
+ * take the numpy path): bounds on the workspace and on the time spent without the GIL. */
+#define PG_MAX_CONTACTS 64
+#define PG_MAX_JOINTS 512
+
 /* A buffer taken from a Python object, released by pg_release if held. */
 typedef struct {
     Py_buffer view;

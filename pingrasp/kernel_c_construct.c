@@ -419,7 +419,9 @@ static int one_contact(PyObject *c, PyTypeObject *ndarray, Py_ssize_t size, doub
     Py_XDECREF(nrm);
     Py_XDECREF(f);
     Py_XDECREF(Cs);
-    PyErr_Clear();   /* a missing attribute: not a plain contact, the general path words it */
+    if (PyErr_Occurred() && PyErr_ExceptionMatches(PyExc_AttributeError))
+        PyErr_Clear();   /* a missing attribute: not a plain contact, the general path words it */
+    if (PyErr_Occurred()) ok = 0;
     return ok;
 }
 
@@ -449,13 +451,20 @@ PyObject *pg_contact_inputs(PyObject *Py_UNUSED(self), PyObject *const *args, Py
         pg_release(b, 5);
         return NULL;
     }
-    const int64_t *bd = b[0].view.buf;
+    int64_t *bd = malloc(sizeof(int64_t) * (size_t)(nc + 1));   /* a private copy: reading a contact's attributes
+                                                                   * runs Python code, which may rewrite the caller's */
+    if (!bd) {
+        pg_release(b, 5);
+        return PyErr_NoMemory();
+    }
+    memcpy(bd, b[0].view.buf, sizeof(int64_t) * (size_t)(nc + 1));
     int bad = bd[0] != 0;
     for (Py_ssize_t i = 0; i < nc && !bad; i++) bad = bd[i + 1] - bd[i] < 1 || bd[i + 1] - bd[i] > 6;
     if (bad || pg_get_buffer(args[4], &b[1], 3 * nc, 0, 1, "normals") ||
         pg_get_buffer(args[5], &b[2], nc, 1, 1, "given") || pg_get_buffer(args[6], &b[3], bd[nc], 0, 1, "forces") ||
         pg_get_buffer(args[7], &b[4], 36 * nc, 0, 1, "Cs")) {
         if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "pingrasp.kernel_c.contact_inputs: bad bounds");
+        free(bd);
         pg_release(b, 5);
         return NULL;
     }
@@ -469,7 +478,9 @@ PyObject *pg_contact_inputs(PyObject *Py_UNUSED(self), PyObject *const *args, Py
                          given + i, F + bd[i], &miss, Cs + 36 * i, &compliant);
         missing += miss;
     }
+    free(bd);
     pg_release(b, 5);
+    if (PyErr_Occurred()) return NULL;   /* not an AttributeError (an interrupt, no memory): the caller's to see */
     if (!ok || (missing && missing != nc)) return PyLong_FromLong(-1);
     return PyLong_FromLong((missing ? 0 : 1) + (compliant ? 2 : 0));
 }
@@ -535,7 +546,7 @@ PyObject *pg_certified_positive_definite(PyObject *Py_UNUSED(self), PyObject *ar
     long m = (long)sqrt((double)count);
     while (m * m > count) m--;
     while ((m + 1) * (m + 1) <= count) m++;
-    if (m < 1 || m * m != count || m > 4096) Py_RETURN_FALSE;
+    if (m < 1 || m * m != count || m > PG_MAX_JOINTS) Py_RETURN_FALSE;   /* larger: numpy's own test (O(m³)) */
     Buf b;
     memset(&b, 0, sizeof b);
     if (pg_get_buffer(arg, &b, count, 0, 0, "K")) {

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from grasps import allegro_grasp, jpl_rivet_grasp, locked_allegro_grasp
+from grasps import allegro_grasp, balanced_allegro_grasp, jpl_rivet_grasp, locked_allegro_grasp
+from pingrasp.hand_tables import hand_tables
 from pingrasp import kernel
 from pingrasp.placement import fingertip_grasp, mid_configuration
 from pingrasp.stiffness import StiffnessTerms
@@ -527,3 +528,71 @@ def test_pose_test_decides_as_the_python_one():
             finally:
                 kernel.set_kernel_enabled(previous)
         assert outcome[0] == outcome[1]
+
+
+def test_warnings_name_the_same_caller_on_both_paths():
+    """Every construction warning is attributed to the same file and line with the kernel on and off (module
+    filters and the once/default registry see the same caller; found in review: the balance warning moved)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g0 = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
+    args = _inputs(g0)
+    where = []
+    for flag in (False, True):
+        previous = kernel.set_kernel_enabled(flag)
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                pg.Grasp(*args)
+        finally:
+            kernel.set_kernel_enabled(previous)
+        where.append([(w.filename, w.lineno, w.category) for w in caught])
+    assert where[0] == where[1] and len(where[0]) == 4
+    assert all(f.endswith("grasp.py") for f, _, _ in where[1])
+
+
+def test_synthesis_reports_the_public_forward_map():
+    """synthesize's K_e and relative residual at its result are what grasp_stiffness gives at that K_θ."""
+    g = jpl_rivet_grasp(kind="point", preload=0.0, compliance=False)
+    K_d = pg.grasp_stiffness(g, joint_stiffness=2.0 * np.array(g.joint_stiffness)).K_e
+    r = pg.synthesize(g, K_d, coupling="full")
+    K_e = pg.grasp_stiffness(g, joint_stiffness=r.K_theta).K_e
+    assert np.array_equal(r.K_e, K_e)
+    rel = np.linalg.norm(K_e - K_d) / np.linalg.norm(K_d)
+    assert r.relative_residual == pytest.approx(rel, rel=1e-6, abs=1e-14)
+
+
+@pytest.mark.parametrize("column_major", [True, False])
+def test_joint_jacobians_both_hessian_layouts(column_major):
+    """kernel_c.joint_jacobians against its numpy formulas in both of the binding's Hessian layouts (this
+    Pinocchio has one of them; the other is tested here on synthetic arrays)."""
+    from pingrasp import kernel_c
+
+    rng = np.random.default_rng(9)
+    n, nv, tv = 3, 7, np.array([0, 2, 3, 6])
+    Jj = [rng.normal(size=(6, nv)) for _ in range(n)]
+    H = [rng.normal(size=(6, nv, nv)) for _ in range(n)]
+    Ad = rng.normal(size=(n, 6, 6))
+    J, raw = np.empty((n, 6, tv.size)), np.empty((nv * nv, n, 6))
+    kernel_c.joint_jacobians(Jj, H, Ad, tv, column_major, J, raw)
+    assert np.allclose(J, Ad @ np.array(Jj)[:, :, tv], rtol=1e-14, atol=1e-14)
+    for i in range(n):
+        ref = H[i].reshape(nv * nv, 6) if column_major else H[i].reshape(6, nv * nv).T
+        assert np.array_equal(raw[:, i, :], ref)
+
+
+def test_check_numbers_against_numpy():
+    """The construction checks' numbers from the kernel against numpy: the preload resultant, the summed force
+    magnitudes, the lever, the joint-limit count (a grasp inside its limits and one outside)."""
+    for g in (balanced_allegro_grasp(1), allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)):
+        cs, hand = g.stacked_contacts, g.hand
+        p_B = g.object_pose.translation
+        limits = hand_tables(hand).actuated_limits
+        rigid = tuple(i for i, r in enumerate(cs.rigid) if r)
+        res, sums, lever, outside, conds = kernel.kernel_check_numbers(cs, p_B, g.contact_jacobians, g._layout, rigid,
+                                                                       g.q, limits)
+        assert np.allclose(res, cs.wrenches.reshape(-1) @ cs.J_B.reshape(-1, 6), rtol=1e-13, atol=1e-13)
+        assert np.allclose(sums, np.abs(cs.wrenches).sum(axis=0), rtol=1e-15, atol=0)
+        assert lever == pytest.approx(np.linalg.norm(cs.points - p_B, axis=1).max(), rel=1e-15)
+        assert outside == int(((g.q < limits[0]) | (g.q > limits[1])).sum())
+        assert np.allclose(conds, g.contact_condition_numbers(list(rigid)), rtol=1e-8)
