@@ -75,7 +75,8 @@ def check_friction(contacts, wrenches=None) -> None:
     for c, w in zip(contacts, wrenches):   # a few scalar tests per contact, on Python floats
         fn, ft = w[2], math.hypot(w[0], w[1])
         if fn < 0:
-            _warn(lambda: f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it sticks")
+            _warn(lambda: f"contact {c.label} pulls on the object (f_n = {fn:.4g} < 0); the stiffness assumes it "
+                  "sticks")
         elif c.kind != "complete" and c.mu is not None and ft > c.mu * fn * (1 + 1e-9):
             _warn(lambda: f"contact {c.label}: tangential force {ft:.4g} exceeds mu*f_n = {c.mu * fn:.4g} "
                   "(outside the friction cone; it would slide)")
@@ -107,16 +108,16 @@ def check_far_contacts(labels, offsets: np.ndarray, reaches: np.ndarray) -> None
     """Contact points farther from their frame than :data:`FAR_CONTACT` allows."""
     limit = np.maximum(FAR_CONTACT[0], FAR_CONTACT[1] * reaches)
     for i in np.flatnonzero(offsets > limit):
-        _warn(lambda: f"contact {labels[i]}: the contact point is {offsets[i]:.3g} m from its frame's origin (the finger "
-              f"reaches {reaches[i]:.3g} m); check the point and the frame")
+        _warn(lambda: f"contact {labels[i]}: the contact point is {offsets[i]:.3g} m from its frame's origin (the "
+              f"finger reaches {reaches[i]:.3g} m); check the point and the frame")
 
 
 def check_conditioning(conditions: dict, rigid: dict) -> None:
     """Fingers near a singular configuration (cond(B_i) > :data:`CONDITION_WARN`) at rigid contacts."""
     for label, cond in conditions.items():
         if cond > CONDITION_WARN and rigid[label]:
-            _warn(lambda: f"contact {label} is near a singular configuration (cond(B) = {cond:.3g}): its stiffness grows "
-                  "like 1/σ_min² and holds only for very small motions")
+            _warn(lambda: f"contact {label} is near a singular configuration (cond(B) = {cond:.3g}): its stiffness "
+                  "grows like 1/σ_min² and holds only for very small motions")
 
 
 def check_joint_limits(hand, values: np.ndarray, bounds=None) -> None:

@@ -309,8 +309,8 @@ class ContactLayout(ReadOnlyState):
             picked = [self.condition_gathers[i] for i in indices]
             idx = np.concatenate([g for g, _ in picked]) if picked else np.zeros(0, dtype=np.int64)
             small = all(1 <= r <= 8 and 1 <= c <= 8 for _, (r, c) in picked)
-            out = (_frozen(idx.astype(np.int64)), _frozen(np.array([s for _, s in picked], dtype=np.int64).reshape(-1, 2)),
-                   small)
+            shapes = np.array([s for _, s in picked], dtype=np.int64).reshape(-1, 2)
+            out = (_frozen(idx.astype(np.int64)), _frozen(shapes), small)
             if len(self._stacked_gathers) < 64:
                 self._stacked_gathers[indices] = out
         return out

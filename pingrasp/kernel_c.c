@@ -209,8 +209,8 @@ done:
  * J (nc,6,m) contact Jacobians; A (nc,6,6) ^P_BJ_i; W (nc,6) wrenches; rows (n,) int64 transmitted rows of the
  * 6nc stacked vector (spatial, signs +1); C (n,n) C̃; K (m,m) K_θ (factored here: a Cholesky of 16×16 costs less
  * than handing over LAPACK's column-major factor); the second-order data, when geometric: either raw (nv², nc, 6),
- * the joints' LOCAL Hessians, with gather (m,m) flat indices and AdF (nc,6,6) the frames' joint adjoints (pingrasp.kinematics.
- * JointHessians: ⟨w_i, dJ_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩), or dJ (nc,6,m,m) itself (raw None).
+ * the joints' LOCAL Hessians, with gather (m,m) flat indices and AdF (nc,6,6) the frames' joint adjoints
+ * (pingrasp.kinematics.JointHessians: ⟨w_i, dJ_i⟩ = ⟨Ad_iᵀ w_i, T_i⟩), or dJ (nc,6,m,m) itself (raw None).
  * out: (6nc)² + 3·36 + 6m floats: K_p, K_b, K_J, K_e, joint motion (m × 6).
  */
 static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_ssize_t nargs) {
@@ -264,7 +264,8 @@ static PyObject *stiffness(PyObject *Py_UNUSED(self), PyObject *const *args, Py_
     for (long r = 0; r < n && !bad; r++)
         if (idx[r] < 0 || idx[r] >= k6) bad = "pingrasp.kernel_c.stiffness: a row index is out of range";
     for (long p = 0; factored && p < m * m && !bad; p++)
-        if (idx[n + p] < 0 || idx[n + p] >= nv * nv) bad = "pingrasp.kernel_c.stiffness: a gather index is out of range";
+        if (idx[n + p] < 0 || idx[n + p] >= nv * nv)
+            bad = "pingrasp.kernel_c.stiffness: a gather index is out of range";
     if (bad) {
         free(idx);
         pg_release(b, 12);

@@ -195,6 +195,8 @@ static double condition_number(const double *B, int r, int c) {
     if (!(amax > 0.0) || !isfinite(amax)) return INFINITY;   /* zero or not finite: LAPACK decides */
     for (int j = 0; j < k; j++)   /* scaled by the largest entry (cond does not change): no overflow in the sums */
         for (int i = 0; i < len; i++) V[j * 8 + i] = (tall ? B[i * c + j] : B[j * c + i]) / amax;
+    /* Jacobi sweeps converge quadratically: ≤ 8 columns need a few; 30 bounds the time for any input. A pair is
+     * rotated unless it is orthogonal to 1e-17 (below rounding); the sweeps stop at 1e-15 (a few ulps). */
     for (int sweep = 0; sweep < 30; sweep++) {
         double off = 0.0;
         for (int p = 0; p < k - 1; p++)

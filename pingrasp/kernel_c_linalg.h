@@ -68,12 +68,13 @@ static inline int pivots_positive(const double *L, const double *M, int n) {
 }
 
 /* C (r × c) = Aᵀ B for A (k × r), B (k × c), added to C if add. */
-static inline void gemm_tn(const double *restrict A, const double *restrict B, double *restrict C, int k, int r, int c, int add) {
+static inline void gemm_tn(const double *restrict A, const double *restrict B, double *restrict C, int k, int r, int c,
+                           int add) {
     if (!add) memset(C, 0, sizeof(double) * (size_t)r * c);
     for (int p = 0; p < k; p++)
         for (int i = 0; i < r; i++) {
             const double a = A[(size_t)p * r + i];
-            if (a == 0.0) continue;
+            if (a == 0.0) continue;   /* H's zero rows and D's zero blocks: skipped (0·inf gives no NaN here) */
             const double *b = B + (size_t)p * c;
             double *ci = C + (size_t)i * c;
             for (int j = 0; j < c; j++) ci[j] += a * b[j];
@@ -81,7 +82,8 @@ static inline void gemm_tn(const double *restrict A, const double *restrict B, d
 }
 
 /* C (r × c) = A B for A (r × k), B (k × c), added to C if add. */
-static inline void gemm_nn(const double *restrict A, const double *restrict B, double *restrict C, int r, int k, int c, int add) {
+static inline void gemm_nn(const double *restrict A, const double *restrict B, double *restrict C, int r, int k, int c,
+                           int add) {
     if (!add) memset(C, 0, sizeof(double) * (size_t)r * c);
     for (int i = 0; i < r; i++) {
         double *ci = C + (size_t)i * c;

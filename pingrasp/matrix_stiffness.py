@@ -340,7 +340,7 @@ def matrix_stiffness_parts(terms: MatrixTerms, K_theta: np.ndarray, joint_stiffn
             return None
         K_theta, L = factor
     else:
-        L = terms.L if terms.K is K_theta else None   # None: a grasp from with_joint_stiffness, or built the general way
+        L = terms.L if terms.K is K_theta else None   # None: from with_joint_stiffness, or built the general way
     nd = lay.d * len(lay.kinds)
     done = kernel_first_order(B, D, terms.C, K_theta, lay.scatter, nd)   # the same, compiled (None: off)
     if done is not None:

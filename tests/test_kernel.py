@@ -268,7 +268,7 @@ def test_matrix_grasps_match_the_numpy_path():
     rng = np.random.default_rng(4)
     for trial in range(40):
         planar = trial % 4 == 3
-        d, kind_set = (3, ("frictionless", "point", "soft")) if planar else (6, ("frictionless", "point", "soft", "complete"))
+        d, kind_set = (3, pg.CONTACT_KINDS[:3]) if planar else (6, pg.CONTACT_KINDS)
         nc = int(rng.integers(1, 4))
         m_i = [int(rng.integers(3, 6)) for _ in range(nc)]
         J = [rng.normal(size=(d, k)) for k in m_i]
