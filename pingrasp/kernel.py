@@ -41,8 +41,9 @@ except ImportError:   # built without a C compiler: the numpy path throughout
     kernel_c = None
 
 __all__ = ["kernel_available", "kernel_enabled", "set_kernel_enabled", "kernel_stiffness_parts",
-           "kernel_contact_inputs", "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers", "kernel_first_order",
-           "kernel_certified", "kernel_solve_batch", "kernel_condition_numbers", "kernel_rigid_pose"]
+           "kernel_contact_inputs", "kernel_contact_frames", "kernel_joint_jacobians", "kernel_check_numbers",
+           "kernel_first_order", "kernel_certified", "kernel_solve_batch", "kernel_condition_numbers",
+           "kernel_rigid_pose"]
 
 #: The sizes pingrasp.kernel_c.stiffness takes (kernel_c.h; larger grasps take the numpy path).
 MAX_CONTACTS, MAX_JOINTS = (kernel_c.MAX_CONTACTS, kernel_c.MAX_JOINTS) if kernel_c is not None else (0, 0)
