@@ -191,15 +191,24 @@ class ExactOracle:
 
     def step(self, sigma, inp):
         """(σ′, active set) at the end of one implicit step to ``inp``, or None (no consistent set)."""
-        out = self.outside(self.state(sigma, *inp)[4], self.friction)
+        got = self.active_set_search(sigma, inp, self.friction, self.outside,
+                                     lambda s, i, key: self.solve_active(s, i, list(key)))
+        return None if got is None else got[:2]
+
+    def active_set_search(self, sigma, inp, candidates, outside, solve):
+        """(σ′, active set, multipliers s) of one implicit step to ``inp`` over ``candidates`` (contacts here, faces
+        in the linearized oracle), or None: first the set the step's trial puts outside, pruned of negative
+        multipliers and grown by what each solve puts outside (``outside(F, indices)``); then every set in turn.
+        ``solve(σ, inp, sorted tuple)`` gives (σ′, s) or None; :meth:`consistent` decides."""
+        out = outside(self.state(sigma, *inp)[4], candidates)
         if not out:
-            return sigma, ()
+            return sigma, (), np.zeros(0)
         tried = {}
 
         def attempt(active):
             key = tuple(sorted(active))
             if key not in tried:
-                got = self.solve_active(sigma, inp, list(key))
+                got = solve(sigma, inp, key)
                 tried[key] = got, self.consistent(got, inp, key)
             return tried[key]
 
@@ -207,18 +216,18 @@ class ExactOracle:
         while active and tuple(sorted(active)) not in tried:
             got, ok = attempt(active)
             if ok:
-                return got[0], tuple(sorted(active))
+                return got[0], tuple(sorted(active)), got[1]
             if got is None:
                 break
             F = self.state(got[0], *inp)[4]
             keep = [i for i, si in zip(sorted(active), got[1]) if si >= -1e-10 * max(np.abs(got[1]).max(), 1e-300)]
-            active = keep + self.outside(F, [i for i in self.friction if i not in active])
-        rest = [i for i in self.friction if i not in out]
-        for k in range(1, len(self.friction) + 1):
+            active = keep + outside(F, [i for i in candidates if i not in active])
+        rest = [i for i in candidates if i not in out]
+        for k in range(1, len(candidates) + 1):
             for active in itertools.combinations(out + rest, k):
                 got, ok = attempt(active)
                 if ok:
-                    return got[0], tuple(sorted(active))
+                    return got[0], tuple(sorted(active)), got[1]
         return None
 
     # ---- a run ---------------------------------------------------------------------------------------------

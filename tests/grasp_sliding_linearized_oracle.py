@@ -37,8 +37,6 @@ flow rule) to show the tests can fail.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from grasp_sliding_exact_oracle import ExactOracle, OracleRun, step_end_root
 from scipy.optimize import root
@@ -115,36 +113,7 @@ class LinearizedOracle(ExactOracle):
 
     def step_faces(self, sigma, inp):
         """(σ′, active face set, multipliers s) at the end of one implicit step to ``inp``, or None (no consistent set)."""
-        every = range(len(self.faces))
-        out = self.faces_outside(self.state(sigma, *inp)[4], every)
-        if not out:
-            return sigma, (), np.zeros(0)
-        tried = {}
-
-        def attempt(faces):
-            key = tuple(sorted(faces))
-            if key not in tried:
-                got = self.solve_faces(sigma, inp, key)
-                tried[key] = got, self.consistent(got, inp, key)
-            return tried[key]
-
-        faces = list(out)
-        while faces and tuple(sorted(faces)) not in tried:
-            got, ok = attempt(faces)
-            if ok:
-                return got[0], tuple(sorted(faces)), got[1]
-            if got is None:
-                break
-            F = self.state(got[0], *inp)[4]
-            keep = [j for j, sj in zip(sorted(faces), got[1]) if sj >= -1e-10 * max(np.abs(got[1]).max(), 1e-300)]
-            faces = keep + self.faces_outside(F, [j for j in every if j not in faces])
-        rest = [j for j in every if j not in out]
-        for k in range(1, len(self.faces) + 1):
-            for faces in itertools.combinations(out + rest, k):
-                got, ok = attempt(faces)
-                if ok:
-                    return got[0], tuple(sorted(faces)), got[1]
-        return None
+        return self.active_set_search(sigma, inp, range(len(self.faces)), self.faces_outside, self.solve_faces)
 
     def step(self, sigma, inp):
         """(σ′, sliding contacts) of one step (the interface of :class:`ExactOracle`)."""
