@@ -52,7 +52,7 @@ sys.path.insert(0, str(HERE.parent / "tests"))
 
 import pingrasp as pg  # noqa: E402
 from bench_speed_inputs import example_32  # noqa: E402
-from grasps import allegro_grasp, balanced_allegro_grasp  # noqa: E402
+from grasps import allegro_grasp, balanced_allegro_grasp, grasp_inputs  # noqa: E402
 from pingrasp.kernel import kernel_available, set_kernel_enabled  # noqa: E402
 
 #: SynGrasp (Octave), measured on this machine class: full rebuild + SGgraspStiffness, and SGgraspStiffness alone.
@@ -87,11 +87,8 @@ def bare_numpy_kb(Js, As, Km, rows=np.array([0, 1, 2, 6, 7, 8])):
 def _grasp_rows(g, quick: bool, rep: int) -> dict:
     """The four single-grasp rows of one grasp: construct + first call, first call on a new object, cached call,
     construct only (a pool of prebuilt grasps for the first calls)."""
-    hand = g.hand
-    contacts = [s.contact for s in g.contacts]
-    q = hand.values_from_configuration(g.q)[hand.actuated_v]    # an array over hand.actuated_joint_names
-    X, K = g.object_pose.homogeneous, np.array(g.joint_stiffness)
-    build = lambda: pg.Grasp(hand, q, X, contacts, K)   # noqa: E731
+    args = grasp_inputs(g)                                   # q: an array over hand.actuated_joint_names
+    build = lambda: pg.Grasp(*args)   # noqa: E731
     pool = [build() for _ in range(400 if quick else 1500)]
     it = iter(pool)
     g0 = build()

@@ -161,8 +161,8 @@ class Grasp(ReadOnlyState):
         m = len(self.joint_names)
         if kernel_enabled() and type(joint_stiffness) is np.ndarray and joint_stiffness.dtype.char == "d" \
                 and joint_stiffness.shape == (m, m):
-            K = np.frombuffer(joint_stiffness.tobytes(), dtype=float).reshape(m, m)   # locked_copy, C order
-            if kernel_certified(K):
+            K = locked_copy(joint_stiffness)
+            if kernel_certified(K):   # False also for a Fortran-ordered copy: the path below decides
                 return {"joint_stiffness": K}
         K, L = self._check_stiffness(joint_stiffness)
         K = locked_copy(K)

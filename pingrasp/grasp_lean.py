@@ -144,7 +144,7 @@ def resolve_common(lay, oMi, object_pose, contacts):
         R_OP, points, Ad = _contact_frames(T_j, T_f, normals, R_B, p_B)
     else:   # the same, compiled
         frames = kernel_contact_frames(T_j, T_f, N, given_mask, R_B, p_B)
-        if not frames:   # a normal to refuse, or an unexpected layout: the general path
+        if frames is None:   # a normal to refuse, or an unexpected layout: the general path
             return None
         R_OP, points, Ad = frames
     if R_OP is None:

@@ -133,9 +133,9 @@ def kernel_contact_frames(T_j: np.ndarray, T_f: np.ndarray, normals: np.ndarray,
     """The contact axes R_OP (n, 3, 3), the contact points (n, 3) and the adjoints [^P_BJ_i, Ad(X_Fj)] (2, n, 6, 6)
     of contacts at the origins of frames placed at ``T_f`` (n, 4, 4) on joints placed at ``T_j`` (n, 4, 4), with
     ``normals`` (n, 3) where ``given`` (n,) int64 is non-zero, else the frame's +z axis, for an object at (R_B, p_B):
-    what :func:`pingrasp.grasp_lean.resolve_common` computes, in one call. None when the kernel is off or an array
-    is not in its layout; False for a normal that is zero, not finite or beyond ±MAX_MAGNITUDE (the general path
-    words the error)."""
+    what :func:`pingrasp.grasp_lean.resolve_common` computes, in one call. None when the kernel is off, an array is
+    not in its layout, or a normal is zero, not finite or beyond ±MAX_MAGNITUDE (the general path words the
+    error)."""
     if not _STATE["enabled"]:
         return None
     n = len(given)
@@ -143,8 +143,8 @@ def kernel_contact_frames(T_j: np.ndarray, T_f: np.ndarray, normals: np.ndarray,
     try:
         if kernel_c.contact_frames(T_j, T_f, normals, given, np.ascontiguousarray(R_B),
                                    np.ascontiguousarray(p_B), MAX_MAGNITUDE, out):
-            return False
-    except (ValueError, BufferError):   # an unexpected layout or size: the numpy path
+            return None
+    except (ValueError, BufferError):   # an unexpected layout or size
         return None
     return out[:9 * n].reshape(n, 3, 3), out[9 * n:12 * n].reshape(n, 3), out[12 * n:].reshape(2, n, 6, 6)
 

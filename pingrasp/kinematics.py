@@ -210,9 +210,8 @@ class Kinematics:
         m = columns.size
         if self.selection:   # open chains, no mimic: S selects the columns
             tv = self.hand.actuated_v[columns]
-            done = kernel_joint_jacobians(jacobians, hessians, adjoints, tv, hessian_is_column_major()) \
-                if n and m and adjoints.flags.c_contiguous else None
-            if done is not None:   # the same products, compiled
+            done = kernel_joint_jacobians(jacobians, hessians, adjoints, tv, hessian_is_column_major()) if n else None
+            if done is not None:   # the same products, compiled (None: off, or sizes and layouts it does not take)
                 J, raw = done
                 return J, (None if raw is None else JointHessians.from_raw(raw, nv, tv)), None
             J = adjoints @ np.array(jacobians).reshape(n, 6, nv).take(tv, axis=2)

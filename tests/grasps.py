@@ -133,6 +133,14 @@ def balanced_allegro_grasp(seed=0) -> pg.Grasp:
     return pg.Grasp(h, q, X, contacts(f.reshape(4, 4)), K)
 
 
+def grasp_inputs(g: pg.Grasp) -> tuple:
+    """(hand, q over hand.actuated_joint_names, 4×4 object pose, contacts, K_θ): what pg.Grasp takes to build ``g``
+    again."""
+    hand = g.hand
+    q = hand.values_from_configuration(g.q)[hand.actuated_v]
+    return hand, q, np.array(g.object_pose.homogeneous), [s.contact for s in g.contacts], np.array(g.joint_stiffness)
+
+
 def locked_allegro_grasp() -> pg.Grasp:
     """An Allegro grasp whose index finger has a rigid complete contact: 6 rigid rows on its 4 joints, kinematically
     locked (docs/exact-stiffness.md §11; grasp_stiffness raises SingularConfigurationError naming finger 'index')."""

@@ -20,15 +20,9 @@ from pingrasp.grasp_lean import contact_axes_list, resolve_common
 from pingrasp.hand_tables import hand_tables
 from pingrasp.validation import check_positive_definite, positive_definite_factor
 
-from grasps import allegro_grasp, jpl_rivet_grasp
+from grasps import allegro_grasp, grasp_inputs, jpl_rivet_grasp
 
 warnings.filterwarnings("ignore", category=pg.GraspWarning)
-
-
-def _inputs(g):
-    hand = g.hand
-    q = hand.values_from_configuration(g.q)[hand.actuated_v]
-    return hand, q, np.array(g.object_pose.homogeneous), [s.contact for s in g.contacts], np.array(g.joint_stiffness)
 
 
 def _general(monkeypatch, *args):
@@ -48,7 +42,7 @@ def _close(a, b, rtol=1e-12):
 @pytest.mark.parametrize("kinds", [("soft",) * 4, ("soft", "point", "frictionless", "complete")])
 def test_lean_path_matches_the_general_path(monkeypatch, seed, kinds):
     g = allegro_grasp(seed, kinds=kinds, preload=1.0)
-    args = _inputs(g)
+    args = grasp_inputs(g)
     lean, general = pg.Grasp(*args), _general(monkeypatch, *args)
     lay = hand_tables(args[0]).contact_layout(args[3], False)
     with args[0].scratch_data() as data:
@@ -69,7 +63,7 @@ def test_lean_path_matches_the_general_path(monkeypatch, seed, kinds):
 
 def test_default_normals_and_unusual_inputs_fall_back_or_match(monkeypatch):
     g = allegro_grasp(1, kinds=("soft",) * 4)
-    hand, q, X, contacts, K = _inputs(g)
+    hand, q, X, contacts, K = grasp_inputs(g)
     variants = [
         [pg.Contact(finger=c.finger, kind=c.kind, force=c.force) for c in contacts],   # normals: the frames' +z
         [pg.Contact(finger=c.finger, kind=c.kind, normal=list(c.normal), force=list(c.force)) for c in contacts],
@@ -93,7 +87,7 @@ def test_default_normals_and_unusual_inputs_fall_back_or_match(monkeypatch):
 
 def test_mutating_inputs_after_construction_changes_nothing_built():
     g = allegro_grasp(2, kinds=("soft",) * 4)
-    hand, q, X, contacts, K = _inputs(g)
+    hand, q, X, contacts, K = grasp_inputs(g)
     normal, force = contacts[0].normal.copy(), contacts[0].force.copy()
     C = np.diag(np.r_[np.full(3, 1e-3), np.full(3, 1e-2)])
     cts = [pg.Contact(finger=contacts[0].finger, kind="soft", normal=normal, force=force, structural_compliance=C)]
@@ -119,7 +113,7 @@ def test_mutating_inputs_after_construction_changes_nothing_built():
 
 def test_layouts_are_per_contact_structure():
     g = allegro_grasp(3, kinds=("soft",) * 4)
-    hand, q, X, contacts, K = _inputs(g)
+    hand, q, X, contacts, K = grasp_inputs(g)
     tables = hand_tables(hand)
     other = [pg.Contact(finger=c.finger, kind=k, normal=c.normal) for c, k in
              zip(contacts, ("point", "soft", "soft", "soft"))]
@@ -222,7 +216,7 @@ def test_joint_hessians_contract_and_gather_as_pinocchio_frames(seed):
     {"structural_compliance": np.diag([1e101] + [1e-3] * 5)}])
 def test_bad_contact_inputs_fail_as_on_the_general_path(monkeypatch, bad):
     g = allegro_grasp(0, kinds=("soft",) * 4)
-    hand, q, X, contacts, K = _inputs(g)
+    hand, q, X, contacts, K = grasp_inputs(g)
     c = contacts[1]
     fields = {"finger": c.finger, "kind": c.kind, "normal": c.normal, "force": c.force, **bad}
     cts = [contacts[0], pg.Contact(**fields)] + contacts[2:]

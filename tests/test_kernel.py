@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import pingrasp as pg
-from grasps import allegro_grasp, balanced_allegro_grasp, jpl_rivet_grasp, locked_allegro_grasp
+from grasps import allegro_grasp, balanced_allegro_grasp, grasp_inputs, jpl_rivet_grasp, locked_allegro_grasp
 from pingrasp.hand_tables import hand_tables
 from pingrasp import kernel
 from pingrasp.placement import fingertip_grasp, mid_configuration
@@ -193,12 +193,6 @@ def _built(flag, *args):
     return g, [str(w.message) for w in caught]
 
 
-def _inputs(g):
-    hand = g.hand
-    q = hand.values_from_configuration(g.q)[hand.actuated_v]
-    return hand, q, g.object_pose.homogeneous, [s.contact for s in g.contacts], np.array(g.joint_stiffness)
-
-
 @pytest.mark.parametrize("seed", range(8))
 def test_construction_matches_the_numpy_path(seed):
     """Contact frames, adjoints, Jacobians, the joints' Hessians and the construction warnings (these grasps are
@@ -206,7 +200,7 @@ def test_construction_matches_the_numpy_path(seed):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         g0 = allegro_grasp(seed, kinds=("soft", "point", "frictionless", "point"), preload=1.0)
-    args = _inputs(g0)
+    args = grasp_inputs(g0)
     (a, wa), (b, wb) = _built(False, *args), _built(True, *args)
     assert wa == wb and wa
     for name in ("J_B", "joint_adjoints", "points", "wrenches", "C"):
@@ -319,7 +313,7 @@ def test_ignored_graspwarnings_are_not_worded():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         g0 = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)   # unbalanced, three joints beyond their limits
-    args = _inputs(g0)
+    args = grasp_inputs(g0)
     _, words = _built(True, *args)
     assert len(words) == 4
     with warnings.catch_warnings():
@@ -358,7 +352,7 @@ def test_contact_inputs_of_every_form_match_the_numpy_path():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         g0 = allegro_grasp(1, kinds=("soft", "point", "soft", "frictionless"), preload=1.0, compliance="all")
-    hand, q, X, contacts, K = _inputs(g0)
+    hand, q, X, contacts, K = grasp_inputs(g0)
     c0 = contacts[0]
     pad = np.diag([1e-4, 1e-4, 2e-4, 1e-2, 1e-2, 2e-2])
     wide = np.zeros((3, 2))
@@ -536,7 +530,7 @@ def test_warnings_name_the_same_caller_on_both_paths():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         g0 = allegro_grasp(0, kinds=("soft",) * 4, preload=1.0)
-    args = _inputs(g0)
+    args = grasp_inputs(g0)
     where = []
     for flag in (False, True):
         previous = kernel.set_kernel_enabled(flag)
