@@ -33,6 +33,8 @@ import numpy as np
 
 from ..analysis import scaling_matrix
 from ..errors import InvalidGraspError, SingularConfigurationError
+from ..grasp import Grasp
+from ..kernel import kernel_stiffness_parts
 from ..spatial import PLANAR_TWIST_ROWS
 from ..stiffness import stiffness_terms
 from ..validation import check_array, check_symmetric
@@ -87,6 +89,9 @@ class Objective:
     """
 
     def __init__(self, grasp, K_desired, r_c=None, weights=None, terms=None):
+        # the grasp's own terms: its forward map is grasp_stiffness's (the compiled kernel, pingrasp.kernel, where
+        # it applies), so that a result's K_e is what a user recomputes
+        self.forward_grasp = grasp if terms is None and type(grasp) is Grasp else None
         self.terms = terms if terms is not None else stiffness_terms(grasp)
         self.planar = self.terms.planar
         d = 3 if self.planar else 6
@@ -119,7 +124,8 @@ class Objective:
         With ``second``, also P = [𝒦⁻¹]_θθ (m × m): dY = −P ΔK_θ Y, so d²K_e[Δ₁, Δ₂] = −Yᵀ(Δ₁PΔ₂ + Δ₂PΔ₁)Y.
         """
         try:
-            K_e, Y, ok = self.terms.K_e(K_theta)
+            parts = kernel_stiffness_parts(self.forward_grasp, K_theta, True) if self.forward_grasp else None
+            K_e, Y, ok = self.terms.K_e(K_theta) if parts is None else (parts[3], -parts[4], True)
             P = None
             if second:
                 P = np.linalg.inv(self.terms.kkt_matrix(K_theta))[:self.terms.m, :self.terms.m]

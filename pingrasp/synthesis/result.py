@@ -19,8 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grasp import Grasp
-from ..kernel import kernel_stiffness_parts
 from ..results import Result
 from ..spatial import PLANAR_TWIST_ROWS
 from .objective import Evaluation, Objective
@@ -199,11 +197,6 @@ def build_synthesis_result(grasp, spec, K: np.ndarray, ev: Evaluation | None, st
         ev = ob.evaluate(K)
     if ev is not None:
         K_e, A, fit = ev.K_e, ob.jacobian(ev.joint_motion, p), ev.fit
-        forward = kernel_stiffness_parts(grasp, K, True) if type(grasp) is Grasp else None
-        if forward is not None:   # report what pingrasp.grasp_stiffness gives at K (its kernel rounds otherwise)
-            K_e = forward[3]
-            r = ob.residual(K_e)
-            fit = float(r @ r)
     else:
         K_e, A, fit = np.full((d, d), np.nan), np.zeros((ob.target.size, p.n)), np.inf
     lam = float(np.linalg.eigvalsh(K)[0])
