@@ -12,7 +12,8 @@ Rows (4-finger Allegro grasp with preload, ``tests/grasps.py: allegro_grasp(0, k
   × 3 joints), against ``SGgraspStiffness`` alone: 33 µs (quoted); goal 35 µs; and the floor measured in the same
   run: the formula alone in bare numpy (no validation, no K_p, no joint motion, no result object);
 * ``batch_stiffness`` on 1000 Allegro grasps (K_b, K_e, analysis) against a loop over the public API
-  (``Grasp`` + ``grasp_stiffness`` + ``analyze`` per grasp), per grasp; goal ≥ 10×;
+  (``Grasp`` + ``grasp_stiffness`` + ``analyze`` per grasp), per grasp, and their ratio from pairs measured back to
+  back (robust to the VM's phase changes); goal ≥ 10×;
 * ``synthesize`` on the Allegro hand, 16×16 full coupling, rigid contacts (K_e affine in K_θ: an SDP), a target with
   a negative eigenvalue (the positive-definiteness constraint active), against cvxpy + Clarabel on the same SDP when
   both are installed (optional ``bench`` extra), with the objective gap. Only measured here.
@@ -157,7 +158,15 @@ def batch_rows(quick: bool) -> dict:
 
     looped = measure(loop, 1, 2 if quick else 3)
     per = lambda d, n: {k: v / n for k, v in d.items()}   # noqa: E731
-    return {"batch, per grasp": per(batch, N), "loop over public API, per grasp": per(looped, n_loop)}
+    ratios = []   # batch and loop back to back, pair by pair: a VM phase change between the rows above skews theirs
+    for _ in range(2 if quick else 5):
+        c0 = time.thread_time()
+        pg.batch_stiffness(hand, Q, contacts, K, X, normals=normals, forces=F)
+        c1 = time.thread_time()
+        loop()
+        ratios.append(((time.thread_time() - c1) / n_loop) / ((c1 - c0) / N))
+    return {"batch, per grasp": per(batch, N), "loop over public API, per grasp": per(looped, n_loop),
+            "interleaved ratios": sorted(ratios)}
 
 
 def synthesis_row(quick: bool) -> dict:
@@ -251,6 +260,8 @@ def main(argv=None) -> int:
     print(f"{'batch_stiffness, 1000 Allegro':34s} {_fmt(b)}   per grasp; loop over the public API: {_fmt(lp)}")
     print(f"{'':34s} speed-up: wall {lp['wall'] / b['wall']:.1f}x (min {lp['wall_min'] / b['wall_min']:.1f}x), "
           f"cpu {lp['cpu'] / b['cpu']:.1f}x (min {lp['cpu_min'] / b['cpu_min']:.1f}x); goal ≥ 10x")
+    r = batch["interleaved ratios"]
+    print(f"{'':34s} interleaved pairs (cpu): median {statistics.median(r):.1f}x, range {r[0]:.1f}–{r[-1]:.1f}x")
     print(f"{'synthesize, Allegro rigid, PD-active':34s} ours {synth['ours_ms']:.0f} ms (min {synth['ours_min_ms']:.0f}), "
           f"status {synth['status']}; " + ("cvxpy + Clarabel not installed" if synth["sdp_ms"] is None else
                                             f"cvxpy + Clarabel {synth['sdp_ms']:.0f} ms (solver {synth['sdp_solver_ms']:.0f} "
